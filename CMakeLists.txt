@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.18)
+project(brume VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Debian ships FindOpenVDB.cmake outside the default module path.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB /usr/lib/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(Imath REQUIRED)
+find_package(glm REQUIRED)
+find_package(PNG REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# Only src/volume and src/io see OpenVDB or OpenEXR; the rest builds against our own headers.
+add_library(brume_core STATIC
+  src/core/progress.cpp
+  src/core/parse.cpp)
+target_include_directories(brume_core PUBLIC include)
+target_link_libraries(brume_core PUBLIC glm::glm)
+target_compile_definitions(brume_core PUBLIC BRUME_VERSION="${PROJECT_VERSION}")
+
+add_library(brume_volume STATIC
+  src/volume/tree.cpp
+  src/volume/load.cpp
+  src/volume/builder.cpp
+  src/volume/convert.cpp)
+target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TBB::tbb)
+
+add_library(brume_io STATIC
+  src/io/image_write.cpp
+  src/io/exr.cpp)
+target_link_libraries(brume_io PUBLIC brume_core PRIVATE OpenEXR::OpenEXR Imath::Imath PNG::PNG)
+
+add_library(brume_render STATIC
+  src/scene/camera.cpp
+  src/scene/scene.cpp
+  src/render/integrator.cpp
+  src/render/renderer.cpp)
+target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
+
+add_executable(brume apps/brume/main.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp)
+target_link_libraries(brume PRIVATE brume_render)
+
+add_executable(brume_samples samples/make_samples.cpp)
+target_link_libraries(brume_samples PRIVATE brume_volume TBB::tbb)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

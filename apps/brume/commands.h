@@ -1,0 +1,13 @@
+// The subcommands of the brume program. Each returns the exit status; errors are thrown to main.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace brume {
+
+int renderCommand(const std::vector<std::string>& args);
+int infoCommand(const std::vector<std::string>& args);
+extern const char* kRenderHelp;
+extern const char* kInfoHelp;
+
+} // namespace brume

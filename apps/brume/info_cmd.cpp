@@ -1,0 +1,53 @@
+#include "brume/core/error.h"
+#include "brume/volume/volume.h"
+#include "commands.h"
+
+#include <cstdio>
+
+namespace brume {
+
+const char* kInfoHelp =
+    "Usage: brume info FILE.vdb\n"
+    "\n"
+    "Lists each grid: name, value type, class, active voxel count, index and world bounding boxes of the\n"
+    "active voxels, value range (magnitude for vector grids), voxel size, leaf count and memory.\n";
+
+int infoCommand(const std::vector<std::string>& args)
+{
+    std::string file;
+    for (const std::string& a : args) {
+        if (a == "--help" || a == "-h") {
+            std::fputs(kInfoHelp, stdout);
+            return 0;
+        }
+        if (!a.empty() && a[0] == '-') throw UsageError("info: unknown option '" + a + "'");
+        if (!file.empty()) throw UsageError("info: expected one file, got '" + file + "' and '" + a + "'");
+        file = a;
+    }
+    if (file.empty()) throw UsageError("info: missing FILE.vdb");
+    std::vector<GridInfo> grids = inspectFile(file);
+    std::printf("%s: %zu grid%s\n", file.c_str(), grids.size(), grids.size() == 1 ? "" : "s");
+    for (const GridInfo& g : grids) {
+        std::printf("  '%s'  %s  %s\n", g.name.c_str(), g.type.c_str(), g.gridClass.c_str());
+        std::printf("    active voxels  %llu\n", g.activeVoxels);
+        if (g.emptyBounds) {
+            std::printf("    index bbox     (empty)\n    world bbox     (empty)\n");
+        } else {
+            std::printf("    index bbox     [%lld, %lld, %lld] .. [%lld, %lld, %lld]\n", g.indexMin[0], g.indexMin[1],
+                        g.indexMin[2], g.indexMax[0], g.indexMax[1], g.indexMax[2]);
+            std::printf("    world bbox     [%.6g, %.6g, %.6g] .. [%.6g, %.6g, %.6g]\n", g.worldMin[0], g.worldMin[1],
+                        g.worldMin[2], g.worldMax[0], g.worldMax[1], g.worldMax[2]);
+        }
+        if (g.hasRange)
+            std::printf("    value range    %.6g .. %.6g%s%s\n", g.valueMin, g.valueMax, g.rangeNote.empty() ? "" : " ",
+                        g.rangeNote.empty() ? "" : ("(" + g.rangeNote + ")").c_str());
+        else
+            std::printf("    value range    n/a\n");
+        std::printf("    voxel size     %.6g %.6g %.6g\n", g.voxelSize[0], g.voxelSize[1], g.voxelSize[2]);
+        std::printf("    leaves         %llu\n", g.leafCount);
+        std::printf("    memory         %.3f MiB\n", double(g.memoryBytes) / (1024.0 * 1024.0));
+    }
+    return 0;
+}
+
+} // namespace brume

@@ -1,0 +1,60 @@
+// brume: a renderer for sparse volumes in OpenVDB files. One try/catch maps errors to exit statuses:
+// 0 success, 1 a run-time failure (bad file, I/O), 2 a usage error.
+#include "brume/core/error.h"
+#include "commands.h"
+
+#include <cstdio>
+#include <exception>
+#include <new>
+
+namespace {
+
+const char* kHelp =
+    "brume " BRUME_VERSION " - a renderer for sparse volumes in OpenVDB (.vdb) files\n"
+    "\n"
+    "Usage:\n"
+    "  brume render FILE.vdb|SCENE.json -o OUT.exr|OUT.png [options]\n"
+    "  brume info FILE.vdb\n"
+    "  brume --help | --version\n"
+    "\n"
+    "Commands:\n"
+    "  render   render a .vdb file (its first float grid, framed automatically) or a scene file\n"
+    "  info     list the grids of a .vdb file\n"
+    "\n"
+    "Run 'brume render --help' for the render options. Exit status: 0 success, 1 run-time failure,\n"
+    "2 usage error.\n";
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    std::vector<std::string> args(argv + 1, argv + argc);
+    try {
+        if (args.empty()) throw brume::UsageError("missing command (try 'brume --help')");
+        const std::string cmd = args[0];
+        std::vector<std::string> rest(args.begin() + 1, args.end());
+        if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+            std::fputs(kHelp, stdout);
+            return 0;
+        }
+        if (cmd == "--version") {
+            std::puts("brume " BRUME_VERSION);
+            return 0;
+        }
+        if (cmd == "render") return brume::renderCommand(rest);
+        if (cmd == "info") return brume::infoCommand(rest);
+        throw brume::UsageError("unknown command '" + cmd + "' (try 'brume --help')");
+    } catch (const brume::UsageError& e) {
+        std::fprintf(stderr, "brume: %s\n", e.what());
+        return 2;
+    } catch (const brume::Error& e) {
+        std::fprintf(stderr, "brume: %s\n", e.what());
+        return 1;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "brume: out of memory\n");
+        return 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "brume: %s\n", e.what());
+        return 1;
+    }
+}

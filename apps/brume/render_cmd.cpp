@@ -1,0 +1,247 @@
+#include "brume/core/error.h"
+#include "brume/core/parse.h"
+#include "brume/io/image.h"
+#include "brume/render/renderer.h"
+#include "brume/scene/scene.h"
+#include "brume/volume/volume.h"
+#include "commands.h"
+
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <thread>
+
+namespace brume {
+
+const char* kRenderHelp =
+    "Usage: brume render FILE.vdb|SCENE.json -o OUT.exr|OUT.png [options]\n"
+    "\n"
+    "Renders the first float grid of FILE.vdb (or --grid NAME) with a camera that frames it, or the scene\n"
+    "described by SCENE.json; options given here override the scene file. .exr is linear RGBA float\n"
+    "(premultiplied alpha), .png is 8-bit sRGB with straight alpha.\n"
+    "\n"
+    "Output and volume:\n"
+    "  -o, --output FILE        image to write (.exr or .png); required unless the scene names one\n"
+    "  --grid NAME              grid to render (default: the first float grid)\n"
+    "  --res WxH                image size in pixels (default 1280x720)\n"
+    "  --background R,G,B,A     colour behind the volume, straight alpha (default 0,0,0,0)\n"
+    "Camera (default: perspective on +z of the volume's centre, looking at it, whole volume in view):\n"
+    "  --camera persp|ortho     projection (default persp)\n"
+    "  --eye X,Y,Z              camera position (world units)\n"
+    "  --look-at X,Y,Z          point the camera looks at (default: the volume's centre)\n"
+    "  --up X,Y,Z               up direction (default 0,1,0)\n"
+    "  --fov DEG                horizontal field of view, perspective (default 40)\n"
+    "  --ortho-width W          horizontal extent of the view in world units, orthographic\n"
+    "Medium:\n"
+    "  --sigma-a R,G,B          absorption per unit density per world unit; one number means grey (default 1)\n"
+    "  --emission R,G,B         emitted radiance per unit density per world unit (default 0)\n"
+    "  --density-scale S        multiplies the grid's values (default 1)\n"
+    "Integration:\n"
+    "  --integrator exact|march exact: closed form per cell along a hierarchical DDA (default);\n"
+    "                           march: fixed steps with a jittered start, for comparison\n"
+    "  --filter nearest|trilinear  density reconstruction (default trilinear)\n"
+    "  --step S                 march step in voxels (default 1)\n"
+    "  --threshold T            stop a ray once its transmittance is below T in every channel (default 1e-6)\n"
+    "  --seed N                 seed of the march's jitter (default 0)\n"
+    "Running:\n"
+    "  --threads N              worker threads (default: all cores); the image is the same for any N\n"
+    "  --quiet                  no progress bar, warnings or summary line\n"
+    "  -h, --help               this text\n";
+
+namespace {
+
+struct RenderArgs {
+    std::string input;
+    std::map<std::string, std::string> values;  // option name -> text, as given
+    bool quiet = false;
+};
+
+const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--res",        "--camera",
+                               "--eye",     "--look-at",    "--up",         "--fov",        "--ortho-width",
+                               "--sigma-a", "--emission",   "--density-scale", "--background", "--integrator",
+                               "--filter",  "--step",       "--threads",    "--seed",       "--threshold"};
+
+bool takesValue(const std::string& name)
+{
+    for (const char* o : kValueOptions)
+        if (name == o) return true;
+    return false;
+}
+
+bool endsWith(const std::string& s, const std::string& tail)
+{
+    return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
+{
+    RenderArgs ra;
+    for (size_t i = 0; i < args.size(); ++i) {
+        std::string a = args[i];
+        if (a == "-h" || a == "--help") { help = true; return ra; }
+        if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
+        if (a.size() > 1 && a[0] == '-') {
+            std::string name = a, value;
+            size_t eq = a.find('=');
+            bool inline_ = eq != std::string::npos && a.rfind("--", 0) == 0;
+            if (inline_) { name = a.substr(0, eq); value = a.substr(eq + 1); }
+            if (!takesValue(name)) throw UsageError("render: unknown option '" + name + "' (try 'brume render --help')");
+            if (!inline_) {
+                if (i + 1 >= args.size()) throw UsageError("render: option " + name + " needs a value");
+                value = args[++i];
+            }
+            if (name == "--output") name = "-o";
+            ra.values[name] = value;
+            continue;
+        }
+        if (!ra.input.empty()) throw UsageError("render: expected one input, got '" + ra.input + "' and '" + a + "'");
+        ra.input = a;
+    }
+    if (ra.input.empty()) throw UsageError("render: missing input FILE.vdb or SCENE.json");
+    return ra;
+}
+
+glm::dvec3 toVec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+
+// Applies command-line values over the scene's.
+void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
+{
+    auto has = [&](const char* k) { return ra.values.count(k) > 0; };
+    auto get = [&](const char* k) { return ra.values.at(k); };
+    if (has("-o")) s.film.output = get("-o");
+    if (has("--res")) {
+        auto r = parseResolution(get("--res"), "--res");
+        s.film.width = r[0];
+        s.film.height = r[1];
+    }
+    if (has("--background")) {
+        auto v = parseList(get("--background"), "--background");
+        if (v.size() != 4) throw UsageError("--background: expected R,G,B,A");
+        s.film.background = {v[0], v[1], v[2], v[3]};
+    }
+    if (has("--camera")) {
+        std::string c = get("--camera");
+        if (c == "persp" || c == "perspective") s.camera.type = CameraType::Perspective;
+        else if (c == "ortho" || c == "orthographic") s.camera.type = CameraType::Orthographic;
+        else throw UsageError("--camera: expected persp or ortho, got '" + c + "'");
+    }
+    if (has("--eye")) s.camera.eye = toVec(parseVec3(get("--eye"), "--eye"));
+    if (has("--look-at")) s.camera.lookAt = toVec(parseVec3(get("--look-at"), "--look-at"));
+    if (has("--up")) s.camera.up = toVec(parseVec3(get("--up"), "--up"));
+    if (has("--fov")) s.camera.fovDeg = parseNumber(get("--fov"), "--fov");
+    if (has("--ortho-width")) s.camera.orthoWidth = parseNumber(get("--ortho-width"), "--ortho-width");
+    if (s.volumes.empty() && (has("--grid") || has("--sigma-a") || has("--emission") || has("--density-scale")))
+        throw UsageError("render: the scene has no volume for --grid, --sigma-a, --emission or --density-scale");
+    for (VolumeDesc& v : s.volumes) {
+        if (has("--grid")) v.grid = get("--grid");
+        if (has("--sigma-a")) v.medium.sigmaA = toVec(parseColor(get("--sigma-a"), "--sigma-a"));
+        if (has("--emission")) v.medium.emission = toVec(parseColor(get("--emission"), "--emission"));
+        if (has("--density-scale")) v.medium.densityScale = parseNumber(get("--density-scale"), "--density-scale");
+    }
+    if (has("--integrator")) {
+        std::string t = get("--integrator");
+        if (t == "exact") s.integrator.type = IntegratorType::Exact;
+        else if (t == "march") s.integrator.type = IntegratorType::March;
+        else throw UsageError("--integrator: expected exact or march, got '" + t + "'");
+    }
+    if (has("--filter")) {
+        std::string f = get("--filter");
+        if (f == "nearest") s.integrator.filter = Filter::Nearest;
+        else if (f == "trilinear") s.integrator.filter = Filter::Trilinear;
+        else throw UsageError("--filter: expected nearest or trilinear, got '" + f + "'");
+    }
+    if (has("--step")) s.integrator.step = parseNumber(get("--step"), "--step");
+    if (has("--threshold")) s.integrator.threshold = parseNumber(get("--threshold"), "--threshold");
+    if (has("--seed")) s.integrator.seed = uint64_t(parseInteger(get("--seed"), "--seed", 0, 9007199254740991L));
+    if (has("--threads")) threads = int(parseInteger(get("--threads"), "--threads", 1, 1024));
+    try {
+        validateScene(s);
+    } catch (const ValueError& e) {
+        throw UsageError(e.what());
+    }
+}
+
+std::string human(double v)
+{
+    char buf[32];
+    if (v >= 1e9) std::snprintf(buf, sizeof buf, "%.2fG", v / 1e9);
+    else if (v >= 1e6) std::snprintf(buf, sizeof buf, "%.2fM", v / 1e6);
+    else if (v >= 1e3) std::snprintf(buf, sizeof buf, "%.1fk", v / 1e3);
+    else std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+}
+
+} // namespace
+
+int renderCommand(const std::vector<std::string>& args)
+{
+    bool help = false;
+    RenderArgs ra = parseArgs(args, help);
+    if (help) {
+        std::fputs(kRenderHelp, stdout);
+        return 0;
+    }
+    SceneDesc scene;
+    if (endsWith(ra.input, ".json")) {
+        scene = parseSceneFile(ra.input);
+    } else {
+        VolumeDesc v;
+        v.file = ra.input;
+        scene.volumes.push_back(v);
+    }
+    int threads = 0;
+    applyOverrides(ra, scene, threads);
+    if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
+    checkWritable(scene.film.output);
+
+    std::optional<Volume> vol;
+    MediumDesc medium;
+    if (!scene.volumes.empty()) {
+        vol = loadVolume(scene.volumes[0].file, scene.volumes[0].grid);
+        medium = scene.volumes[0].medium;
+        if (!ra.quiet) {
+            const SanitizeReport& s = vol->sanitized;
+            if (s.total())
+                std::fprintf(stderr, "brume: warning: %s: %zu voxels are not a density (%zu NaN, %zu infinite, %zu negative); rendered as 0\n",
+                             vol->file.c_str(), s.total(), s.nan, s.infinite, s.negative);
+            if (vol->levelSetConverted)
+                std::fprintf(stderr, "brume: note: %s: grid '%s' is a level set; rendering its interior as density 1\n",
+                             vol->file.c_str(), vol->gridName.c_str());
+            else if (vol->background != 0.f)
+                std::fprintf(stderr, "brume: warning: %s: grid '%s' has background %g; brume takes space outside the tree as empty\n",
+                             vol->file.c_str(), vol->gridName.c_str(), double(vol->background));
+        }
+    }
+
+    const CameraDesc& cd = scene.camera;
+    Camera cam;
+    glm::dvec3 lo(-0.5), hi(0.5);
+    if (vol) vol->densityBoundsWorld(scene.integrator.filter == Filter::Trilinear, lo, hi);
+    cam = frameBox(lo, hi, cd.type, cd.fovDeg, scene.film.width, scene.film.height);
+    if (cd.lookAt) cam.lookAt = *cd.lookAt;
+    if (cd.eye) cam.eye = *cd.eye;
+    cam.up = cd.up;
+    if (cd.orthoWidth) cam.orthoWidth = *cd.orthoWidth;
+    try {
+        cam.prepare();
+    } catch (const ValueError& e) {
+        throw UsageError(e.what());
+    }
+
+    RenderOptions opts;
+    opts.threads = threads;
+    opts.progress = !ra.quiet;
+    RenderStats stats;
+    Image img = renderFrame(cam, vol ? &*vol : nullptr, medium, scene.integrator, scene.film, opts, stats);
+    writeImage(scene.film.output, img);
+    if (!ra.quiet) {
+        int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+        std::fprintf(stderr, "brume: %dx%d in %.3f s (%d threads): %s rays, %s cells (%s cells/s) -> %s\n", img.width,
+                     img.height, stats.seconds, nThreads, human(double(stats.rays)).c_str(),
+                     human(double(stats.cells)).c_str(), human(double(stats.cells) / std::max(stats.seconds, 1e-9)).c_str(),
+                     scene.film.output.c_str());
+    }
+    return 0;
+}
+
+} // namespace brume

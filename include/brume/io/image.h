@@ -1,0 +1,30 @@
+// Images in memory and on disk: linear, premultiplied RGBA floats; EXR (float) and PNG (8-bit sRGB) files.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace brume {
+
+struct Image {
+    int width = 0, height = 0;
+    std::vector<float> rgba;  // row-major from the top-left pixel, 4 floats a pixel, premultiplied alpha
+    Image() = default;
+    Image(int w, int h) : width(w), height(h), rgba(size_t(w) * size_t(h) * 4, 0.f) {}
+    float* pixel(int x, int y) { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
+    const float* pixel(int x, int y) const { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
+};
+
+// Writes by extension (.exr or .png) to a temporary file beside `path`, then renames it into place, so the
+// file is whole or absent. Throws IoError naming the path.
+void writeImage(const std::string& path, const Image& img);
+// Checks that `path` can be written (known extension, existing writable folder, not a folder itself), so a
+// long render does not end in an error it could have reported first.
+void checkWritable(const std::string& path);
+
+void writeExr(const std::string& path, const Image& img);  // to exactly this path, not atomic
+Image readExr(const std::string& path);                    // R, G, B, A float or half channels
+
+// 8-bit sRGB encoding of one linear value in [0, 1] (clamped), as the sRGB standard's curve.
+unsigned char linearToSrgb8(float v);
+
+} // namespace brume

@@ -1,0 +1,32 @@
+// Renders a frame: one ray per pixel centre, tiles in parallel; the image depends on nothing but the scene.
+#pragma once
+#include "brume/io/image.h"
+#include "brume/render/integrator.h"
+#include "brume/scene/camera.h"
+#include "brume/scene/scene.h"
+#include "brume/volume/volume.h"
+
+#include <cstdint>
+
+namespace brume {
+
+struct RenderOptions {
+    int threads = 0;        // 0: all cores
+    bool progress = false;  // draw a progress bar (only on a terminal)
+};
+
+struct RenderStats {
+    uint64_t rays = 0;
+    uint64_t cells = 0;  // segments integrated (cells, constant runs, march samples)
+    uint64_t nodes = 0;  // nodes entered by the traversal
+    double seconds = 0.0;
+};
+
+// `vol` may be null (a scene with no volume renders the background).
+Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const IntegratorDesc& integ,
+                  const FilmDesc& film, const RenderOptions& opts, RenderStats& stats);
+
+// The deterministic jitter in [0, 1) used by the march for pixel (x, y).
+double pixelJitter(uint64_t seed, int x, int y);
+
+} // namespace brume

@@ -1,0 +1,66 @@
+// What to render: a scene file's content, with the command line's overrides applied on top.
+#pragma once
+#include "brume/render/integrator.h"
+#include "brume/scene/camera.h"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace brume {
+
+struct MediumDesc {
+    glm::dvec3 sigmaA{1.0};
+    glm::dvec3 emission{0.0};
+    double densityScale = 1.0;
+};
+
+struct VolumeDesc {
+    std::string file;  // resolved against the scene file's folder
+    std::string grid;  // empty: the first float grid
+    MediumDesc medium;
+};
+
+struct CameraDesc {
+    CameraType type = CameraType::Perspective;
+    std::optional<glm::dvec3> eye, lookAt;
+    glm::dvec3 up{0, 1, 0};
+    double fovDeg = 40.0;
+    std::optional<double> orthoWidth;
+};
+
+enum class IntegratorType { Exact, March };
+
+struct IntegratorDesc {
+    IntegratorType type = IntegratorType::Exact;
+    Filter filter = Filter::Trilinear;
+    double step = 1.0;  // voxels, march only
+    uint64_t seed = 0;
+    double threshold = 1e-6;  // stop once transmittance is below this, in every channel
+};
+
+struct FilmDesc {
+    int width = 1280, height = 720;
+    std::string output;
+    glm::dvec4 background{0.0};  // straight (not premultiplied) colour and alpha
+};
+
+struct SceneDesc {
+    CameraDesc camera;
+    FilmDesc film;
+    std::vector<VolumeDesc> volumes;
+    IntegratorDesc integrator;
+};
+
+// Parses a JSON scene file. Unknown keys, wrong types and out-of-range values throw IoError naming the file
+// and the key (for example "scene.json: camera.fov_deg: expected a number").
+SceneDesc parseSceneFile(const std::string& path);
+SceneDesc parseSceneText(const std::string& text, const std::string& pathForMessages);
+
+// Checks values that the command line can also set; throws ValueError naming the value.
+void validateScene(const SceneDesc& scene);
+
+} // namespace brume

@@ -1,0 +1,54 @@
+// A density volume ready to render: the linear tree, its transforms and what loading found.
+#pragma once
+#include "brume/volume/tree.h"
+
+#include <glm/glm.hpp>
+
+#include <string>
+#include <vector>
+
+namespace brume {
+
+// Voxels that cannot be a density, replaced by zero when the tree was built.
+struct SanitizeReport {
+    size_t nan = 0, infinite = 0, negative = 0;
+    size_t total() const { return nan + infinite + negative; }
+};
+
+struct Volume {
+    std::string file;
+    std::string gridName;
+    DensityTree tree;
+    glm::dmat4 worldFromIndex{1.0};  // affine; voxel i is centred on index point i
+    glm::dmat4 indexFromWorld{1.0};
+    glm::dvec3 voxelSize{1.0};       // lengths of the index axes in world units
+    bool levelSetConverted = false;  // a level set was turned into a fog volume (interior density 1)
+    float background = 0.f;          // the file's background value (the tree outside its nodes is 0)
+    SanitizeReport sanitized;
+
+    // World-space axis-aligned box around the voxels that carry density (voxel extents, plus the trilinear
+    // filter's reach when `trilinear`); empty volumes give a unit box at the origin.
+    void densityBoundsWorld(bool trilinear, glm::dvec3& lo, glm::dvec3& hi) const;
+};
+
+// Reads the float grid `gridName` of a .vdb file (the first float grid when empty), loading every leaf
+// eagerly. Throws IoError naming the file for unreadable files, missing grids and wrong grid types.
+Volume loadVolume(const std::string& path, const std::string& gridName);
+
+// One line of `brume info`: a description of each grid in a .vdb file.
+struct GridInfo {
+    std::string name, type, gridClass;
+    unsigned long long activeVoxels = 0;
+    long long indexMin[3] = {0, 0, 0}, indexMax[3] = {0, 0, 0};
+    bool emptyBounds = true;
+    double worldMin[3] = {0, 0, 0}, worldMax[3] = {0, 0, 0};
+    bool hasRange = false;
+    double valueMin = 0, valueMax = 0;
+    std::string rangeNote;  // e.g. "magnitude" for vector grids
+    double voxelSize[3] = {0, 0, 0};
+    unsigned long long leafCount = 0;
+    unsigned long long memoryBytes = 0;
+};
+std::vector<GridInfo> inspectFile(const std::string& path);
+
+} // namespace brume

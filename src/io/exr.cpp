@@ -1,0 +1,51 @@
+#include "brume/core/error.h"
+#include "brume/io/image.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+
+namespace brume {
+
+void writeExr(const std::string& path, const Image& img)
+{
+    try {
+        Imf::Header header(img.width, img.height);
+        header.compression() = Imf::ZIP_COMPRESSION;
+        const char* names[4] = {"R", "G", "B", "A"};
+        for (const char* n : names) header.channels().insert(n, Imf::Channel(Imf::FLOAT));
+        Imf::FrameBuffer fb;
+        size_t xs = 4 * sizeof(float), ys = xs * size_t(img.width);
+        for (int c = 0; c < 4; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(img.rgba.data() + c), xs, ys));
+        Imf::OutputFile out(path.c_str(), header);
+        out.setFrameBuffer(fb);
+        out.writePixels(img.height);
+    } catch (const std::exception& e) {
+        throw IoError(path + ": cannot write EXR: " + e.what());
+    }
+}
+
+Image readExr(const std::string& path)
+{
+    try {
+        Imf::InputFile in(path.c_str());
+        Imath::Box2i dw = in.header().dataWindow();
+        Image img(dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1);
+        const char* names[4] = {"R", "G", "B", "A"};
+        size_t xs = 4 * sizeof(float), ys = xs * size_t(img.width);
+        char* base = (char*)img.rgba.data() - (size_t(dw.min.x) * xs + size_t(dw.min.y) * ys);
+        Imf::FrameBuffer fb;
+        for (int c = 0; c < 4; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
+        in.setFrameBuffer(fb);
+        in.readPixels(dw.min.y, dw.max.y);
+        return img;
+    } catch (const std::exception& e) {
+        throw IoError(path + ": cannot read EXR: " + e.what());
+    }
+}
+
+} // namespace brume

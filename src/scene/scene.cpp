@@ -1,0 +1,211 @@
+#include "brume/scene/scene.h"
+#include "brume/core/error.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace brume {
+namespace {
+
+using json = nlohmann::json;
+
+// Reads typed values from a JSON object, naming the file and the key path in every error.
+class Reader {
+public:
+    Reader(const std::string& file) : mFile(file) {}
+
+    [[noreturn]] void fail(const std::string& key, const std::string& what) const
+    {
+        throw IoError(mFile + ": " + key + ": " + what);
+    }
+
+    void checkKeys(const json& obj, const std::string& path, const std::set<std::string>& allowed) const
+    {
+        if (!obj.is_object()) fail(path.empty() ? "(top level)" : path, "expected an object");
+        for (auto it = obj.begin(); it != obj.end(); ++it)
+            if (!allowed.count(it.key())) fail(join(path, it.key()), "unknown key");
+    }
+
+    static std::string join(const std::string& path, const std::string& key)
+    {
+        return path.empty() ? key : path + "." + key;
+    }
+
+    double number(const json& v, const std::string& key) const
+    {
+        if (!v.is_number()) fail(key, "expected a number");
+        double d = v.get<double>();
+        if (!std::isfinite(d)) fail(key, "expected a finite number");
+        return d;
+    }
+
+    std::string string(const json& v, const std::string& key) const
+    {
+        if (!v.is_string()) fail(key, "expected a string");
+        return v.get<std::string>();
+    }
+
+    glm::dvec3 vec3(const json& v, const std::string& key) const
+    {
+        if (!v.is_array() || v.size() != 3) fail(key, "expected an array of 3 numbers");
+        return {number(v[0], key), number(v[1], key), number(v[2], key)};
+    }
+
+    // [r, g, b] or one number meaning grey.
+    glm::dvec3 color(const json& v, const std::string& key) const
+    {
+        if (v.is_number()) return glm::dvec3(number(v, key));
+        return vec3(v, key);
+    }
+
+    glm::dvec4 vec4(const json& v, const std::string& key) const
+    {
+        if (!v.is_array() || v.size() != 4) fail(key, "expected an array of 4 numbers");
+        return {number(v[0], key), number(v[1], key), number(v[2], key), number(v[3], key)};
+    }
+
+    long integer(const json& v, const std::string& key, long lo, long hi) const
+    {
+        if (!v.is_number_integer()) fail(key, "expected an integer");
+        long i = v.get<long>();
+        if (i < lo || i > hi) fail(key, std::to_string(i) + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+        return i;
+    }
+
+private:
+    std::string mFile;
+};
+
+std::string folderOf(const std::string& path)
+{
+    size_t slash = path.rfind('/');
+    return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
+}
+
+} // namespace
+
+SceneDesc parseSceneText(const std::string& text, const std::string& file)
+{
+    json root;
+    try {
+        root = json::parse(text);
+    } catch (const json::parse_error& e) {
+        std::string msg = e.what();
+        size_t colon = msg.find(": ");
+        throw IoError(file + ": not valid JSON (" + (colon == std::string::npos ? msg : msg.substr(colon + 2)) + ")");
+    }
+    Reader rd(file);
+    SceneDesc s;
+    rd.checkKeys(root, "", {"camera", "film", "volumes", "integrator"});
+
+    if (root.contains("camera")) {
+        const json& c = root["camera"];
+        rd.checkKeys(c, "camera", {"type", "eye", "look_at", "up", "fov_deg", "ortho_width"});
+        if (c.contains("type")) {
+            std::string t = rd.string(c["type"], "camera.type");
+            if (t == "persp" || t == "perspective") s.camera.type = CameraType::Perspective;
+            else if (t == "ortho" || t == "orthographic") s.camera.type = CameraType::Orthographic;
+            else rd.fail("camera.type", "expected \"persp\" or \"ortho\", got \"" + t + "\"");
+        }
+        if (c.contains("eye")) s.camera.eye = rd.vec3(c["eye"], "camera.eye");
+        if (c.contains("look_at")) s.camera.lookAt = rd.vec3(c["look_at"], "camera.look_at");
+        if (c.contains("up")) s.camera.up = rd.vec3(c["up"], "camera.up");
+        if (c.contains("fov_deg")) s.camera.fovDeg = rd.number(c["fov_deg"], "camera.fov_deg");
+        if (c.contains("ortho_width")) s.camera.orthoWidth = rd.number(c["ortho_width"], "camera.ortho_width");
+    }
+    if (root.contains("film")) {
+        const json& f = root["film"];
+        rd.checkKeys(f, "film", {"width", "height", "output", "background"});
+        if (f.contains("width")) s.film.width = int(rd.integer(f["width"], "film.width", 1, 32768));
+        if (f.contains("height")) s.film.height = int(rd.integer(f["height"], "film.height", 1, 32768));
+        if (f.contains("output")) s.film.output = rd.string(f["output"], "film.output");
+        if (f.contains("background")) s.film.background = rd.vec4(f["background"], "film.background");
+    }
+    if (root.contains("volumes")) {
+        const json& vs = root["volumes"];
+        if (!vs.is_array()) rd.fail("volumes", "expected an array");
+        for (size_t i = 0; i < vs.size(); ++i) {
+            std::string p = "volumes[" + std::to_string(i) + "]";
+            const json& v = vs[i];
+            rd.checkKeys(v, p, {"file", "grid", "medium"});
+            VolumeDesc vd;
+            if (!v.contains("file")) rd.fail(p + ".file", "missing");
+            vd.file = rd.string(v["file"], p + ".file");
+            if (!vd.file.empty() && vd.file[0] != '/') vd.file = folderOf(file) + vd.file;
+            if (v.contains("grid")) vd.grid = rd.string(v["grid"], p + ".grid");
+            if (v.contains("medium")) {
+                const json& m = v["medium"];
+                std::string mp = p + ".medium";
+                rd.checkKeys(m, mp, {"sigma_a", "emission", "density_scale"});
+                if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
+                if (m.contains("emission")) vd.medium.emission = rd.color(m["emission"], mp + ".emission");
+                if (m.contains("density_scale")) vd.medium.densityScale = rd.number(m["density_scale"], mp + ".density_scale");
+            }
+            s.volumes.push_back(vd);
+        }
+    }
+    if (root.contains("integrator")) {
+        const json& g = root["integrator"];
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold"});
+        if (g.contains("type")) {
+            std::string t = rd.string(g["type"], "integrator.type");
+            if (t == "exact") s.integrator.type = IntegratorType::Exact;
+            else if (t == "march") s.integrator.type = IntegratorType::March;
+            else rd.fail("integrator.type", "expected \"exact\" or \"march\", got \"" + t + "\"");
+        }
+        if (g.contains("filter")) {
+            std::string t = rd.string(g["filter"], "integrator.filter");
+            if (t == "nearest") s.integrator.filter = Filter::Nearest;
+            else if (t == "trilinear") s.integrator.filter = Filter::Trilinear;
+            else rd.fail("integrator.filter", "expected \"nearest\" or \"trilinear\", got \"" + t + "\"");
+        }
+        if (g.contains("step")) s.integrator.step = rd.number(g["step"], "integrator.step");
+        if (g.contains("seed")) s.integrator.seed = uint64_t(rd.integer(g["seed"], "integrator.seed", 0, 9007199254740991L));
+        if (g.contains("threshold")) s.integrator.threshold = rd.number(g["threshold"], "integrator.threshold");
+    }
+    try {
+        validateScene(s);
+    } catch (const ValueError& e) {
+        throw IoError(file + ": " + e.what());
+    }
+    return s;
+}
+
+SceneDesc parseSceneFile(const std::string& path)
+{
+    std::ifstream in(path);
+    if (!in) throw IoError(path + ": cannot open scene file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    if (in.bad()) throw IoError(path + ": cannot read scene file");
+    return parseSceneText(ss.str(), path);
+}
+
+void validateScene(const SceneDesc& s)
+{
+    auto nonNegative = [](const glm::dvec3& v) { return v.x >= 0 && v.y >= 0 && v.z >= 0; };
+    for (size_t i = 0; i < s.volumes.size(); ++i) {
+        const MediumDesc& m = s.volumes[i].medium;
+        std::string p = "volumes[" + std::to_string(i) + "].medium.";
+        if (!nonNegative(m.sigmaA)) throw ValueError(p + "sigma_a must not be negative");
+        if (!nonNegative(m.emission)) throw ValueError(p + "emission must not be negative");
+        if (!(m.densityScale >= 0.0)) throw ValueError(p + "density_scale must not be negative");
+    }
+    if (s.volumes.size() > 1)
+        throw ValueError("volumes: this version renders one volume per scene (several volumes come with lights and scattering)");
+    if (!(s.integrator.step > 0.0)) throw ValueError("integrator.step must be positive");
+    if (!(s.integrator.threshold >= 0.0 && s.integrator.threshold < 1.0)) throw ValueError("integrator.threshold must be in [0, 1)");
+    if (s.camera.type == CameraType::Perspective && !(s.camera.fovDeg > 0.0 && s.camera.fovDeg < 180.0))
+        throw ValueError("camera.fov_deg must be in (0, 180)");
+    if (s.camera.orthoWidth && !(*s.camera.orthoWidth > 0.0)) throw ValueError("camera.ortho_width must be positive");
+    if (long(s.film.width) * long(s.film.height) > 268435456L)
+        throw ValueError("film: " + std::to_string(s.film.width) + "x" + std::to_string(s.film.height) + " is larger than 256 megapixels");
+    const glm::dvec4& b = s.film.background;
+    if (!(b.x >= 0 && b.y >= 0 && b.z >= 0 && b.w >= 0 && b.w <= 1)) throw ValueError("film.background: colour must not be negative and alpha must be in [0, 1]");
+}
+
+} // namespace brume

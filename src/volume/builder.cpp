@@ -1,0 +1,90 @@
+#include "brume/volume/builder.h"
+#include "brume/core/error.h"
+#include "convert.h"
+
+#include <openvdb/io/File.h>
+#include <openvdb/tools/LevelSetSphere.h>
+
+#include <cstdio>
+
+namespace brume {
+
+struct GridBuilder::Impl {
+    openvdb::FloatGrid::Ptr grid;
+    openvdb::FloatGrid::Accessor acc;
+    explicit Impl(openvdb::FloatGrid::Ptr g) : grid(g), acc(g->getAccessor()) {}
+};
+
+GridBuilder::GridBuilder(double voxelSize)
+{
+    initOpenVdb();
+    auto grid = openvdb::FloatGrid::create(0.f);
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(voxelSize));
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    mImpl = std::make_unique<Impl>(grid);
+}
+
+GridBuilder::~GridBuilder() = default;
+
+void GridBuilder::setTransform(const glm::dmat4& w)
+{
+    openvdb::Mat4d m;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) m(c, r) = w[c][r];
+    mImpl->grid->setTransform(openvdb::math::Transform::createLinearTransform(m));
+}
+
+void GridBuilder::setVoxel(const Coord& ijk, float value) { mImpl->acc.setValueOn({ijk.x, ijk.y, ijk.z}, value); }
+
+void GridBuilder::fillBox(const Coord& lo, const Coord& hi, float value)
+{
+    mImpl->grid->tree().fill(openvdb::CoordBBox({lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}), value, true);
+    mImpl->acc.clear();
+}
+
+void GridBuilder::setTile(int level, const Coord& ijk, float value)
+{
+    BRUME_CHECK(level >= 1 && level <= 3, "level=" + std::to_string(level));
+    mImpl->grid->tree().addTile(unsigned(level), {ijk.x, ijk.y, ijk.z}, value, true);
+    mImpl->acc.clear();
+}
+
+void GridBuilder::prune()
+{
+    mImpl->grid->tree().prune();
+    mImpl->acc.clear();
+}
+
+void GridBuilder::makeLevelSetSphere(double radius, double voxelSize)
+{
+    auto grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0.f),
+                                                                          float(voxelSize));
+    mImpl = std::make_unique<Impl>(grid);
+}
+
+Volume GridBuilder::build(const std::string& name) const
+{
+    openvdb::FloatGrid::Ptr copy = mImpl->grid->deepCopy();
+    copy->setName(name);
+    return volumeFromGrid(*copy, "<memory>");
+}
+
+void GridBuilder::write(const std::string& path, const std::string& name) const
+{
+    mImpl->grid->setName(name);
+    std::string tmp = path + ".tmp";
+    try {
+        openvdb::io::File file(tmp);
+        file.write({mImpl->grid});
+        file.close();
+    } catch (const std::exception& e) {
+        std::remove(tmp.c_str());
+        throw IoError(path + ": cannot write: " + e.what());
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        std::remove(tmp.c_str());
+        throw IoError(path + ": cannot write (rename failed)");
+    }
+}
+
+} // namespace brume

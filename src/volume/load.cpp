@@ -1,0 +1,133 @@
+#include "brume/core/error.h"
+#include "brume/volume/volume.h"
+#include "convert.h"
+
+#include <openvdb/io/File.h>
+
+#include <sys/stat.h>
+
+namespace brume {
+namespace {
+
+// io::File's own messages are long and sometimes name no file; ours always names it.
+void checkReadable(const std::string& path)
+{
+    struct stat st{};
+    if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
+    if (S_ISDIR(st.st_mode)) throw IoError(path + ": is a folder, not a .vdb file");
+    if (st.st_size == 0) throw IoError(path + ": file is empty");
+}
+
+std::string oneLine(std::string s)
+{
+    for (char& c : s)
+        if (c == '\n' || c == '\r') c = ' ';
+    return s;
+}
+
+openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
+{
+    initOpenVdb();
+    checkReadable(path);
+    try {
+        openvdb::io::File file(path);
+        file.open(/*delayLoad=*/false);  // eager: OpenVDB 10's delayed leaf loading is not exception-safe
+        openvdb::GridPtrVecPtr grids = file.getGrids();
+        file.close();
+        return grids;
+    } catch (const openvdb::Exception& e) {
+        throw IoError(path + ": cannot read as a .vdb file: " + oneLine(e.what()));
+    } catch (const std::exception& e) {
+        throw IoError(path + ": cannot read as a .vdb file: " + oneLine(e.what()));
+    }
+}
+
+} // namespace
+
+Volume loadVolume(const std::string& path, const std::string& gridName)
+{
+    openvdb::GridPtrVecPtr grids = readAllGrids(path);
+    if (!grids || grids->empty()) throw IoError(path + ": file holds no grids");
+    openvdb::GridBase::Ptr chosen;
+    std::string names;
+    for (const auto& g : *grids) {
+        names += (names.empty() ? "" : ", ") + ("'" + g->getName() + "' (" + g->valueType() + ")");
+        if (gridName.empty() ? (!chosen && g->isType<openvdb::FloatGrid>()) : g->getName() == gridName)
+            if (!chosen) chosen = g;
+    }
+    if (!chosen) {
+        if (gridName.empty()) throw IoError(path + ": no float grid; the file holds " + names);
+        throw IoError(path + ": no grid named '" + gridName + "'; the file holds " + names);
+    }
+    auto floatGrid = openvdb::gridPtrCast<openvdb::FloatGrid>(chosen);
+    if (!floatGrid)
+        throw IoError(path + ": grid '" + chosen->getName() + "' holds " + chosen->valueType() +
+                      " values; brume renders float grids");
+    return volumeFromGrid(*floatGrid, path);
+}
+
+namespace {
+
+inline double magnitude(double v) { return v; }
+inline double magnitude(const openvdb::Vec3s& v) { return double(v.length()); }
+inline double magnitude(const openvdb::Vec3d& v) { return v.length(); }
+
+// Range of the active values (their magnitude for vectors); false when g is not a GridT.
+template <class GridT>
+bool activeRange(const openvdb::GridBase::Ptr& g, GridInfo& info, const char* note)
+{
+    auto typed = openvdb::gridPtrCast<GridT>(g);
+    if (!typed) return false;
+    bool first = true;
+    for (auto it = typed->cbeginValueOn(); it; ++it) {
+        double m = magnitude(*it);
+        if (first) { info.valueMin = info.valueMax = m; first = false; }
+        info.valueMin = std::min(info.valueMin, m);
+        info.valueMax = std::max(info.valueMax, m);
+    }
+    info.hasRange = !first;
+    info.rangeNote = note;
+    return true;
+}
+
+} // namespace
+
+std::vector<GridInfo> inspectFile(const std::string& path)
+{
+    openvdb::GridPtrVecPtr grids = readAllGrids(path);
+    std::vector<GridInfo> out;
+    if (!grids) return out;
+    for (const auto& g : *grids) {
+        GridInfo info;
+        info.name = g->getName();
+        info.type = g->valueType();
+        info.gridClass = openvdb::GridBase::gridClassToString(g->getGridClass());
+        info.activeVoxels = g->activeVoxelCount();
+        openvdb::CoordBBox box = g->evalActiveVoxelBoundingBox();
+        info.emptyBounds = box.empty();
+        if (!box.empty()) {
+            for (int k = 0; k < 3; ++k) {
+                info.indexMin[k] = box.min()[k];
+                info.indexMax[k] = box.max()[k];
+            }
+            openvdb::BBoxd wb = g->transform().indexToWorld(
+                openvdb::BBoxd(box.min().asVec3d() - 0.5, box.max().asVec3d() + 0.5));
+            for (int k = 0; k < 3; ++k) {
+                info.worldMin[k] = wb.min()[k];
+                info.worldMax[k] = wb.max()[k];
+            }
+        }
+        openvdb::Vec3d vs = g->voxelSize();
+        for (int k = 0; k < 3; ++k) info.voxelSize[k] = vs[k];
+        info.memoryBytes = g->memUsage();
+        info.leafCount = g->baseTree().leafCount();
+        activeRange<openvdb::FloatGrid>(g, info, "") || activeRange<openvdb::DoubleGrid>(g, info, "") ||
+            activeRange<openvdb::Int32Grid>(g, info, "") || activeRange<openvdb::Int64Grid>(g, info, "") ||
+            activeRange<openvdb::Vec3SGrid>(g, info, "magnitude") ||
+            activeRange<openvdb::Vec3DGrid>(g, info, "magnitude");
+        out.push_back(info);
+    }
+    return out;
+}
+
+} // namespace brume

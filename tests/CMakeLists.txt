@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+set(BRUME_TEST_SOURCES
+  core/parse_test.cpp
+  volume/tree_test.cpp
+  traverse/hdda_test.cpp
+  render/integrator_test.cpp
+  render/renderer_test.cpp
+  scene/scene_test.cpp
+  io/image_test.cpp)
+add_executable(brume_tests ${BRUME_TEST_SOURCES})
+target_link_libraries(brume_tests PRIVATE brume_render GTest::gtest_main)
+target_compile_definitions(brume_tests PRIVATE
+  BRUME_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  BRUME_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data/vdb"
+  BRUME_SAMPLES_EXE="$<TARGET_FILE:brume_samples>"
+  BRUME_EXE="$<TARGET_FILE:brume>"
+  BRUME_SAMPLE_SCENE="${CMAKE_SOURCE_DIR}/samples/cloud.json")
+add_dependencies(brume_tests brume brume_samples)
+include(GoogleTest)
+gtest_discover_tests(brume_tests PROPERTIES TIMEOUT 300)
+
+add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>)
+set_tests_properties(cli_test PROPERTIES TIMEOUT 300)

@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# The brume program as a user runs it: exit statuses, one-line errors, whole-or-absent outputs.
+set -u
+brume=$1
+samples=$2
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fails=0
+pass=0
+check() {  # check NAME EXPECTED_STATUS COMMAND...
+    local name=$1 want=$2
+    shift 2
+    "$@" >"$dir/out" 2>"$dir/err"
+    local got=$?
+    if [ "$got" != "$want" ]; then
+        echo "FAIL $name: exit $got, expected $want"; cat "$dir/err"; fails=$((fails + 1))
+    elif [ "$want" != 0 ] && [ "$(wc -l <"$dir/err")" != 1 ]; then
+        echo "FAIL $name: expected one line on stderr, got:"; cat "$dir/err"; fails=$((fails + 1))
+    else
+        pass=$((pass + 1))
+    fi
+}
+"$samples" "$dir" --cloud-size 64 || { echo "FAIL: samples"; exit 1; }
+
+check help 0 "$brume" --help
+grep -q "brume render" "$dir/out" || { echo "FAIL: --help lacks render"; fails=$((fails + 1)); }
+check render-help 0 "$brume" render --help
+for opt in -o --grid --res --camera --eye --look-at --up --fov --ortho-width --sigma-a --emission \
+           --density-scale --background --integrator --filter --step --threads --seed --quiet --threshold; do
+    grep -q -- "$opt" "$dir/out" || { echo "FAIL: render --help lacks $opt"; fails=$((fails + 1)); }
+done
+check version 0 "$brume" --version
+check info 0 "$brume" info "$dir/cloud.vdb"
+grep -q "active voxels" "$dir/out" || { echo "FAIL: info output"; fails=$((fails + 1)); }
+
+check render-exr 0 "$brume" render "$dir/cloud.vdb" -o "$dir/a.exr" --res 64x36 --quiet
+[ -s "$dir/a.exr" ] || { echo "FAIL: no exr"; fails=$((fails + 1)); }
+check render-png 0 "$brume" render "$dir/cloud.vdb" -o "$dir/a.png" --res 64x36 --quiet --filter nearest --integrator march --step 0.5
+[ -s "$dir/a.png" ] || { echo "FAIL: no png"; fails=$((fails + 1)); }
+check quiet-is-quiet 0 "$brume" render "$dir/cloud.vdb" -o "$dir/q.png" --res 16x16 --quiet
+[ ! -s "$dir/err" ] || { echo "FAIL: --quiet printed"; cat "$dir/err"; fails=$((fails + 1)); }
+check summary-line 0 "$brume" render "$dir/cloud.vdb" -o "$dir/s.png" --res 16x16
+grep -q "rays" "$dir/err" || { echo "FAIL: no summary line"; fails=$((fails + 1)); }
+cat >"$dir/scene.json" <<JSON
+{"film": {"width": 32, "height": 16, "output": "from_scene.exr"}, "volumes": [{"file": "cloud.vdb"}]}
+JSON
+check scene 0 "$brume" render "$dir/scene.json" -o "$dir/override.exr" --quiet
+[ -s "$dir/override.exr" ] || { echo "FAIL: -o did not override the scene"; fails=$((fails + 1)); }
+
+# Usage errors: status 2.
+check no-args 2 "$brume"
+check bad-command 2 "$brume" paint
+check bad-flag 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --frobnicate
+check bad-res 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --res 12
+check bad-camera 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --camera fisheye
+check missing-value 2 "$brume" render "$dir/cloud.vdb" -o
+check negative-sigma 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --sigma-a -1
+check no-output 2 "$brume" render "$dir/cloud.vdb"
+check bad-fov 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --fov 180
+check eye-at-look-at 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --eye 0,0,0 --look-at 0,0,0
+# Run-time errors: status 1, no output left.
+check missing-file 1 "$brume" render "$dir/nope.vdb" -o "$dir/x.exr"
+printf 'not a vdb file at all' >"$dir/junk.vdb"
+check junk-file 1 "$brume" render "$dir/junk.vdb" -o "$dir/x.exr"
+: >"$dir/empty.vdb"
+check empty-file 1 "$brume" render "$dir/empty.vdb" -o "$dir/x.exr"
+head -c 3000 "$dir/cloud.vdb" >"$dir/trunc.vdb"
+check truncated-file 1 "$brume" render "$dir/trunc.vdb" -o "$dir/x.exr"
+check wrong-grid 1 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --grid nope
+check missing-folder 1 "$brume" render "$dir/cloud.vdb" -o "$dir/no/such/x.exr"
+mkdir "$dir/isdir.exr"
+check output-is-folder 1 "$brume" render "$dir/cloud.vdb" -o "$dir/isdir.exr"
+check bad-extension 1 "$brume" render "$dir/cloud.vdb" -o "$dir/x.tiff"
+echo '{"camera": {"fov_deg": "x"}}' >"$dir/bad.json"
+check bad-scene 1 "$brume" render "$dir/bad.json" -o "$dir/x.exr"
+grep -q "bad.json: camera.fov_deg" "$dir/err" || { echo "FAIL: scene error does not name file and key"; fails=$((fails + 1)); }
+check info-missing 1 "$brume" info "$dir/nope.vdb"
+[ ! -e "$dir/x.exr" ] || { echo "FAIL: a failed render left x.exr"; fails=$((fails + 1)); }
+ls -a "$dir" | grep -q tmp && { echo "FAIL: temporary file left"; fails=$((fails + 1)); }
+
+echo "$pass passed, $fails failed"
+[ "$fails" = 0 ]
