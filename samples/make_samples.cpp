@@ -2,7 +2,7 @@
 //   cloud.vdb   fractal noise inside a sphere, 256^3 voxels (the default sample)
 //   box.vdb     a constant-density box, 64 x 48 x 32 voxels
 //   sphere.vdb  a fog sphere of radius 40 voxels with a smooth edge
-//   blobs.vdb   a few dense blobs spread over a 10000^3-voxel domain, almost all of it empty
+//   blobs.vdb   six soft blobs spread over a 3000^3-voxel domain (eight root nodes), almost all of it empty
 // Usage: brume_samples OUTDIR [--cloud-size N]   (N: cloud resolution, default 256)
 #include "brume/core/error.h"
 #include "brume/volume/builder.h"
@@ -112,10 +112,11 @@ void makeSphere(const std::string& path)
 void makeBlobs(const std::string& path)
 {
     GridBuilder b(1.0);
-    const int centres[6][3] = {{0, 0, 0}, {9000, 200, 300}, {4000, 8000, 1000}, {2500, 3000, 9500},
-                               {9800, 9800, 9800}, {6000, 1500, 5000}};
+    // Spread across the origin on every axis, so the blobs live in eight different root nodes.
+    const int centres[6][3] = {{-1400, -900, -1200}, {1300, 200, 900},   {-300, 1400, 600},
+                               {900, -1300, -500},   {1450, 1450, 1450}, {-1000, -200, 1300}};
     for (const auto& c : centres) {
-        const int r = 24;
+        const int r = 48;
         for (int x = -r; x <= r; ++x)
             for (int y = -r; y <= r; ++y)
                 for (int z = -r; z <= r; ++z) {

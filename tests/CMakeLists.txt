@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 set(BRUME_TEST_SOURCES
   core/parse_test.cpp
   volume/tree_test.cpp
+  volume/real_files_test.cpp
   traverse/hdda_test.cpp
   render/integrator_test.cpp
   render/renderer_test.cpp
@@ -21,3 +22,7 @@ gtest_discover_tests(brume_tests PROPERTIES TIMEOUT 300)
 
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>)
 set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
+
+# Benchmarking aids (not tests): image differences and the lookup micro-benchmark.
+add_executable(exr_diff bench/exr_diff.cpp)
+target_link_libraries(exr_diff PRIVATE brume_io)

@@ -204,6 +204,9 @@ int renderCommand(const std::vector<std::string>& args)
             if (s.total())
                 std::fprintf(stderr, "brume: warning: %s: %zu voxels are not a density (%zu NaN, %zu infinite, %zu negative); rendered as 0\n",
                              vol->file.c_str(), s.total(), s.nan, s.infinite, s.negative);
+            if (!vol->tree.hasDensity())
+                std::fprintf(stderr, "brume: note: %s: grid '%s' holds no density; the image is the background\n",
+                             vol->file.c_str(), vol->gridName.c_str());
             if (vol->levelSetConverted)
                 std::fprintf(stderr, "brume: note: %s: grid '%s' is a level set; rendering its interior as density 1\n",
                              vol->file.c_str(), vol->gridName.c_str());
@@ -236,10 +239,13 @@ int renderCommand(const std::vector<std::string>& args)
     writeImage(scene.film.output, img);
     if (!ra.quiet) {
         int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
-        std::fprintf(stderr, "brume: %dx%d in %.3f s (%d threads): %s rays, %s cells (%s cells/s) -> %s\n", img.width,
-                     img.height, stats.seconds, nThreads, human(double(stats.rays)).c_str(),
+        std::string samples = scene.integrator.type == IntegratorType::March
+                                  ? ", " + human(double(stats.samples)) + " samples"
+                                  : std::string();
+        std::fprintf(stderr, "brume: %dx%d in %.3f s (%d threads): %s rays, %s cells (%s cells/s)%s -> %s\n",
+                     img.width, img.height, stats.seconds, nThreads, human(double(stats.rays)).c_str(),
                      human(double(stats.cells)).c_str(), human(double(stats.cells) / std::max(stats.seconds, 1e-9)).c_str(),
-                     scene.film.output.c_str());
+                     samples.c_str(), scene.film.output.c_str());
     }
     return 0;
 }

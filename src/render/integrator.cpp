@@ -16,10 +16,8 @@ inline double lerp3(const float* c, const glm::dvec3& u)
 
 // Integral of the density over one cell crossing [t0, t1]. Along a ray the trilinear density is a cubic in t,
 // so Simpson's rule is exact.
-inline double cellIntegral(const CellRay& r, bool trilinear, double t0, double t1, const Coord& ijk,
-                           const float* c)
+inline double cellIntegral(const CellRay& r, double t0, double t1, const Coord& ijk, const float* c)
 {
-    if (!trilinear) return double(c[0]) * (t1 - t0);
     glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
     double tm = 0.5 * (t0 + t1);
     double f0 = lerp3(c, base + t0 * r.d), fm = lerp3(c, base + tm * r.d), f1 = lerp3(c, base + t1 * r.d);
@@ -41,7 +39,6 @@ inline double maxOf(const glm::dvec3& v) { return std::max(v.x, std::max(v.y, v.
 
 struct ExactVisitor {
     const CellRay& r;
-    bool trilinear;
     const MediumCoeffs& m;
     double threshold;
     RayResult res;
@@ -52,14 +49,13 @@ struct ExactVisitor {
     }
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
     {
-        composite(res, m, cellIntegral(r, trilinear, t0, t1, ijk, c));
+        composite(res, m, cellIntegral(r, t0, t1, ijk, c));
         return maxOf(res.T) >= threshold;
     }
 };
 
 struct IntegralVisitor {
     const CellRay& r;
-    bool trilinear;
     double sum = 0.0;
     bool constant(double t0, double t1, float v)
     {
@@ -68,43 +64,44 @@ struct IntegralVisitor {
     }
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
     {
-        sum += cellIntegral(r, trilinear, t0, t1, ijk, c);
+        sum += cellIntegral(r, t0, t1, ijk, c);
         return true;
     }
 };
 
-// Remembers the last leaf so that a march's neighbouring samples skip the root lookup.
-class CachedAccess {
-public:
-    explicit CachedAccess(const DensityTree& t) : mTree(t) {}
-    const LeafNode* leaf(const Coord& ijk)
-    {
-        Coord o{ijk.x & ~7, ijk.y & ~7, ijk.z & ~7};
-        if (mValid && o == mOrigin) return mLeaf;
-        mOrigin = o;
-        mValid = true;
-        mLeaf = mTree.leafAt(ijk);
-        return mLeaf;
-    }
-    double sample(Filter filter, const glm::dvec3& q)
-    {
-        Coord i{int32_t(std::floor(q.x)), int32_t(std::floor(q.y)), int32_t(std::floor(q.z))};
-        const LeafNode* l = leaf(i);
-        if (filter == Filter::Nearest) return l ? l->at(i.x & 7, i.y & 7, i.z & 7) : mTree.valueAt(i);
-        float c[8];
-        for (int k = 0; k < 8; ++k) {
-            int dx = k >> 2, dy = (k >> 1) & 1, dz = k & 1;
-            c[k] = l ? l->at((i.x & 7) + dx, (i.y & 7) + dy, (i.z & 7) + dz)
-                     : mTree.valueAt({i.x + dx, i.y + dy, i.z + dz});
-        }
-        return lerp3(c, q - glm::dvec3(i.x, i.y, i.z));
-    }
+// The classic fixed-step march: samples at t = tOrigin + (k + jitter) h, each standing for a step of length h.
+// It takes its samples inside the segments the traversal hands out, which is the same as marching the whole
+// ray (a sample anywhere else has density 0) without paying for empty space.
+struct MarchVisitor {
+    const CellRay& r;
+    const MediumCoeffs& m;
+    double threshold;
+    double h, jitter, tOrigin;
+    RayResult res;
+    WalkCounters& counters;
 
-private:
-    const DensityTree& mTree;
-    Coord mOrigin;
-    bool mValid = false;
-    const LeafNode* mLeaf = nullptr;
+    template <class Density>
+    bool run(double t0, double t1, Density&& rho)
+    {
+        double k = std::ceil((t0 - tOrigin) / h - jitter);
+        double t = tOrigin + (k + jitter) * h;
+        if (t < t0) t = tOrigin + (++k + jitter) * h;
+        for (; t < t1; t = tOrigin + (++k + jitter) * h) {
+            ++counters.samples;
+            composite(res, m, rho(t) * h);
+            if (maxOf(res.T) < threshold) return false;
+        }
+        return true;
+    }
+    bool constant(double t0, double t1, float v)
+    {
+        return run(t0, t1, [&](double) { return double(v); });
+    }
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        return run(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
+    }
 };
 
 } // namespace
@@ -123,7 +120,7 @@ RayResult integrateExact(const Volume& vol, Filter filter, const MediumCoeffs& m
 {
     CellRay r = toCellRay(vol, filter, o, d);
     bool tri = filter == Filter::Trilinear;
-    ExactVisitor vis{r, tri, m, threshold, {}};
+    ExactVisitor vis{r, m, threshold, {}};
     TreeWalker<ExactVisitor> walker(vol.tree, tri, vis, counters);
     walker.walk(r, tmin, tmax);
     return vis.res;
@@ -134,44 +131,23 @@ double densityIntegral(const Volume& vol, Filter filter, const glm::dvec3& o, co
 {
     CellRay r = toCellRay(vol, filter, o, d);
     bool tri = filter == Filter::Trilinear;
-    IntegralVisitor vis{r, tri};
+    IntegralVisitor vis{r};
     WalkCounters local;
     TreeWalker<IntegralVisitor> walker(vol.tree, tri, vis, counters ? *counters : local);
     walker.walk(r, tmin, tmax);
     return vis.sum;
 }
 
-double sampleDensity(const DensityTree& tree, Filter filter, const glm::dvec3& q)
-{
-    CachedAccess acc(tree);
-    return acc.sample(filter, q);
-}
-
 RayResult integrateMarch(const Volume& vol, Filter filter, const MediumCoeffs& m, const glm::dvec3& o,
                          const glm::dvec3& d, double tmin, double tmax, double threshold, double stepVoxels,
                          double jitter, WalkCounters& counters)
 {
-    RayResult res;
-    if (!vol.tree.hasDensity()) return res;
     CellRay r = toCellRay(vol, filter, o, d);
-    const Coord& a = vol.tree.densityMin;
-    const Coord& b = vol.tree.densityMax;
-    double reach = filter == Filter::Trilinear ? 1.0 : 0.0;
-    glm::dvec3 lo(a.x - reach, a.y - reach, a.z - reach), hi(b.x + 1.0, b.y + 1.0, b.z + 1.0);
-    double ta = tmin, tb = tmax;
-    if (!clipToBox(r, lo, hi, ta, tb)) return res;
-    double h = stepVoxels / glm::length(r.d);  // world length of one step
-    CachedAccess acc(vol.tree);
-    for (double k = 0.0;; k += 1.0) {
-        double t = ta + (k + jitter) * h;
-        if (!(t < tb)) break;
-        ++counters.cells;
-        double rho = acc.sample(filter, r.o + t * r.d);
-        if (rho <= 0.0) continue;
-        composite(res, m, rho * h);
-        if (maxOf(res.T) < threshold) break;
-    }
-    return res;
+    bool tri = filter == Filter::Trilinear;
+    MarchVisitor vis{r, m, threshold, stepVoxels / glm::length(r.d), jitter, tmin, {}, counters};
+    TreeWalker<MarchVisitor> walker(vol.tree, tri, vis, counters);
+    walker.walk(r, tmin, tmax);
+    return vis.res;
 }
 
 } // namespace brume

@@ -32,7 +32,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     const int tile = 16;
     const int tilesX = (img.width + tile - 1) / tile, tilesY = (img.height + tile - 1) / tile;
     Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
-    std::atomic<uint64_t> cells{0}, nodes{0};
+    std::atomic<uint64_t> cells{0}, nodes{0}, samples{0};
 
     auto body = [&](const tbb::blocked_range2d<int>& r) {
         WalkCounters counters;
@@ -62,6 +62,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
         }
         cells += counters.cells;
         nodes += counters.nodes;
+        samples += counters.samples;
     };
     tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1), body); });
@@ -69,6 +70,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     stats.rays += uint64_t(img.width) * uint64_t(img.height);
     stats.cells += cells;
     stats.nodes += nodes;
+    stats.samples += samples;
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return img;
 }

@@ -30,13 +30,14 @@ Range unionOf(const std::vector<Range>& ranges)
     return r;
 }
 
-// Extends r by the plain ranges of the seven slots on the +x, +y, +z sides of the slot at `origin`.
-template <class PlainAt>
-void extendByPlusNeighbours(Range& r, const Coord& origin, int span, PlainAt&& plainAt)
+// Extends r by what the trilinear filter reads from the seven slots on the +x, +y, +z sides of the slot at
+// `origin`: faceAt(neighbour, d) returns the neighbour's range on its face(s) towards the slot.
+template <class FaceAt>
+void extendByPlusNeighbours(Range& r, const Coord& origin, int span, FaceAt&& faceAt)
 {
     for (int d = 1; d < 8; ++d) {
         Coord n{origin.x + ((d >> 2) & 1) * span, origin.y + ((d >> 1) & 1) * span, origin.z + (d & 1) * span};
-        r.extend(plainAt(n));
+        r.extend(faceAt(n, d));
     }
 }
 
@@ -95,6 +96,41 @@ Range DensityTree::plainAt(int level, const Coord& ijk) const
     if (level == 2) return up.plain[size_t(s2)];
     if (up.child[size_t(s2)] == kNoChild) return {up.tile[size_t(s2)], up.tile[size_t(s2)]};
     return lowers[up.child[size_t(s2)]].plain[size_t(slotOf<4, 3>(ijk))];
+}
+
+namespace {
+template <int Log2>
+Range faceOfNode(const InternalNode<Log2>& node, int axes)
+{
+    constexpr int n = 1 << Log2;
+    Range r = Range::empty();
+    for (int x = 0; x < ((axes & 4) ? 1 : n); ++x)
+        for (int y = 0; y < ((axes & 2) ? 1 : n); ++y)
+            for (int z = 0; z < ((axes & 1) ? 1 : n); ++z) r.extend(node.plain[size_t(InternalNode<Log2>::slot(x, y, z))]);
+    return r;
+}
+} // namespace
+
+Range DensityTree::lowFaceRange(int level, const Coord& ijk, int axes) const
+{
+    int r = rootIndex(ijk);
+    if (r < 0) return {0.f, 0.f};
+    const RootEntry& e = root[size_t(r)];
+    if (e.child == kNoChild) return {e.tile, e.tile};
+    const UpperNode& up = uppers[e.child];
+    if (level == 3) return faceOfNode(up, axes);
+    int s2 = slotOf<5, 7>(ijk);
+    if (up.child[size_t(s2)] == kNoChild) return {up.tile[size_t(s2)], up.tile[size_t(s2)]};
+    const LowerNode& lo = lowers[up.child[size_t(s2)]];
+    if (level == 2) return faceOfNode(lo, axes);
+    int s1 = slotOf<4, 3>(ijk);
+    if (lo.child[size_t(s1)] == kNoChild) return {lo.tile[size_t(s1)], lo.tile[size_t(s1)]};
+    const LeafNode& leaf = leaves[lo.child[size_t(s1)]];
+    Range out = Range::empty();
+    for (int x = 0; x < ((axes & 4) ? 1 : 8); ++x)
+        for (int y = 0; y < ((axes & 2) ? 1 : 8); ++y)
+            for (int z = 0; z < ((axes & 1) ? 1 : 8); ++z) out.extend(leaf.at(x, y, z));
+    return out;
 }
 
 void DensityTree::finalize()
@@ -157,8 +193,8 @@ void DensityTree::finalize()
     for (RootEntry& e : root)
         e.plain = e.child == kNoChild ? Range{e.tile, e.tile} : unionOf<5>(uppers[e.child].plain);
 
-    // Halo ranges, bottom up. Leaves are exact (their apron is the halo); tiles take the plain ranges of
-    // their +side neighbours whole, which is conservative.
+    // Halo ranges, bottom up. Leaves are exact (their apron is the halo); tiles take the ranges of their
+    // +side neighbours' facing layer of children, which is conservative (exact for leaf-sized tiles).
     tbb::parallel_for(size_t(0), lowers.size(), [&](size_t i) {
         LowerNode& n = lowers[i];
         for (int s = 0; s < LowerNode::kSlots; ++s) {
@@ -168,15 +204,7 @@ void DensityTree::finalize()
             } else {
                 r.extend(n.tile[size_t(s)]);
                 Coord o = slotOrigin(n, s, 3);
-                extendByPlusNeighbours(r, o, 8, [&](const Coord& c) { return plainAt(1, c); });
-                if (!r.isConstant()) {
-                    // Tiles beside leaves are common; their exact halo (217 voxels) lets the walk skip most.
-                    r = {n.tile[size_t(s)], n.tile[size_t(s)]};
-                    for (int x = 0; x < 9; ++x)
-                        for (int y = 0; y < 9; ++y)
-                            for (int z = 0; z < 9; ++z)
-                                if (x == 8 || y == 8 || z == 8) r.extend(valueAt({o.x + x, o.y + y, o.z + z}));
-                }
+                extendByPlusNeighbours(r, o, 8, [&](const Coord& c, int d) { return lowFaceRange(1, c, d); });
             }
             n.halo[size_t(s)] = r;
         }
@@ -189,7 +217,7 @@ void DensityTree::finalize()
                 r = unionOf<4>(lowers[n.child[size_t(s)]].halo);
             } else {
                 r.extend(n.tile[size_t(s)]);
-                extendByPlusNeighbours(r, slotOrigin(n, s, 7), 128, [&](const Coord& c) { return plainAt(2, c); });
+                extendByPlusNeighbours(r, slotOrigin(n, s, 7), 128, [&](const Coord& c, int d) { return lowFaceRange(2, c, d); });
             }
             n.halo[size_t(s)] = r;
         }
@@ -199,7 +227,7 @@ void DensityTree::finalize()
             e.halo = unionOf<5>(uppers[e.child].halo);
         } else {
             e.halo = {e.tile, e.tile};
-            extendByPlusNeighbours(e.halo, e.origin, 4096, [&](const Coord& c) { return plainAt(3, c); });
+            extendByPlusNeighbours(e.halo, e.origin, 4096, [&](const Coord& c, int d) { return lowFaceRange(3, c, d); });
         }
     }
 

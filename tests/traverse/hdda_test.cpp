@@ -176,7 +176,9 @@ void checkAgainstBruteForce(const Volume& vol, uint32_t seed)
             for (size_t k = 0; k < vis.segs.size(); ++k) {
                 sum += vis.segs[k].integral;
                 ASSERT_LT(vis.segs[k].t0, vis.segs[k].t1) << tr.what;
-                if (k) ASSERT_LE(vis.segs[k - 1].t1, vis.segs[k].t0) << tr.what << ": segments out of order";
+                if (k) {
+                    ASSERT_LE(vis.segs[k - 1].t1, vis.segs[k].t0) << tr.what << ": segments out of order";
+                }
             }
             double ref = bruteIntegral(vol.tree, tri, tr.r, tr.tmin, tr.tmax);
             // Both sides sum the same exact per-cell integrals in double; only the order of additions differs.

@@ -32,8 +32,9 @@ CellRay toCellRay(const Volume& vol, Filter filter, const glm::dvec3& o, const g
 RayResult integrateExact(const Volume& vol, Filter filter, const MediumCoeffs& m, const glm::dvec3& o,
                          const glm::dvec3& d, double tmin, double tmax, double threshold, WalkCounters& counters);
 
-// Classic fixed-step ray march: steps of `stepVoxels` cell lengths, the first sample `jitter` (in [0, 1)) of
-// a step past the entry into the volume's density box, each sample standing for one step.
+// Classic fixed-step ray march: samples at t = tmin + (k + jitter) * h, h the world length of `stepVoxels`
+// cells, each sample standing for one step. Samples are taken only where the traversal finds density,
+// which gives the same result as marching the whole ray, since everywhere else the density is 0.
 RayResult integrateMarch(const Volume& vol, Filter filter, const MediumCoeffs& m, const glm::dvec3& o,
                          const glm::dvec3& d, double tmin, double tmax, double threshold, double stepVoxels,
                          double jitter, WalkCounters& counters);
@@ -42,8 +43,5 @@ RayResult integrateMarch(const Volume& vol, Filter filter, const MediumCoeffs& m
 // termination. Used by tests and tools.
 double densityIntegral(const Volume& vol, Filter filter, const glm::dvec3& o, const glm::dvec3& d, double tmin,
                        double tmax, WalkCounters* counters = nullptr);
-
-// The filtered density at a cell-space point (for marching and for brute-force checks).
-double sampleDensity(const DensityTree& tree, Filter filter, const glm::dvec3& q);
 
 } // namespace brume

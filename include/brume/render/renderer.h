@@ -17,7 +17,8 @@ struct RenderOptions {
 
 struct RenderStats {
     uint64_t rays = 0;
-    uint64_t cells = 0;  // segments integrated (cells, constant runs, march samples)
+    uint64_t cells = 0;    // segments the traversal handed to the integrator (cells and constant runs)
+    uint64_t samples = 0;  // density samples of the march integrator
     uint64_t nodes = 0;  // nodes entered by the traversal
     double seconds = 0.0;
 };

@@ -12,9 +12,9 @@
 //
 // Visitor:
 //   bool constant(double t0, double t1, float density);                  // density constant on [t0, t1]
-//   bool cell(double t0, double t1, const Coord& ijk, const float* c);   // one unit cell
-// where c holds 1 value (nearest) or the 8 corner values (trilinear, index dx*4 + dy*2 + dz). Returning false
-// stops the walk (the ray is opaque).
+//   bool cell(double t0, double t1, const Coord& ijk, const float* c);   // one dual cell (trilinear)
+// where c holds the 8 corner values (index dx*4 + dy*2 + dz). With the nearest filter every voxel cell is a
+// constant segment. Returning false stops the walk (the ray is opaque).
 #pragma once
 #include "brume/volume/tree.h"
 
@@ -32,7 +32,8 @@ struct CellRay {
 
 struct WalkCounters {
     uint64_t nodes = 0;  // nodes and tiles entered
-    uint64_t cells = 0;  // segments handed to the visitor
+    uint64_t cells = 0;    // segments handed to the visitor
+    uint64_t samples = 0;  // density samples taken by a marching visitor (not by the walk)
 };
 
 // Clips [ta, tb] to the half-open box [lo, hi) along each axis. Returns false when nothing is left.
@@ -172,11 +173,10 @@ private:
         return ddaGrid(r, o, 1.0, 8, ta, tb, [&](const int* i, double t0, double t1) {
             Coord ijk{leaf.origin.x + i[0], leaf.origin.y + i[1], leaf.origin.z + i[2]};
             if (!mTrilinear) {
-                float c[8];  // only c[0] is read with the nearest filter
-                c[0] = leaf.at(i[0], i[1], i[2]);
-                if (c[0] <= 0.f) return true;
+                float v = leaf.at(i[0], i[1], i[2]);  // a voxel cell is constant
+                if (v <= 0.f) return true;
                 ++mCount.cells;
-                return mVis.cell(t0, t1, ijk, c);
+                return mVis.constant(t0, t1, v);
             }
             float c[8];
             for (int k = 0; k < 8; ++k) c[k] = leaf.at(i[0] + (k >> 2), i[1] + ((k >> 1) & 1), i[2] + (k & 1));
@@ -222,7 +222,7 @@ private:
                 for (int d = 1; d < 8; ++d) {
                     int dx = (d >> 2) & 1, dy = (d >> 1) & 1, dz = d & 1;
                     if ((!dx || i[0] < n - 1) && (!dy || i[1] < n - 1) && (!dz || i[2] < n - 1)) continue;
-                    h.extend(mTree.plainRange(level - 1, {so.x + dx * sub, so.y + dy * sub, so.z + dz * sub}));
+                    h.extend(mTree.lowFaceRange(level - 1, {so.x + dx * sub, so.y + dy * sub, so.z + dz * sub}, d));
                 }
                 if (h.hi <= 0.f) return true;
                 if (h.isConstant()) {

@@ -79,6 +79,9 @@ public:
     // Plain range of the slot at `level` (1 leaf-sized, 2 lower-sized, 3 upper-sized) holding ijk, or the
     // value of the tile that covers it, or 0 outside the tree.
     Range plainRange(int level, const Coord& ijk) const { return plainAt(level, ijk); }
+    // Like plainRange, but only over the slot's first layer of children (or voxels, for leaf-sized slots)
+    // on its low side along each axis in `axes` (4: x, 2: y, 1: z): what a -side neighbour's halo reads.
+    Range lowFaceRange(int level, const Coord& ijk, int axes) const;
 
 private:
     Range plainAt(int level, const Coord& ijk) const;

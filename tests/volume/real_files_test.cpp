@@ -1,0 +1,64 @@
+// Real .vdb files made by other people (../shared/data/vdb): each loads, and its first float grid renders
+// to a finite, non-blank picture (or exactly the background where the grid is empty).
+#include "brume/core/error.h"
+#include "brume/render/renderer.h"
+#include "brume/volume/volume.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <dirent.h>
+#include <string>
+
+using namespace brume;
+
+namespace {
+std::vector<std::string> vdbFiles()
+{
+    std::vector<std::string> files;
+    DIR* d = opendir(BRUME_SHARED_DATA);
+    if (!d) return files;
+    while (dirent* e = readdir(d)) {
+        std::string n = e->d_name;
+        if (n.size() > 4 && n.substr(n.size() - 4) == ".vdb") files.push_back(std::string(BRUME_SHARED_DATA) + "/" + n);
+    }
+    closedir(d);
+    std::sort(files.begin(), files.end());
+    return files;
+}
+} // namespace
+
+TEST(RealFiles, EveryFloatGridRendersFinitePixels)
+{
+    auto files = vdbFiles();
+    if (files.empty()) GTEST_SKIP() << BRUME_SHARED_DATA << " is not here";
+    int rendered = 0;
+    for (const std::string& f : files) {
+        bool hasFloat = false;
+        for (const GridInfo& g : inspectFile(f)) hasFloat = hasFloat || g.type == "float";
+        if (!hasFloat) {
+            EXPECT_THROW(loadVolume(f, ""), IoError) << f;
+            continue;
+        }
+        Volume vol = loadVolume(f, "");
+        for (Filter filter : {Filter::Nearest, Filter::Trilinear}) {
+            glm::dvec3 lo, hi;
+            vol.densityBoundsWorld(filter == Filter::Trilinear, lo, hi);
+            Camera cam = frameBox(lo, hi, CameraType::Perspective, 40, 48, 27);
+            cam.prepare();
+            MediumDesc m;
+            m.emission = glm::dvec3(0.5);
+            IntegratorDesc integ;
+            integ.filter = filter;
+            RenderStats stats;
+            Image img = renderFrame(cam, &vol, m, integ, FilmDesc{}, {2, false}, stats);
+            double alpha = 0;
+            for (size_t i = 0; i < img.rgba.size(); ++i) ASSERT_TRUE(std::isfinite(img.rgba[i])) << f;
+            for (size_t i = 3; i < img.rgba.size(); i += 4) alpha += img.rgba[i];
+            if (vol.tree.hasDensity()) EXPECT_GT(alpha, 1.0) << f << ": blank picture of a non-empty grid";
+            else EXPECT_EQ(alpha, 0.0) << f;
+        }
+        ++rendered;
+    }
+    EXPECT_GE(rendered, 5);
+}
