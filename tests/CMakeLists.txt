@@ -26,3 +26,5 @@ set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
 # Benchmarking aids (not tests): image differences and the lookup micro-benchmark.
 add_executable(exr_diff bench/exr_diff.cpp)
 target_link_libraries(exr_diff PRIVATE brume_io)
+add_executable(lookup_bench bench/lookup_bench.cpp)
+target_link_libraries(lookup_bench PRIVATE brume_volume OpenVDB::openvdb)

@@ -24,14 +24,18 @@ inline double cellIntegral(const CellRay& r, double t0, double t1, const Coord& 
     return (t1 - t0) * (f0 + 4.0 * fm + f1) / 6.0;
 }
 
-// Composites one segment whose density integral is `rhoInt` onto the running result.
+// Composites one segment whose density integral is `rhoInt` onto the running result. exp(-tau) is taken as
+// 1 + expm1(-tau), one transcendental per channel, and channels with the same sigma_a share it.
 inline void composite(RayResult& res, const MediumCoeffs& m, double rhoInt)
 {
+    double e1[3];
+    e1[0] = std::expm1(-m.sigmaA[0] * rhoInt);
+    e1[1] = m.sigmaA[1] == m.sigmaA[0] ? e1[0] : std::expm1(-m.sigmaA[1] * rhoInt);
+    e1[2] = m.sigmaA[2] == m.sigmaA[0] ? e1[0] : m.sigmaA[2] == m.sigmaA[1] ? e1[1] : std::expm1(-m.sigmaA[2] * rhoInt);
     for (int c = 0; c < 3; ++c) {
-        double tau = m.sigmaA[c] * rhoInt;
-        double seg = m.sigmaA[c] > 0.0 ? m.emission[c] / m.sigmaA[c] * -std::expm1(-tau) : m.emission[c] * rhoInt;
+        double seg = m.sigmaA[c] > 0.0 ? m.emission[c] / m.sigmaA[c] * -e1[c] : m.emission[c] * rhoInt;
         res.L[c] += res.T[c] * seg;
-        res.T[c] *= std::exp(-tau);
+        res.T[c] *= 1.0 + e1[c];
     }
 }
 

@@ -231,6 +231,27 @@ void DensityTree::finalize()
         }
     }
 
+    auto contentBoxes = [](auto& n, int childLog2Span) {
+        using Node = std::decay_t<decltype(n)>;
+        for (int h = 0; h < 2; ++h) {
+            Coord lo{INT_MAX, INT_MAX, INT_MAX}, hi{INT_MIN, INT_MIN, INT_MIN};
+            const auto& ranges = h ? n.halo : n.plain;
+            for (int s = 0; s < Node::kSlots; ++s) {
+                if (ranges[size_t(s)].hi <= 0.f) continue;
+                int idx[3] = {s >> (2 * Node::kLog2), (s >> Node::kLog2) & (Node::kDim - 1), s & (Node::kDim - 1)};
+                for (int k = 0; k < 3; ++k) {
+                    lo[k] = std::min(lo[k], n.origin[k] + (idx[k] << childLog2Span));
+                    hi[k] = std::max(hi[k], n.origin[k] + ((idx[k] + 1) << childLog2Span));
+                }
+            }
+            if (lo.x > hi.x) lo = hi = n.origin;  // empty: a zero-size box
+            n.contentLo[h] = lo;
+            n.contentHi[h] = hi;
+        }
+    };
+    tbb::parallel_for(size_t(0), lowers.size(), [&](size_t i) { contentBoxes(lowers[i], 3); });
+    tbb::parallel_for(size_t(0), uppers.size(), [&](size_t i) { contentBoxes(uppers[i], 7); });
+
     // Bounds of the voxels that carry density.
     Coord lo{INT_MAX, INT_MAX, INT_MAX}, hi{INT_MIN, INT_MIN, INT_MIN};
     auto extendBox = [&](const Coord& a, int span) {

@@ -157,6 +157,10 @@ private:
     bool internal(const CellRay& r, const InternalNode<Log2>& node, int childLog2Span, int childLevel, double ta,
                   double tb)
     {
+        const int h = mTrilinear ? 1 : 0;
+        glm::dvec3 lo(node.contentLo[h].x, node.contentLo[h].y, node.contentLo[h].z);
+        glm::dvec3 hi(node.contentHi[h].x, node.contentHi[h].y, node.contentHi[h].z);
+        if (!clipToBox(r, lo, hi, ta, tb)) return true;
         glm::dvec3 o(node.origin.x, node.origin.y, node.origin.z);
         const int span = 1 << childLog2Span;
         return ddaGrid(r, o, double(span), 1 << Log2, ta, tb, [&](const int* i, double t0, double t1) {

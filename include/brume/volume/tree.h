@@ -37,6 +37,9 @@ struct InternalNode {
     std::vector<float> tile;      // the tile value where there is no child
     std::vector<Range> plain;     // range of the values inside the slot
     std::vector<Range> halo;      // range including the +1 voxel halo the trilinear filter reads
+    // Cell-space box [lo, hi) around the slots with density, without (0) and with (1) the halo, so that a
+    // ray crossing the node's empty part never steps through it.
+    Coord contentLo[2], contentHi[2];
     explicit InternalNode(Coord o = {})
         : origin(o), child(kSlots, kNoChild), tile(kSlots, 0.f), plain(kSlots), halo(kSlots)
     {
