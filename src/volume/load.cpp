@@ -4,6 +4,9 @@
 
 #include <openvdb/io/File.h>
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <sys/stat.h>
 
 namespace brume {
@@ -16,6 +19,15 @@ void checkReadable(const std::string& path)
     if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
     if (S_ISDIR(st.st_mode)) throw IoError(path + ": is a folder, not a .vdb file");
     if (st.st_size == 0) throw IoError(path + ": file is empty");
+    char magic[8] = {};
+    if (FILE* f = std::fopen(path.c_str(), "rb")) {
+        size_t n = std::fread(magic, 1, sizeof magic, f);
+        std::fclose(f);
+        if (n == sizeof magic && std::memcmp(magic, "NanoVDB", 7) == 0)
+            throw IoError(path + ": is a NanoVDB file; brume reads OpenVDB .vdb files");
+    } else {
+        throw IoError(path + ": cannot open: " + std::strerror(errno));
+    }
 }
 
 std::string oneLine(std::string s)
