@@ -50,17 +50,22 @@ struct RecordingVisitor {
     }
 };
 
-// Density at a cell-space point, evaluated from voxel lookups only (no leaf aprons, no ranges).
+// Trilinear density in cell c at local position u in [0, 1]^3, from voxel lookups only (no aprons, no ranges).
+double trilinearInCell(const DensityTree& tree, const Coord& c, const glm::dvec3& u)
+{
+    double v = 0;
+    for (int k = 0; k < 8; ++k)
+        v += tree.valueAt({c.x + (k >> 2), c.y + ((k >> 1) & 1), c.z + (k & 1)}) * ((k & 4) ? u.x : 1 - u.x) *
+             ((k & 2) ? u.y : 1 - u.y) * ((k & 1) ? u.z : 1 - u.z);
+    return v;
+}
+
+// Density at a cell-space point.
 double bruteDensity(const DensityTree& tree, bool trilinear, const glm::dvec3& q)
 {
     Coord i{int(std::floor(q.x)), int(std::floor(q.y)), int(std::floor(q.z))};
     if (!trilinear) return tree.valueAt(i);
-    glm::dvec3 u = q - glm::dvec3(i.x, i.y, i.z);
-    double v = 0;
-    for (int k = 0; k < 8; ++k)
-        v += tree.valueAt({i.x + (k >> 2), i.y + ((k >> 1) & 1), i.z + (k & 1)}) * ((k & 4) ? u.x : 1 - u.x) *
-             ((k & 2) ? u.y : 1 - u.y) * ((k & 1) ? u.z : 1 - u.z);
-    return v;
+    return trilinearInCell(tree, i, q - glm::dvec3(i.x, i.y, i.z));
 }
 
 // Brute force: every plane crossing of the density box, sorted; each piece between two crossings lies in one
@@ -93,12 +98,7 @@ double bruteIntegral(const DensityTree& tree, bool trilinear, const CellRay& r, 
             glm::dvec3 q = r.o + t * r.d;
             if (!trilinear) return double(tree.valueAt(c));
             q = glm::clamp(q, glm::dvec3(c.x, c.y, c.z), glm::dvec3(c.x + 1.0, c.y + 1.0, c.z + 1.0));
-            glm::dvec3 u = q - glm::dvec3(c.x, c.y, c.z);
-            double v = 0;
-            for (int i = 0; i < 8; ++i)
-                v += tree.valueAt({c.x + (i >> 2), c.y + ((i >> 1) & 1), c.z + (i & 1)}) * ((i & 4) ? u.x : 1 - u.x) *
-                     ((i & 2) ? u.y : 1 - u.y) * ((i & 1) ? u.z : 1 - u.z);
-            return v;
+            return trilinearInCell(tree, c, q - glm::dvec3(c.x, c.y, c.z));
         };
         sum += (t1 - t0) * (f(t0) + 4 * f(tm) + f(t1)) / 6;
     }
