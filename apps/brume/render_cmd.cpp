@@ -36,6 +36,12 @@ const char* kRenderHelp =
     "  --sigma-a R,G,B          absorption per unit density per world unit; one number means grey (default 1)\n"
     "  --emission R,G,B         emitted radiance per unit density per world unit (default 0)\n"
     "  --density-scale S        multiplies the grid's values (default 1)\n"
+    "  --sigma-s R,G,B          scattering per unit density per world unit (default 0)\n"
+    "  --g G                    Henyey-Greenstein asymmetry in [-1, 1] (default 0: isotropic)\n"
+    "Lights (given here, they replace the scene file's lights of that kind):\n"
+    "  --light DX,DY,DZ[,R,G,B] a directional light shining along D with irradiance R,G,B (default 1);\n"
+    "                           repeatable\n"
+    "  --env R,G,B              a constant environment of radiance R,G,B, seen behind the volume\n"
     "Integration:\n"
     "  --integrator exact|march exact: closed form per cell along a hierarchical DDA (default);\n"
     "                           march: fixed steps with a jittered start, for comparison\n"
@@ -45,6 +51,7 @@ const char* kRenderHelp =
     "  --seed N                 seed of the march's jitter (default 0)\n"
     "Running:\n"
     "  --threads N              worker threads (default: all cores); the image is the same for any N\n"
+    "  --explain                print what each ray computes (the plan) and why, then render\n"
     "  --quiet                  no progress bar, warnings or summary line\n"
     "  -h, --help               this text\n";
 
@@ -53,13 +60,16 @@ namespace {
 struct RenderArgs {
     std::string input;
     std::map<std::string, std::string> values;  // option name -> text, as given
+    std::vector<std::string> lights;             // every --light, in order
     bool quiet = false;
+    bool explain = false;
 };
 
 const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--res",        "--camera",
                                "--eye",     "--look-at",    "--up",         "--fov",        "--ortho-width",
                                "--sigma-a", "--emission",   "--density-scale", "--background", "--integrator",
-                               "--filter",  "--step",       "--threads",    "--seed",       "--threshold"};
+                               "--filter",  "--step",       "--threads",    "--seed",       "--threshold",
+                               "--sigma-s", "--g",          "--light",      "--env"};
 
 bool takesValue(const std::string& name)
 {
@@ -80,6 +90,7 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
         std::string a = args[i];
         if (a == "-h" || a == "--help") { help = true; return ra; }
         if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
+        if (a == "--explain") { ra.explain = true; continue; }
         if (a.size() > 1 && a[0] == '-') {
             std::string name = a, value;
             size_t eq = a.find('=');
@@ -91,7 +102,8 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
                 value = args[++i];
             }
             if (name == "--output") name = "-o";
-            ra.values[name] = value;
+            if (name == "--light") ra.lights.push_back(value);
+            else ra.values[name] = value;
             continue;
         }
         if (!ra.input.empty()) throw UsageError("render: expected one input, got '" + ra.input + "' and '" + a + "'");
@@ -130,13 +142,40 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
     if (has("--up")) s.camera.up = toVec(parseVec3(get("--up"), "--up"));
     if (has("--fov")) s.camera.fovDeg = parseNumber(get("--fov"), "--fov");
     if (has("--ortho-width")) s.camera.orthoWidth = parseNumber(get("--ortho-width"), "--ortho-width");
-    if (s.volumes.empty() && (has("--grid") || has("--sigma-a") || has("--emission") || has("--density-scale")))
-        throw UsageError("render: the scene has no volume for --grid, --sigma-a, --emission or --density-scale");
+    if (s.volumes.empty() && (has("--grid") || has("--sigma-a") || has("--emission") || has("--density-scale") ||
+                              has("--sigma-s") || has("--g")))
+        throw UsageError("render: the scene has no volume for the medium options");
     for (VolumeDesc& v : s.volumes) {
         if (has("--grid")) v.grid = get("--grid");
         if (has("--sigma-a")) v.medium.sigmaA = toVec(parseColor(get("--sigma-a"), "--sigma-a"));
         if (has("--emission")) v.medium.emission = toVec(parseColor(get("--emission"), "--emission"));
         if (has("--density-scale")) v.medium.densityScale = parseNumber(get("--density-scale"), "--density-scale");
+        if (has("--sigma-s")) v.medium.sigmaS = toVec(parseColor(get("--sigma-s"), "--sigma-s"));
+        if (has("--g")) v.medium.g = parseNumber(get("--g"), "--g");
+    }
+    auto replaceLights = [&](bool environment) {
+        std::vector<LightDesc> kept;
+        for (const LightDesc& l : s.lights)
+            if ((l.type == LightDesc::Type::Environment) != environment) kept.push_back(l);
+        s.lights = kept;
+    };
+    if (!ra.lights.empty()) {
+        replaceLights(false);
+        for (const std::string& text : ra.lights) {
+            auto v = parseList(text, "--light");
+            if (v.size() != 3 && v.size() != 6) throw UsageError("--light: expected DX,DY,DZ or DX,DY,DZ,R,G,B, got '" + text + "'");
+            LightDesc l;
+            l.direction = {v[0], v[1], v[2]};
+            if (v.size() == 6) l.color = {v[3], v[4], v[5]};
+            s.lights.push_back(l);
+        }
+    }
+    if (has("--env")) {
+        replaceLights(true);
+        LightDesc l;
+        l.type = LightDesc::Type::Environment;
+        l.color = toVec(parseColor(get("--env"), "--env"));
+        s.lights.push_back(l);
     }
     if (has("--integrator")) {
         std::string t = get("--integrator");
@@ -234,14 +273,23 @@ int renderCommand(const std::vector<std::string>& args)
     RenderOptions opts;
     opts.threads = threads;
     opts.progress = !ra.quiet;
+    RenderPlan plan;
+    try {
+        plan = makePlan(medium, scene.lights, scene.integrator, vol && vol->tree.hasDensity());
+    } catch (const ValueError& e) {
+        throw UsageError(e.what());
+    }
+    if (ra.explain)
+        for (const std::string& line : plan.explain) std::printf("plan: %s\n", line.c_str());
     RenderStats stats;
-    Image img = renderFrame(cam, vol ? &*vol : nullptr, medium, scene.integrator, scene.film, opts, stats);
+    Image img = renderFrame(cam, vol ? &*vol : nullptr, medium, plan, scene.integrator, scene.film, opts, stats);
     writeImage(scene.film.output, img);
     if (!ra.quiet) {
         int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
         std::string samples = scene.integrator.type == IntegratorType::March
                                   ? ", " + human(double(stats.samples)) + " samples"
                                   : std::string();
+        samples += ", " + human(double(stats.shadowRays)) + " shadow rays";
         std::fprintf(stderr, "brume: %dx%d in %.3f s (%d threads): %s rays, %s cells (%s cells/s)%s -> %s\n",
                      img.width, img.height, stats.seconds, nThreads, human(double(stats.rays)).c_str(),
                      human(double(stats.cells)).c_str(), human(double(stats.cells) / std::max(stats.seconds, 1e-9)).c_str(),

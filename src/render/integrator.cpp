@@ -1,6 +1,8 @@
 #include "brume/render/integrator.h"
+#include "brume/render/phase.h"
 
 #include <cmath>
+#include <limits>
 
 namespace brume {
 namespace {
@@ -24,37 +26,140 @@ inline double cellIntegral(const CellRay& r, double t0, double t1, const Coord& 
     return (t1 - t0) * (f0 + 4.0 * fm + f1) / 6.0;
 }
 
+// exp(-sigma_t I) - 1 per channel, one transcendental per distinct sigma_t.
+inline void expm1Tau(const glm::dvec3& sigmaT, double rhoInt, double* e1)
+{
+    e1[0] = std::expm1(-sigmaT[0] * rhoInt);
+    e1[1] = sigmaT[1] == sigmaT[0] ? e1[0] : std::expm1(-sigmaT[1] * rhoInt);
+    e1[2] = sigmaT[2] == sigmaT[0] ? e1[0] : sigmaT[2] == sigmaT[1] ? e1[1] : std::expm1(-sigmaT[2] * rhoInt);
+}
+
 // Composites one segment whose density integral is `rhoInt` onto the running result. exp(-tau) is taken as
-// 1 + expm1(-tau), one transcendental per channel, and channels with the same sigma_a share it.
+// 1 + expm1(-tau), so one transcendental per channel serves both terms.
+template <bool Emit>
 inline void composite(RayResult& res, const MediumCoeffs& m, double rhoInt)
 {
     double e1[3];
-    e1[0] = std::expm1(-m.sigmaA[0] * rhoInt);
-    e1[1] = m.sigmaA[1] == m.sigmaA[0] ? e1[0] : std::expm1(-m.sigmaA[1] * rhoInt);
-    e1[2] = m.sigmaA[2] == m.sigmaA[0] ? e1[0] : m.sigmaA[2] == m.sigmaA[1] ? e1[1] : std::expm1(-m.sigmaA[2] * rhoInt);
+    expm1Tau(m.sigmaT, rhoInt, e1);
     for (int c = 0; c < 3; ++c) {
-        double seg = m.sigmaA[c] > 0.0 ? m.emission[c] / m.sigmaA[c] * -e1[c] : m.emission[c] * rhoInt;
-        res.L[c] += res.T[c] * seg;
+        if (Emit) {
+            double seg = m.sigmaT[c] > 0.0 ? m.emission[c] / m.sigmaT[c] * -e1[c] : m.emission[c] * rhoInt;
+            res.L[c] += res.T[c] * seg;
+        }
         res.T[c] *= 1.0 + e1[c];
     }
 }
 
 inline double maxOf(const glm::dvec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
 
+// Exact kernels, specialised at compile time for the effects a frame needs.
+template <bool Emit, bool Scatter>
 struct ExactVisitor {
+    const RayContext& ctx;
     const CellRay& r;
-    const MediumCoeffs& m;
-    double threshold;
+    glm::dvec3 o, d;  // the world ray, for shadow rays
+    double cellsPerT;  // cells crossed per unit of t
+    WalkCounters& counters;
     RayResult res;
+
     bool constant(double t0, double t1, float v)
     {
-        composite(res, m, double(v) * (t1 - t0));
-        return maxOf(res.T) >= threshold;
+        if (!Scatter) {
+            composite<Emit>(res, ctx.m, double(v) * (t1 - t0));
+            return maxOf(res.T) >= ctx.threshold;
+        }
+        return scatterSegment(t0, t1, [&](double) { return double(v); },
+                              [&](double a, double b) { return double(v) * (b - a); });
     }
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
     {
-        composite(res, m, cellIntegral(r, t0, t1, ijk, c));
-        return maxOf(res.T) >= threshold;
+        if (!Scatter) {
+            composite<Emit>(res, ctx.m, cellIntegral(r, t0, t1, ijk, c));
+            return maxOf(res.T) >= ctx.threshold;
+        }
+        glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        auto rho = [&](double t) { return lerp3(c, base + t * r.d); };
+        return scatterSegment(t0, t1, rho, [&](double a, double b) { return cellIntegral(r, a, b, ijk, c); });
+    }
+
+    // Light scattered towards the camera at world point x, per unit sigma_s * density.
+    glm::dvec3 inscatteredSource(const glm::dvec3& x)
+    {
+        ++counters.inscatter;
+        glm::dvec3 S(0.0);
+        for (const Light& l : ctx.lights) {
+            glm::dvec3 toLight, radiance = l.radiance;
+            double dist = std::numeric_limits<double>::infinity();
+            if (l.type == Light::Type::Directional) {
+                toLight = -l.direction;
+            } else {
+                glm::dvec3 v = l.position - x;
+                dist = glm::length(v);
+                if (!(dist > 0.0)) continue;
+                toLight = v / dist;
+                radiance /= dist * dist;
+            }
+            // Light travels along -toLight, then towards the camera along -d.
+            double phase = hgPhase(glm::dot(-toLight, -d), ctx.m.g);
+            if (phase <= 0.0) continue;
+            ++counters.shadowRays;
+            S += phase * radiance * transmittance(ctx, x, toLight, dist, counters);
+        }
+        return S;
+    }
+
+    // One segment with density rho(t) and exact density integral integral(a, b), cut into pieces of at most
+    // one cell: each piece's in-scattering by 2-point Gauss-Legendre with exact transmittance to the nodes.
+    template <class Rho, class Integral>
+    bool scatterSegment(double t0, double t1, Rho&& rho, Integral&& integral)
+    {
+        const double kNode = 0.5 / std::sqrt(3.0);
+        int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
+        double h = (t1 - t0) / n;
+        for (int i = 0; i < n; ++i) {
+            double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
+            double mid = 0.5 * (a + b), off = kNode * (b - a);
+            for (double tn : {mid - off, mid + off}) {
+                double rn = rho(tn);
+                if (rn <= 0.0) continue;
+                double e1[3];
+                expm1Tau(ctx.m.sigmaT, integral(a, tn), e1);
+                glm::dvec3 Tn = res.T * glm::dvec3(1.0 + e1[0], 1.0 + e1[1], 1.0 + e1[2]);
+                res.L += 0.5 * (b - a) * Tn * ctx.m.sigmaS * rn * inscatteredSource(o + tn * d);
+            }
+            composite<Emit>(res, ctx.m, integral(a, b));
+            if (maxOf(res.T) < ctx.threshold) return false;
+        }
+        return true;
+    }
+};
+
+template <bool Emit, bool Scatter>
+RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmin, double tmax,
+                      WalkCounters& counters)
+{
+    CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
+    bool tri = ctx.filter == Filter::Trilinear;
+    ExactVisitor<Emit, Scatter> vis{ctx, r, o, d, glm::length(r.d), counters, {}};
+    TreeWalker<ExactVisitor<Emit, Scatter>> walker(ctx.vol->tree, tri, vis, counters);
+    walker.walk(r, tmin, tmax);
+    return vis.res;
+}
+
+// Density integral along a shadow ray, stopping once the least-absorbed channel is below the threshold.
+struct ShadowVisitor {
+    const CellRay& r;
+    double stopAt;  // density integral past which every channel is below the threshold
+    double sum = 0.0;
+    bool constant(double t0, double t1, float v)
+    {
+        sum += double(v) * (t1 - t0);
+        return sum < stopAt;
+    }
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        sum += cellIntegral(r, t0, t1, ijk, c);
+        return sum < stopAt;
     }
 };
 
@@ -92,7 +197,7 @@ struct MarchVisitor {
         if (t < t0) t = tOrigin + (++k + jitter) * h;
         for (; t < t1; t = tOrigin + (++k + jitter) * h) {
             ++counters.samples;
-            composite(res, m, rho(t) * h);
+            composite<true>(res, m, rho(t) * h);
             if (maxOf(res.T) < threshold) return false;
         }
         return true;
@@ -119,15 +224,35 @@ CellRay toCellRay(const Volume& vol, Filter filter, const glm::dvec3& o, const g
     return r;
 }
 
+ExactKernel chooseExactKernel(bool emission, bool scattering)
+{
+    if (scattering) return emission ? &exactKernel<true, true> : &exactKernel<false, true>;
+    return emission ? &exactKernel<true, false> : &exactKernel<false, false>;
+}
+
+glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
+                         WalkCounters& counters)
+{
+    CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
+    double sigmaMin = std::min(ctx.m.sigmaT.x, std::min(ctx.m.sigmaT.y, ctx.m.sigmaT.z));
+    double stopAt = ctx.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(ctx.threshold) / sigmaMin
+                                                            : std::numeric_limits<double>::infinity();
+    ShadowVisitor vis{r, stopAt};
+    TreeWalker<ShadowVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
+    walker.walk(r, 0.0, tmax);
+    return glm::exp(-ctx.m.sigmaT * vis.sum);
+}
+
 RayResult integrateExact(const Volume& vol, Filter filter, const MediumCoeffs& m, const glm::dvec3& o,
                          const glm::dvec3& d, double tmin, double tmax, double threshold, WalkCounters& counters)
 {
-    CellRay r = toCellRay(vol, filter, o, d);
-    bool tri = filter == Filter::Trilinear;
-    ExactVisitor vis{r, m, threshold, {}};
-    TreeWalker<ExactVisitor> walker(vol.tree, tri, vis, counters);
-    walker.walk(r, tmin, tmax);
-    return vis.res;
+    RayContext ctx;
+    ctx.vol = &vol;
+    ctx.filter = filter;
+    ctx.m = m;
+    ctx.threshold = threshold;
+    bool emission = m.emission.x > 0 || m.emission.y > 0 || m.emission.z > 0;
+    return chooseExactKernel(emission, false)(ctx, o, d, tmin, tmax, counters);
 }
 
 double densityIntegral(const Volume& vol, Filter filter, const glm::dvec3& o, const glm::dvec3& d, double tmin,

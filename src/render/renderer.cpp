@@ -1,4 +1,5 @@
 #include "brume/render/renderer.h"
+#include "brume/core/error.h"
 #include "brume/core/progress.h"
 
 #include <tbb/blocked_range2d.h>
@@ -7,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 
 namespace brume {
 
@@ -20,19 +22,87 @@ double pixelJitter(uint64_t seed, int x, int y)
     return double(z >> 11) * 0x1.0p-53;
 }
 
+namespace {
+bool positive(const glm::dvec3& v) { return v.x > 0.0 || v.y > 0.0 || v.z > 0.0; }
+std::string rgb(const glm::dvec3& v)
+{
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%g,%g,%g", v.x, v.y, v.z);
+    return buf;
+}
+} // namespace
+
+RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& lights, const IntegratorDesc& integ,
+                    bool hasDensity)
+{
+    RenderPlan plan;
+    bool density = hasDensity && medium.densityScale > 0.0;
+    int unused = 0;
+    for (const LightDesc& l : lights) {
+        glm::dvec3 radiance = l.color * l.intensity;
+        if (!positive(radiance)) { ++unused; continue; }
+        if (l.type == LightDesc::Type::Environment) { plan.environment += radiance; continue; }
+        Light out;
+        out.type = l.type == LightDesc::Type::Point ? Light::Type::Point : Light::Type::Directional;
+        out.direction = glm::normalize(l.direction);
+        out.position = l.position;
+        out.radiance = radiance;
+        plan.lights.push_back(out);
+    }
+    plan.emission = density && positive(medium.emission);
+    bool scatters = density && positive(medium.sigmaS);
+    plan.scattering = scatters && !plan.lights.empty();
+    auto& x = plan.explain;
+    if (!density) x.push_back("volume: off (no density, or density_scale 0): every ray sees the background");
+    else x.push_back(std::string("volume: on, ") + (integ.type == IntegratorType::Exact ? "exact" : "march") + " integrator, " +
+                     (integ.filter == Filter::Trilinear ? "trilinear" : "nearest") + " filter");
+    x.push_back(plan.emission ? "emission: on (emission " + rgb(medium.emission) + ")"
+                              : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms");
+    if (plan.scattering)
+        x.push_back("single scattering: on (sigma_s " + rgb(medium.sigmaS) + ", g " + std::to_string(medium.g) + ", " +
+                    std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
+                    "): exact shadow rays, 2-point Gauss-Legendre in-scattering per cell");
+    else
+        x.push_back(std::string("single scattering: off (") +
+                    (!scatters ? "sigma_s is 0 or no density" : "no directional or point light delivers light") +
+                    "): no shadow rays");
+    x.push_back(positive(plan.environment)
+                    ? "environment: on (" + rgb(plan.environment) + "): seen behind the volume; light scattered from it is not computed yet"
+                    : "environment: off (none): the film background is seen behind the volume");
+    if (unused) x.push_back("lights: " + std::to_string(unused) + " with zero colour or intensity ignored");
+    if (plan.scattering && integ.type == IntegratorType::March)
+        throw UsageError("single scattering is computed by the exact integrator only (use --integrator exact)");
+    return plan;
+}
+
 Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const IntegratorDesc& integ,
                   const FilmDesc& film, const RenderOptions& opts, RenderStats& stats)
 {
+    RenderPlan plan = makePlan(medium, {}, integ, vol && vol->tree.hasDensity());
+    return renderFrame(camera, vol, medium, plan, integ, film, opts, stats);
+}
+
+Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const RenderPlan& plan,
+                  const IntegratorDesc& integ, const FilmDesc& film, const RenderOptions& opts, RenderStats& stats)
+{
     auto start = std::chrono::steady_clock::now();
     Image img(camera.width, camera.height);
-    MediumCoeffs m;
-    m.sigmaA = medium.sigmaA * medium.densityScale;
-    m.emission = medium.emission * medium.densityScale;
+    RayContext ctx;
+    ctx.vol = vol;
+    ctx.filter = integ.filter;
+    ctx.threshold = integ.threshold;
+    ctx.lights = plan.lights;
+    MediumCoeffs& m = ctx.m;
+    m.sigmaS = medium.sigmaS * medium.densityScale;
+    m.sigmaT = medium.sigmaA * medium.densityScale + m.sigmaS;
+    m.emission = plan.emission ? medium.emission * medium.densityScale : glm::dvec3(0.0);
+    m.g = medium.g;
+    const ExactKernel kernel = chooseExactKernel(plan.emission, plan.scattering);
     const glm::dvec4& bg = film.background;
     const int tile = 16;
     const int tilesX = (img.width + tile - 1) / tile, tilesY = (img.height + tile - 1) / tile;
     Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
-    std::atomic<uint64_t> cells{0}, nodes{0}, samples{0};
+    std::atomic<uint64_t> cells{0}, nodes{0}, samples{0}, shadowRays{0}, inscatter{0};
 
     auto body = [&](const tbb::blocked_range2d<int>& r) {
         WalkCounters counters;
@@ -46,14 +116,15 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
                             camera.ray(x + 0.5, y + 0.5, o, d);
                             const double inf = std::numeric_limits<double>::infinity();
                             if (integ.type == IntegratorType::Exact)
-                                res = integrateExact(*vol, integ.filter, m, o, d, 0.0, inf, integ.threshold, counters);
+                                res = kernel(ctx, o, d, 0.0, inf, counters);
                             else
                                 res = integrateMarch(*vol, integ.filter, m, o, d, 0.0, inf, integ.threshold, integ.step,
                                                      pixelJitter(integ.seed, x, y), counters);
                         }
                         float* p = img.pixel(x, y);
                         double tAvg = (res.T.x + res.T.y + res.T.z) / 3.0;
-                        for (int c = 0; c < 3; ++c) p[c] = float(res.L[c] + res.T[c] * bg[c] * bg.w);
+                        for (int c = 0; c < 3; ++c)
+                            p[c] = float(res.L[c] + res.T[c] * (plan.environment[c] + bg[c] * bg.w));
                         p[3] = float(1.0 - tAvg + tAvg * bg.w);
                     }
                 }
@@ -63,6 +134,8 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
         cells += counters.cells;
         nodes += counters.nodes;
         samples += counters.samples;
+        shadowRays += counters.shadowRays;
+        inscatter += counters.inscatter;
     };
     tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1), body); });
@@ -71,6 +144,8 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     stats.cells += cells;
     stats.nodes += nodes;
     stats.samples += samples;
+    stats.shadowRays += shadowRays;
+    stats.inscatter += inscatter;
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return img;
 }

@@ -100,7 +100,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     Reader rd(file);
     SceneDesc s;
-    rd.checkKeys(root, "", {"camera", "film", "volumes", "integrator"});
+    rd.checkKeys(root, "", {"camera", "film", "volumes", "lights", "integrator"});
 
     if (root.contains("camera")) {
         const json& c = root["camera"];
@@ -140,12 +140,44 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
             if (v.contains("medium")) {
                 const json& m = v["medium"];
                 std::string mp = p + ".medium";
-                rd.checkKeys(m, mp, {"sigma_a", "emission", "density_scale"});
+                rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale"});
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
+                if (m.contains("sigma_s")) vd.medium.sigmaS = rd.color(m["sigma_s"], mp + ".sigma_s");
+                if (m.contains("g")) vd.medium.g = rd.number(m["g"], mp + ".g");
                 if (m.contains("emission")) vd.medium.emission = rd.color(m["emission"], mp + ".emission");
                 if (m.contains("density_scale")) vd.medium.densityScale = rd.number(m["density_scale"], mp + ".density_scale");
             }
             s.volumes.push_back(vd);
+        }
+    }
+    if (root.contains("lights")) {
+        const json& ls = root["lights"];
+        if (!ls.is_array()) rd.fail("lights", "expected an array");
+        for (size_t i = 0; i < ls.size(); ++i) {
+            std::string p = "lights[" + std::to_string(i) + "]";
+            const json& l = ls[i];
+            if (!l.is_object()) rd.fail(p, "expected an object");
+            if (!l.contains("type")) rd.fail(p + ".type", "missing");
+            std::string t = rd.string(l["type"], p + ".type");
+            LightDesc ld;
+            if (t == "directional") {
+                ld.type = LightDesc::Type::Directional;
+                rd.checkKeys(l, p, {"type", "direction", "color", "intensity"});
+                if (l.contains("direction")) ld.direction = rd.vec3(l["direction"], p + ".direction");
+            } else if (t == "point") {
+                ld.type = LightDesc::Type::Point;
+                rd.checkKeys(l, p, {"type", "position", "color", "intensity"});
+                if (!l.contains("position")) rd.fail(p + ".position", "missing");
+                ld.position = rd.vec3(l["position"], p + ".position");
+            } else if (t == "environment") {
+                ld.type = LightDesc::Type::Environment;
+                rd.checkKeys(l, p, {"type", "color", "intensity"});
+            } else {
+                rd.fail(p + ".type", "expected \"directional\", \"point\" or \"environment\", got \"" + t + "\"");
+            }
+            if (l.contains("color")) ld.color = rd.color(l["color"], p + ".color");
+            if (l.contains("intensity")) ld.intensity = rd.number(l["intensity"], p + ".intensity");
+            s.lights.push_back(ld);
         }
     }
     if (root.contains("integrator")) {
@@ -194,6 +226,16 @@ void validateScene(const SceneDesc& s)
         if (!nonNegative(m.sigmaA)) throw ValueError(p + "sigma_a must not be negative");
         if (!nonNegative(m.emission)) throw ValueError(p + "emission must not be negative");
         if (!(m.densityScale >= 0.0)) throw ValueError(p + "density_scale must not be negative");
+        if (!nonNegative(m.sigmaS)) throw ValueError(p + "sigma_s must not be negative");
+        if (!(m.g >= -1.0 && m.g <= 1.0)) throw ValueError(p + "g must be in [-1, 1]");
+    }
+    for (size_t i = 0; i < s.lights.size(); ++i) {
+        const LightDesc& l = s.lights[i];
+        std::string p = "lights[" + std::to_string(i) + "].";
+        if (!nonNegative(l.color)) throw ValueError(p + "color must not be negative");
+        if (!(l.intensity >= 0.0)) throw ValueError(p + "intensity must not be negative");
+        if (l.type == LightDesc::Type::Directional && !(glm::length(l.direction) > 0.0))
+            throw ValueError(p + "direction must not be zero");
     }
     if (s.volumes.size() > 1)
         throw ValueError("volumes: this version renders one volume per scene (several volumes come with lights and scattering)");

@@ -157,14 +157,14 @@ TEST(Integrator, EmissionProportionalToDensityHasItsClosedForm)
     b.fillBox({-4, -4, 0}, {3, 3, 9}, 2.0f);
     Volume vol = b.build();
     MediumCoeffs m;
-    m.sigmaA = {0.5, 1.0, 0.0};
+    m.sigmaT = {0.5, 1.0, 0.0};
     m.emission = {1.0, 2.0, 3.0};
     WalkCounters c;
     RayResult r = integrateExact(vol, Filter::Nearest, m, {0.1, 0.2, -10}, {0, 0, 1}, 0, kInf, 0.0, c);
     const double L = 10.0, rho = 2.0;
     for (int k = 0; k < 3; ++k) {
-        double tau = m.sigmaA[k] * rho * L;
-        double expected = m.sigmaA[k] > 0 ? m.emission[k] / m.sigmaA[k] * (1 - std::exp(-tau)) : m.emission[k] * rho * L;
+        double tau = m.sigmaT[k] * rho * L;
+        double expected = m.sigmaT[k] > 0 ? m.emission[k] / m.sigmaT[k] * (1 - std::exp(-tau)) : m.emission[k] * rho * L;
         EXPECT_NEAR(r.L[k], expected, 1e-12 * expected) << k;
         EXPECT_NEAR(r.T[k], std::exp(-tau), 1e-15) << k;
     }
@@ -178,7 +178,7 @@ TEST(Integrator, MarchConvergesToExact)
             for (int z = 0; z < 30; ++z) b.setVoxel({x, y, z}, float(0.5 + 0.4 * std::sin(0.3 * x + 0.2 * y) * std::cos(0.25 * z)));
     Volume vol = b.build();
     MediumCoeffs m;
-    m.sigmaA = glm::dvec3(0.05);
+    m.sigmaT = glm::dvec3(0.05);
     m.emission = glm::dvec3(0.1);
     glm::dvec3 o(-5, 3.3, 4.1), d = glm::normalize(glm::dvec3(1, 0.4, 0.5));
     WalkCounters c;
@@ -203,7 +203,7 @@ TEST(Integrator, VeryDenseMediumIsOpaqueWithoutNaN)
     Volume vol = b.build();
     for (double sigma : {1e3, 1e30}) {
         MediumCoeffs m;
-        m.sigmaA = glm::dvec3(sigma);
+        m.sigmaT = glm::dvec3(sigma);
         m.emission = glm::dvec3(sigma);
         WalkCounters c;
         RayResult r = integrateExact(vol, Filter::Trilinear, m, {4.5, 4.5, -10}, {0, 0, 1}, 0, kInf, 1e-6, c);

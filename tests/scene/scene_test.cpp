@@ -57,7 +57,7 @@ TEST(Scene, RejectsBadInputNamingFileAndKey)
     EXPECT_NE(errorOf(R"({"film": {"width": 1.5}})").find("film.width: expected an integer"), std::string::npos);
     EXPECT_NE(errorOf(R"({"volumes": [{"grid": "d"}]})").find("volumes[0].file: missing"), std::string::npos);
     EXPECT_NE(errorOf(R"({"volumes": [{"file": "a", "medium": {"sigma_a": -1}}]})").find("sigma_a must not be negative"), std::string::npos);
-    EXPECT_NE(errorOf(R"({"volumes": [{"file": "a", "medium": {"sigma_s": 1}}]})").find("volumes[0].medium.sigma_s: unknown key"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"volumes": [{"file": "a", "medium": {"sigma_x": 1}}]})").find("volumes[0].medium.sigma_x: unknown key"), std::string::npos);
     EXPECT_NE(errorOf(R"({"integrator": {"type": "path"}})").find("integrator.type: expected"), std::string::npos);
     EXPECT_NE(errorOf(R"({"integrator": {"step": 0}})").find("step must be positive"), std::string::npos);
     EXPECT_NE(errorOf(R"({"camera": {"eye": [1, 2]}})").find("camera.eye: expected an array of 3 numbers"), std::string::npos);

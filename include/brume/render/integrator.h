@@ -1,34 +1,66 @@
-// Emission-absorption along one ray through one volume.
+// Emission, absorption and single scattering along one ray through one volume.
 //
-// Model: dL/dt = -sigma_a rho L + e rho, with rho the density (times the medium's density scale), sigma_a
-// (per unit density per world unit, RGB) and e the emitted radiance per unit density per world unit (RGB).
-// Emission proportional to density makes the whole segment integral closed form: over a segment of optical
-// depth tau the medium adds e / sigma_a * (1 - exp(-tau)) and multiplies what lies behind by exp(-tau).
+// Model: dL/dt = -sigma_t rho L + e rho + sigma_s rho S, with rho the density (times the medium's density
+// scale), sigma_t = sigma_a + sigma_s the extinction (per unit density per world unit, RGB), e the emitted
+// radiance per unit density per world unit (RGB), and S the light scattered towards the camera: the sum
+// over lights of phase * light radiance * transmittance to the light.
+// Emission proportional to density makes its segment integral closed form: over a segment of optical
+// depth tau the medium adds e / sigma_t * (1 - exp(-tau)) and multiplies what lies behind by exp(-tau).
+// The transmittance to a light is exact too (the same per-cell closed forms). The in-scattered term is
+// integrated by 2-point Gauss-Legendre over pieces of at most one cell, with the transmittance at each
+// node exact: fourth order in the piece length.
 #pragma once
+#include "brume/render/light.h"
 #include "brume/traverse/hdda.h"
 #include "brume/volume/volume.h"
 
 #include <glm/glm.hpp>
 
+#include <vector>
+
 namespace brume {
 
 enum class Filter { Nearest, Trilinear };
-
-struct MediumCoeffs {
-    glm::dvec3 sigmaA{1.0};    // already multiplied by the density scale
-    glm::dvec3 emission{0.0};  // already multiplied by the density scale
-};
 
 struct RayResult {
     glm::dvec3 L{0.0};  // radiance added by the medium (associated colour)
     glm::dvec3 T{1.0};  // transmittance through the medium
 };
 
+// Coefficients per unit of the grid's value: already multiplied by the density scale.
+struct MediumCoeffs {
+    glm::dvec3 sigmaT{1.0};    // extinction, sigma_a + sigma_s
+    glm::dvec3 sigmaS{0.0};    // scattering
+    glm::dvec3 emission{0.0};
+    double g = 0.0;            // Henyey-Greenstein asymmetry
+};
+
+// Everything one kernel needs besides the ray, fixed for a frame.
+struct RayContext {
+    const Volume* vol = nullptr;
+    Filter filter = Filter::Trilinear;
+    MediumCoeffs m;
+    std::vector<Light> lights;  // only lights that contribute
+    double threshold = 1e-6;
+};
+
+// An exact kernel specialised for the effects a frame needs (see chooseExactKernel).
+using ExactKernel = RayResult (*)(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmin,
+                                  double tmax, WalkCounters& counters);
+// The kernel that computes exactly what is asked: emission or not, single scattering from ctx.lights or not.
+ExactKernel chooseExactKernel(bool emission, bool scattering);
+
+// Exact transmittance from o along d over [0, tmax] (a shadow ray), per channel with ctx.m.sigmaT; it stops
+// once every channel is below ctx.threshold.
+glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
+                         WalkCounters& counters);
+
+
 // The world ray o + t d (|d| = 1) in the volume's cell space for the given filter.
 CellRay toCellRay(const Volume& vol, Filter filter, const glm::dvec3& o, const glm::dvec3& d);
 
-// Exact: closed-form integration cell by cell along the hierarchical DDA. Stops once every channel of the
-// transmittance is below `threshold`.
+// Exact emission-absorption (no scattering): closed-form integration cell by cell along the hierarchical
+// DDA. Stops once every channel of the transmittance is below `threshold`.
 RayResult integrateExact(const Volume& vol, Filter filter, const MediumCoeffs& m, const glm::dvec3& o,
                          const glm::dvec3& d, double tmin, double tmax, double threshold, WalkCounters& counters);
 

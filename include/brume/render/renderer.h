@@ -7,6 +7,8 @@
 #include "brume/volume/volume.h"
 
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace brume {
 
@@ -15,15 +17,34 @@ struct RenderOptions {
     bool progress = false;  // draw a progress bar (only on a terminal)
 };
 
+// What each ray computes, decided once per frame from the scene: effects that contribute nothing are off
+// and cost nothing (the kernel is compiled without them).
+struct RenderPlan {
+    bool emission = false;     // e > 0 somewhere
+    bool scattering = false;   // sigma_s > 0 and a light that delivers something
+    std::vector<Light> lights; // the lights that contribute to single scattering
+    glm::dvec3 environment{0.0};  // radiance seen behind the volume
+    std::vector<std::string> explain;  // one line per effect: on or off, and why
+};
+
+// Throws UsageError for combinations brume does not compute (single scattering with the march).
+RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& lights, const IntegratorDesc& integ,
+                    bool hasDensity);
+
 struct RenderStats {
     uint64_t rays = 0;
     uint64_t cells = 0;    // segments the traversal handed to the integrator (cells and constant runs)
     uint64_t samples = 0;  // density samples of the march integrator
+    uint64_t shadowRays = 0;
+    uint64_t inscatter = 0;  // points where in-scattered light was evaluated
     uint64_t nodes = 0;  // nodes entered by the traversal
     double seconds = 0.0;
 };
 
 // `vol` may be null (a scene with no volume renders the background).
+Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const RenderPlan& plan,
+                  const IntegratorDesc& integ, const FilmDesc& film, const RenderOptions& opts, RenderStats& stats);
+// The same without lights.
 Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const IntegratorDesc& integ,
                   const FilmDesc& film, const RenderOptions& opts, RenderStats& stats);
 

@@ -14,8 +14,19 @@ namespace brume {
 
 struct MediumDesc {
     glm::dvec3 sigmaA{1.0};
+    glm::dvec3 sigmaS{0.0};
+    double g = 0.0;  // Henyey-Greenstein asymmetry in [-1, 1]
     glm::dvec3 emission{0.0};
     double densityScale = 1.0;
+};
+
+struct LightDesc {
+    enum class Type { Directional, Point, Environment };
+    Type type = Type::Directional;
+    glm::dvec3 direction{0, 0, -1};  // directional: the way the light travels
+    glm::dvec3 position{0.0};        // point
+    glm::dvec3 color{1.0};
+    double intensity = 1.0;
 };
 
 struct VolumeDesc {
@@ -52,6 +63,7 @@ struct SceneDesc {
     CameraDesc camera;
     FilmDesc film;
     std::vector<VolumeDesc> volumes;
+    std::vector<LightDesc> lights;
     IntegratorDesc integrator;
 };
 

@@ -33,7 +33,9 @@ struct CellRay {
 struct WalkCounters {
     uint64_t nodes = 0;  // nodes and tiles entered
     uint64_t cells = 0;    // segments handed to the visitor
-    uint64_t samples = 0;  // density samples taken by a marching visitor (not by the walk)
+    uint64_t samples = 0;     // density samples taken by a marching visitor (not by the walk)
+    uint64_t shadowRays = 0;  // transmittance rays towards lights
+    uint64_t inscatter = 0;   // points where light scattered towards the camera was evaluated
 };
 
 // Clips [ta, tb] to the half-open box [lo, hi) along each axis. Returns false when nothing is left.

@@ -1,0 +1,179 @@
+// Henyey-Greenstein against its definition, single scattering against a closed form, and the plan: effects a
+// scene does not call for cost nothing and change nothing.
+#include "brume/core/error.h"
+#include "brume/render/phase.h"
+#include "brume/render/renderer.h"
+#include "brume/volume/builder.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace brume;
+
+TEST(Phase, HenyeyGreensteinIntegratesToOneOverTheSphere)
+{
+    for (double g : {-0.9, -0.5, 0.0, 0.5, 0.9}) {
+        // integral over the sphere = 2 pi * integral over cos in [-1, 1]; midpoint rule with 2e6 points, whose
+        // error for the g = 0.9 peak (curvature ~ 1e3) is ~ 1e3 / 2e6^2, far below the tolerance.
+        const int n = 2000000;
+        double sum = 0;
+        for (int i = 0; i < n; ++i) sum += hgPhase(-1.0 + (i + 0.5) * 2.0 / n, g);
+        EXPECT_NEAR(sum * 2.0 / n * 2.0 * M_PI, 1.0, 1e-6) << g;
+    }
+    EXPECT_NEAR(hgPhase(0.3, 0.0), 1.0 / (4.0 * M_PI), 1e-15);
+}
+
+TEST(Phase, SamplingFollowsThePdfAndHasMeanCosineG)
+{
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const int bins = 20, n = 200000;
+    for (double g : {-0.9, -0.5, 0.0, 0.5, 0.9}) {
+        std::vector<int> count(bins, 0);
+        double meanCos = 0;
+        for (int i = 0; i < n; ++i) {
+            double c = hgSampleCos(g, u(rng));
+            ASSERT_TRUE(c >= -1.0 && c <= 1.0);
+            count[std::min(bins - 1, int((c + 1.0) / 2.0 * bins))]++;
+            meanCos += c / n;
+        }
+        // Expected counts: the pdf integrated over each bin (fine midpoint rule).
+        double chi2 = 0;
+        for (int b = 0; b < bins; ++b) {
+            double lo = -1.0 + 2.0 * b / bins, p = 0;
+            const int m = 20000;
+            for (int k = 0; k < m; ++k) p += hgPhase(lo + (k + 0.5) * (2.0 / bins) / m, g) * 2.0 * M_PI * (2.0 / bins) / m;
+            double e = p * n;
+            chi2 += (count[size_t(b)] - e) * (count[size_t(b)] - e) / e;
+        }
+        // 51.1 is the chi-square critical value for 19 degrees of freedom at p = 1e-4.
+        EXPECT_LT(chi2, 51.1) << "g=" << g;
+        // The mean cosine of HG is g; the standard error of the mean is below 1/sqrt(n) = 0.0022: 5 sigma.
+        EXPECT_NEAR(meanCos, g, 5.0 / std::sqrt(double(n))) << "g=" << g;
+    }
+}
+
+TEST(Phase, ExtremeAsymmetryGivesNoNaN)
+{
+    for (double g : {-1.0, 1.0}) {
+        for (double c : {-1.0, 0.0, 1.0}) EXPECT_TRUE(std::isfinite(hgPhase(c, g)));
+        EXPECT_EQ(hgSampleCos(g, 0.3), g);
+        glm::dvec3 d = directionAround({0, 0, 1}, hgSampleCos(g, 0.7), 0.2);
+        EXPECT_TRUE(std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z));
+    }
+}
+
+namespace {
+
+// A slab of constant density rho, thickness L voxels (voxel size 1), wide in x and y.
+Volume slab(float rho, int L)
+{
+    GridBuilder b(1.0);
+    b.fillBox({-200, -200, 0}, {199, 199, L - 1}, rho);
+    return b.build();
+}
+
+Camera orthoDown(int size)
+{
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {0.3, 0.2, 50};
+    cam.lookAt = {0.3, 0.2, 0};
+    cam.orthoWidth = 20;
+    cam.width = cam.height = size;
+    cam.prepare();
+    return cam;
+}
+
+} // namespace
+
+TEST(SingleScattering, ConstantSlabLitHeadOnMatchesClosedForm)
+{
+    // The camera looks along -z; the light travels along -z too, so light scattered back to the camera turns
+    // by 180 degrees. At depth s the light has crossed s of medium and so has the path back:
+    //   L = sigma_s rho p(-1) E (1 - exp(-2 sigma_t rho L)) / (2 sigma_t rho).
+    const float rho = 0.5f;
+    const int L = 40;
+    Volume vol = slab(rho, L);
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.02, 0.05, 0.0);
+    m.sigmaS = glm::dvec3(0.08, 0.03, 0.1);
+    m.g = 0.4;
+    LightDesc light;
+    light.direction = {0, 0, -1};
+    light.color = {1.0, 2.0, 0.5};
+    light.intensity = 3.0;
+    IntegratorDesc integ;
+    integ.filter = Filter::Nearest;  // density exactly constant inside the slab
+    integ.threshold = 0.0;
+    RenderPlan plan = makePlan(m, {light}, integ, true);
+    ASSERT_TRUE(plan.scattering);
+    RenderStats stats;
+    Image img = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, stats);
+    for (int c = 0; c < 3; ++c) {
+        double st = (m.sigmaA[c] + m.sigmaS[c]) * rho;
+        double expected = m.sigmaS[c] * rho * hgPhase(-1.0, m.g) * light.color[c] * light.intensity *
+                          -std::expm1(-2.0 * st * L) / (2.0 * st);
+        // 2-point Gauss-Legendre per one-voxel piece: relative error ~ (2 sigma_t rho)^4 / 4320 < 1e-8 here;
+        // 1e-6 leaves room for float pixels.
+        EXPECT_NEAR(img.pixel(1, 2)[c], expected, 1e-6 * expected) << c;
+    }
+    EXPECT_GT(stats.shadowRays, 0u);
+}
+
+TEST(Plan, EffectsNotCalledForCostNothingAndChangeNothing)
+{
+    Volume vol = slab(0.5f, 10);
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.1);
+    m.emission = glm::dvec3(0.2);
+    IntegratorDesc integ;
+    auto render = [&](const std::vector<LightDesc>& lights, const MediumDesc& med, RenderStats& st) {
+        RenderPlan plan = makePlan(med, lights, integ, true);
+        return renderFrame(orthoDown(8), &vol, med, plan, integ, FilmDesc{}, {2, false}, st);
+    };
+    RenderStats none, dark, lit, noScatter;
+    Image a = render({}, m, none);
+    EXPECT_EQ(none.shadowRays, 0u);
+    EXPECT_EQ(none.inscatter, 0u);
+
+    // A light with zero intensity, and an environment of zero colour: the same image and counters.
+    LightDesc off;
+    off.intensity = 0.0;
+    LightDesc offEnv;
+    offEnv.type = LightDesc::Type::Environment;
+    offEnv.color = glm::dvec3(0.0);
+    Image b = render({off, offEnv}, m, dark);
+    EXPECT_EQ(a.rgba, b.rgba);
+    EXPECT_EQ(dark.shadowRays, 0u);
+    EXPECT_EQ(dark.cells, none.cells);
+
+    // A real light but no scattering coefficient: still no shadow rays.
+    LightDesc on;
+    Image c = render({on}, m, noScatter);
+    EXPECT_EQ(a.rgba, c.rgba);
+    EXPECT_EQ(noScatter.shadowRays, 0u);
+
+    // With sigma_s the same light scatters: shadow rays appear and the image brightens over the same medium
+    // without the light.
+    MediumDesc ms = m;
+    ms.sigmaS = glm::dvec3(0.3);
+    RenderStats unlit;
+    Image e = render({}, ms, unlit);
+    Image d = render({on}, ms, lit);
+    EXPECT_EQ(unlit.shadowRays, 0u);
+    EXPECT_GT(lit.shadowRays, 0u);
+    EXPECT_GT(d.pixel(4, 4)[0], e.pixel(4, 4)[0] + 1e-3);
+}
+
+TEST(Plan, SingleScatteringWithTheMarchIsRefused)
+{
+    MediumDesc m;
+    m.sigmaS = glm::dvec3(1.0);
+    LightDesc on;
+    IntegratorDesc integ;
+    integ.type = IntegratorType::March;
+    EXPECT_THROW(makePlan(m, {on}, integ, true), Error);
+}
