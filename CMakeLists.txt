@@ -45,7 +45,9 @@ add_library(brume_render STATIC
   src/scene/camera.cpp
   src/scene/scene.cpp
   src/render/integrator.cpp
-  src/render/renderer.cpp)
+  src/render/renderer.cpp
+  src/render/shadow_cache.cpp
+  src/render/blackbody.cpp)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(brume apps/brume/main.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp)

@@ -7,6 +7,7 @@ set(BRUME_TEST_SOURCES
   render/integrator_test.cpp
   render/renderer_test.cpp
   render/scattering_test.cpp
+  render/blackbody_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})

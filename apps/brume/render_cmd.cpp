@@ -47,6 +47,8 @@ const char* kRenderHelp =
     "                           march: fixed steps with a jittered start, for comparison\n"
     "  --filter nearest|trilinear  density reconstruction (default trilinear)\n"
     "  --step S                 march step in voxels (default 1)\n"
+    "  --shadow-cache           directional lights read a per-voxel transmittance cache built once\n"
+    "                           (faster; interpolation error instead of exact shadow rays)\n"
     "  --threshold T            stop a ray once its transmittance is below T in every channel (default 1e-6)\n"
     "  --seed N                 seed of the march's jitter (default 0)\n"
     "Running:\n"
@@ -63,6 +65,7 @@ struct RenderArgs {
     std::vector<std::string> lights;             // every --light, in order
     bool quiet = false;
     bool explain = false;
+    bool shadowCache = false;
 };
 
 const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--res",        "--camera",
@@ -91,6 +94,7 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
         if (a == "-h" || a == "--help") { help = true; return ra; }
         if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
         if (a == "--explain") { ra.explain = true; continue; }
+        if (a == "--shadow-cache") { ra.shadowCache = true; continue; }
         if (a.size() > 1 && a[0] == '-') {
             std::string name = a, value;
             size_t eq = a.find('=');
@@ -192,6 +196,7 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
     if (has("--step")) s.integrator.step = parseNumber(get("--step"), "--step");
     if (has("--threshold")) s.integrator.threshold = parseNumber(get("--threshold"), "--threshold");
     if (has("--seed")) s.integrator.seed = uint64_t(parseInteger(get("--seed"), "--seed", 0, 9007199254740991L));
+    if (ra.shadowCache) s.integrator.shadowCache = true;
     if (has("--threads")) threads = int(parseInteger(get("--threads"), "--threads", 1, 1024));
     try {
         validateScene(s);
@@ -290,6 +295,9 @@ int renderCommand(const std::vector<std::string>& args)
                                   ? ", " + human(double(stats.samples)) + " samples"
                                   : std::string();
         samples += ", " + human(double(stats.shadowRays)) + " shadow rays";
+        if (stats.cacheRays)
+            samples += " (+" + human(double(stats.cacheRays)) + " building the transmittance cache in " +
+                       std::to_string(stats.cacheSeconds).substr(0, 5) + " s)";
         std::fprintf(stderr, "brume: %dx%d in %.3f s (%d threads): %s rays, %s cells (%s cells/s)%s -> %s\n",
                      img.width, img.height, stats.seconds, nThreads, human(double(stats.rays)).c_str(),
                      human(double(stats.cells)).c_str(), human(double(stats.cells) / std::max(stats.seconds, 1e-9)).c_str(),

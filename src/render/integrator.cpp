@@ -1,5 +1,6 @@
 #include "brume/render/integrator.h"
 #include "brume/render/phase.h"
+#include "brume/render/shadow_cache.h"
 
 #include <cmath>
 #include <limits>
@@ -83,7 +84,7 @@ struct ExactVisitor {
     }
 
     // Light scattered towards the camera at world point x, per unit sigma_s * density.
-    glm::dvec3 inscatteredSource(const glm::dvec3& x)
+    glm::dvec3 inscatteredSource(const glm::dvec3& x, const glm::dvec3& indexPoint)
     {
         ++counters.inscatter;
         glm::dvec3 S(0.0);
@@ -102,6 +103,14 @@ struct ExactVisitor {
             // Light travels along -toLight, then towards the camera along -d.
             double phase = hgPhase(glm::dot(-toLight, -d), ctx.m.g);
             if (phase <= 0.0) continue;
+            if (l.cache) {
+                double D = l.cache->densityIntegral(indexPoint);
+                if (D >= 0.0) {
+                    ++counters.cacheLookups;
+                    S += phase * radiance * glm::exp(-ctx.m.sigmaT * D);
+                    continue;
+                }
+            }
             ++counters.shadowRays;
             S += phase * radiance * transmittance(ctx, x, toLight, dist, counters);
         }
@@ -125,7 +134,9 @@ struct ExactVisitor {
                 double e1[3];
                 expm1Tau(ctx.m.sigmaT, integral(a, tn), e1);
                 glm::dvec3 Tn = res.T * glm::dvec3(1.0 + e1[0], 1.0 + e1[1], 1.0 + e1[2]);
-                res.L += 0.5 * (b - a) * Tn * ctx.m.sigmaS * rn * inscatteredSource(o + tn * d);
+                glm::dvec3 cellPoint = r.o + tn * r.d;
+                glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
+                res.L += 0.5 * (b - a) * Tn * ctx.m.sigmaS * rn * inscatteredSource(o + tn * d, indexPoint);
             }
             composite<Emit>(res, ctx.m, integral(a, b));
             if (maxOf(res.T) < ctx.threshold) return false;
@@ -233,6 +244,12 @@ ExactKernel chooseExactKernel(bool emission, bool scattering)
 glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                          WalkCounters& counters)
 {
+    return glm::exp(-ctx.m.sigmaT * shadowDensityIntegral(ctx, o, d, tmax, counters));
+}
+
+double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
+                             WalkCounters& counters)
+{
     CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
     double sigmaMin = std::min(ctx.m.sigmaT.x, std::min(ctx.m.sigmaT.y, ctx.m.sigmaT.z));
     double stopAt = ctx.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(ctx.threshold) / sigmaMin
@@ -240,7 +257,7 @@ glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::
     ShadowVisitor vis{r, stopAt};
     TreeWalker<ShadowVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
     walker.walk(r, 0.0, tmax);
-    return glm::exp(-ctx.m.sigmaT * vis.sum);
+    return std::min(vis.sum, stopAt);
 }
 
 RayResult integrateExact(const Volume& vol, Filter filter, const MediumCoeffs& m, const glm::dvec3& o,

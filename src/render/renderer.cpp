@@ -1,6 +1,7 @@
 #include "brume/render/renderer.h"
 #include "brume/core/error.h"
 #include "brume/core/progress.h"
+#include "brume/render/shadow_cache.h"
 
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
@@ -8,6 +9,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <cstdio>
 
 namespace brume {
@@ -61,7 +63,9 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
     if (plan.scattering)
         x.push_back("single scattering: on (sigma_s " + rgb(medium.sigmaS) + ", g " + std::to_string(medium.g) + ", " +
                     std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
-                    "): exact shadow rays, 2-point Gauss-Legendre in-scattering per cell");
+                    "): 2-point Gauss-Legendre in-scattering per cell, " +
+                    (integ.shadowCache ? "directional lights from a transmittance cache, point lights by exact shadow rays"
+                                       : "exact shadow rays"));
     else
         x.push_back(std::string("single scattering: off (") +
                     (!scatters ? "sigma_s is 0 or no density" : "no directional or point light delivers light") +
@@ -98,11 +102,23 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     m.emission = plan.emission ? medium.emission * medium.densityScale : glm::dvec3(0.0);
     m.g = medium.g;
     const ExactKernel kernel = chooseExactKernel(plan.emission, plan.scattering);
+    std::vector<std::unique_ptr<ShadowCache>> caches;
+    if (vol && plan.scattering && integ.shadowCache) {
+        auto cacheStart = std::chrono::steady_clock::now();
+        WalkCounters built;
+        for (Light& l : ctx.lights) {
+            if (l.type != Light::Type::Directional) continue;
+            caches.push_back(std::make_unique<ShadowCache>(ctx, l.direction, built));
+            l.cache = caches.back().get();
+        }
+        stats.cacheRays += built.shadowRays;
+        stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
+    }
     const glm::dvec4& bg = film.background;
     const int tile = 16;
     const int tilesX = (img.width + tile - 1) / tile, tilesY = (img.height + tile - 1) / tile;
     Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
-    std::atomic<uint64_t> cells{0}, nodes{0}, samples{0}, shadowRays{0}, inscatter{0};
+    std::atomic<uint64_t> cells{0}, nodes{0}, samples{0}, shadowRays{0}, inscatter{0}, cacheLookups{0};
 
     auto body = [&](const tbb::blocked_range2d<int>& r) {
         WalkCounters counters;
@@ -136,6 +152,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
         samples += counters.samples;
         shadowRays += counters.shadowRays;
         inscatter += counters.inscatter;
+        cacheLookups += counters.cacheLookups;
     };
     tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1), body); });
@@ -146,6 +163,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     stats.samples += samples;
     stats.shadowRays += shadowRays;
     stats.inscatter += inscatter;
+    stats.cacheLookups += cacheLookups;
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return img;
 }

@@ -54,6 +54,9 @@ ExactKernel chooseExactKernel(bool emission, bool scattering);
 // once every channel is below ctx.threshold.
 glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                          WalkCounters& counters);
+// The density integral behind that transmittance (capped where every channel is below the threshold).
+double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
+                             WalkCounters& counters);
 
 
 // The world ray o + t d (|d| = 1) in the volume's cell space for the given filter.

@@ -35,8 +35,11 @@ struct RenderStats {
     uint64_t rays = 0;
     uint64_t cells = 0;    // segments the traversal handed to the integrator (cells and constant runs)
     uint64_t samples = 0;  // density samples of the march integrator
-    uint64_t shadowRays = 0;
-    uint64_t inscatter = 0;  // points where in-scattered light was evaluated
+    uint64_t shadowRays = 0;    // during the frame
+    uint64_t inscatter = 0;     // points where in-scattered light was evaluated
+    uint64_t cacheLookups = 0;  // light transmittances read from a cache
+    uint64_t cacheRays = 0;     // shadow rays that built the caches
+    double cacheSeconds = 0.0;  // time to build them (included in seconds)
     uint64_t nodes = 0;  // nodes entered by the traversal
     double seconds = 0.0;
 };

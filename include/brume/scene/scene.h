@@ -51,6 +51,7 @@ struct IntegratorDesc {
     double step = 1.0;  // voxels, march only
     uint64_t seed = 0;
     double threshold = 1e-6;  // stop once transmittance is below this, in every channel
+    bool shadowCache = false;  // directional lights read a precomputed transmittance cache
 };
 
 struct FilmDesc {

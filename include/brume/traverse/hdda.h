@@ -36,6 +36,7 @@ struct WalkCounters {
     uint64_t samples = 0;     // density samples taken by a marching visitor (not by the walk)
     uint64_t shadowRays = 0;  // transmittance rays towards lights
     uint64_t inscatter = 0;   // points where light scattered towards the camera was evaluated
+    uint64_t cacheLookups = 0;  // light transmittances read from a transmittance cache
 };
 
 // Clips [ta, tb] to the half-open box [lo, hi) along each axis. Returns false when nothing is left.
