@@ -47,7 +47,18 @@ JSON
 check scene 0 "$brume" render "$dir/scene.json" -o "$dir/override.exr" --quiet
 [ -s "$dir/override.exr" ] || { echo "FAIL: -o did not override the scene"; fails=$((fails + 1)); }
 
+check explain 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --sigma-s 2 --light 0,0,-1 --light -1,0,0,1,0.5,0.2 --env 0.1 --shadow-cache
+grep -q "single scattering: on" "$dir/out" || { echo "FAIL: --explain"; cat "$dir/out"; fails=$((fails + 1)); }
+check explain-off 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --light 0,0,-1
+grep -q "single scattering: off" "$dir/out" || { echo "FAIL: --explain without sigma_s"; fails=$((fails + 1)); }
+for opt in --sigma-s --g --light --env --shadow-cache --explain; do
+    "$brume" render --help | grep -q -- "$opt" || { echo "FAIL: render --help lacks $opt"; fails=$((fails + 1)); }
+done
+
 # Usage errors: status 2.
+check bad-light 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --light 1,2
+check bad-g 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --g 1.5
+check march-scatter 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --integrator march --sigma-s 1 --light 0,0,-1
 check no-args 2 "$brume"
 check bad-command 2 "$brume" paint
 check bad-flag 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --frobnicate
