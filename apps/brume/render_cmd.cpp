@@ -47,6 +47,8 @@ const char* kRenderHelp =
     "                           march: fixed steps with a jittered start, for comparison\n"
     "  --filter nearest|trilinear  density reconstruction (default trilinear)\n"
     "  --step S                 march step in voxels (default 1)\n"
+    "  --bounces N              multiple scattering: scattering events per path (default 0: none)\n"
+    "  --spp N                  samples per pixel of the random walks (default 1), stratified\n"
     "  --shadow-cache           directional lights read a per-voxel transmittance cache built once\n"
     "                           (faster; interpolation error instead of exact shadow rays)\n"
     "  --threshold T            stop a ray once its transmittance is below T in every channel (default 1e-6)\n"
@@ -72,7 +74,8 @@ const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--r
                                "--eye",     "--look-at",    "--up",         "--fov",        "--ortho-width",
                                "--sigma-a", "--emission",   "--density-scale", "--background", "--integrator",
                                "--filter",  "--step",       "--threads",    "--seed",       "--threshold",
-                               "--sigma-s", "--g",          "--light",      "--env"};
+                               "--sigma-s", "--g",          "--light",      "--env",        "--bounces",
+                               "--spp"};
 
 bool takesValue(const std::string& name)
 {
@@ -197,6 +200,8 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
     if (has("--threshold")) s.integrator.threshold = parseNumber(get("--threshold"), "--threshold");
     if (has("--seed")) s.integrator.seed = uint64_t(parseInteger(get("--seed"), "--seed", 0, 9007199254740991L));
     if (ra.shadowCache) s.integrator.shadowCache = true;
+    if (has("--bounces")) s.integrator.bounces = int(parseInteger(get("--bounces"), "--bounces", 0, 1000));
+    if (has("--spp")) s.integrator.spp = int(parseInteger(get("--spp"), "--spp", 1, 1 << 20));
     if (has("--threads")) threads = int(parseInteger(get("--threads"), "--threads", 1, 1024));
     try {
         validateScene(s);

@@ -272,6 +272,19 @@ RayResult integrateExact(const Volume& vol, Filter filter, const MediumCoeffs& m
     return chooseExactKernel(emission, false)(ctx, o, d, tmin, tmax, counters);
 }
 
+double densityAtCell(const DensityTree& tree, Filter filter, const glm::dvec3& q)
+{
+    Coord i{int32_t(std::floor(q.x)), int32_t(std::floor(q.y)), int32_t(std::floor(q.z))};
+    const LeafNode* leaf = tree.leafAt(i);
+    if (filter == Filter::Nearest) return leaf ? leaf->at(i.x & 7, i.y & 7, i.z & 7) : tree.valueAt(i);
+    float c[8];
+    for (int k = 0; k < 8; ++k) {
+        int dx = k >> 2, dy = (k >> 1) & 1, dz = k & 1;
+        c[k] = leaf ? leaf->at((i.x & 7) + dx, (i.y & 7) + dy, (i.z & 7) + dz) : tree.valueAt({i.x + dx, i.y + dy, i.z + dz});
+    }
+    return lerp3(c, q - glm::dvec3(i.x, i.y, i.z));
+}
+
 double densityIntegral(const Volume& vol, Filter filter, const glm::dvec3& o, const glm::dvec3& d, double tmin,
                        double tmax, WalkCounters* counters)
 {

@@ -1,6 +1,7 @@
 #include "brume/render/renderer.h"
 #include "brume/core/error.h"
 #include "brume/core/progress.h"
+#include "brume/render/pathtrace.h"
 #include "brume/render/shadow_cache.h"
 
 #include <tbb/blocked_range2d.h>
@@ -9,6 +10,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <cstdio>
 
@@ -54,13 +56,24 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
     plan.emission = density && positive(medium.emission);
     bool scatters = density && positive(medium.sigmaS);
     plan.scattering = scatters && !plan.lights.empty();
+    plan.multipleScattering = scatters && integ.bounces > 0 && (!plan.lights.empty() || positive(plan.environment));
     auto& x = plan.explain;
     if (!density) x.push_back("volume: off (no density, or density_scale 0): every ray sees the background");
     else x.push_back(std::string("volume: on, ") + (integ.type == IntegratorType::Exact ? "exact" : "march") + " integrator, " +
                      (integ.filter == Filter::Trilinear ? "trilinear" : "nearest") + " filter");
     x.push_back(plan.emission ? "emission: on (emission " + rgb(medium.emission) + ")"
                               : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms");
-    if (plan.scattering)
+    if (plan.multipleScattering)
+        x.push_back("multiple scattering: on (" + std::to_string(integ.bounces) + " bounces, " + std::to_string(integ.spp) +
+                    " samples per pixel): delta-tracked random walks with per-node majorants, next-event estimation "
+                    "with exact shadow rays to every light and the environment");
+    else
+        x.push_back(std::string("multiple scattering: off (") +
+                    (integ.bounces == 0 ? "--bounces 0" : !scatters ? "sigma_s is 0 or no density" : "no light") +
+                    "): no random walks");
+    if (plan.multipleScattering)
+        x.push_back("single scattering: part of the random walks");
+    else if (plan.scattering)
         x.push_back("single scattering: on (sigma_s " + rgb(medium.sigmaS) + ", g " + std::to_string(medium.g) + ", " +
                     std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
                     "): 2-point Gauss-Legendre in-scattering per cell, " +
@@ -71,10 +84,12 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
                     (!scatters ? "sigma_s is 0 or no density" : "no directional or point light delivers light") +
                     "): no shadow rays");
     x.push_back(positive(plan.environment)
-                    ? "environment: on (" + rgb(plan.environment) + "): seen behind the volume; light scattered from it is not computed yet"
+                    ? "environment: on (" + rgb(plan.environment) + "): seen behind the volume" +
+                          (plan.multipleScattering ? ", and scattered by the random walks"
+                                                   : "; light scattered from it needs --bounces 1 or more")
                     : "environment: off (none): the film background is seen behind the volume");
     if (unused) x.push_back("lights: " + std::to_string(unused) + " with zero colour or intensity ignored");
-    if (plan.scattering && integ.type == IntegratorType::March)
+    if ((plan.scattering || plan.multipleScattering) && integ.type == IntegratorType::March)
         throw UsageError("single scattering is computed by the exact integrator only (use --integrator exact)");
     return plan;
 }
@@ -101,7 +116,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     m.sigmaT = medium.sigmaA * medium.densityScale + m.sigmaS;
     m.emission = plan.emission ? medium.emission * medium.densityScale : glm::dvec3(0.0);
     m.g = medium.g;
-    const ExactKernel kernel = chooseExactKernel(plan.emission, plan.scattering);
+    const ExactKernel kernel = chooseExactKernel(plan.emission, plan.scattering && !plan.multipleScattering);
     std::vector<std::unique_ptr<ShadowCache>> caches;
     if (vol && plan.scattering && integ.shadowCache) {
         auto cacheStart = std::chrono::steady_clock::now();
@@ -120,6 +135,33 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
     std::atomic<uint64_t> cells{0}, nodes{0}, samples{0}, shadowRays{0}, inscatter{0}, cacheLookups{0};
 
+    // Multiple scattering: spp stratified samples per pixel; each takes the emission and the transmittance
+    // from the exact kernel and the scattered light from one random walk.
+    const bool grey = m.sigmaT.x == m.sigmaT.y && m.sigmaT.x == m.sigmaT.z && m.sigmaS.x == m.sigmaS.y &&
+                      m.sigmaS.x == m.sigmaS.z;
+    WalkSettings walk;
+    walk.bounces = integ.bounces;
+    walk.environment = plan.environment;
+    auto pathPixel = [&](int x, int y, WalkCounters& counters) {
+        const int spp = integ.spp, n = int(std::ceil(std::sqrt(double(spp))));
+        RayResult sum;
+        sum.T = glm::dvec3(0.0);
+        for (int s = 0; s < spp; ++s) {
+            Rng rng(integ.seed, (uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 4096u + uint64_t(s));
+            double jx = (s % n + rng.uniform()) / n, jy = (s / n + rng.uniform()) / std::ceil(double(spp) / n);
+            glm::dvec3 o, d;
+            camera.ray(x + jx, y + jy, o, d);
+            RayResult ea = kernel(ctx, o, d, 0.0, std::numeric_limits<double>::infinity(), counters);
+            WalkSettings ws = walk;
+            ws.channel = grey ? -1 : int(rng.next() % 3u);
+            sum.L += ea.L + walkRadiance(ctx, ws, o, d, rng, counters);
+            sum.T += ea.T;
+        }
+        sum.L /= double(spp);
+        sum.T /= double(spp);
+        return sum;
+    };
+
     auto body = [&](const tbb::blocked_range2d<int>& r) {
         WalkCounters counters;
         for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty) {
@@ -127,7 +169,9 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
                 for (int y = ty * tile; y < std::min(img.height, (ty + 1) * tile); ++y) {
                     for (int x = tx * tile; x < std::min(img.width, (tx + 1) * tile); ++x) {
                         RayResult res;
-                        if (vol) {
+                        if (vol && plan.multipleScattering) {
+                            res = pathPixel(x, y, counters);
+                        } else if (vol) {
                             glm::dvec3 o, d;
                             camera.ray(x + 0.5, y + 0.5, o, d);
                             const double inf = std::numeric_limits<double>::infinity();

@@ -182,7 +182,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("integrator")) {
         const json& g = root["integrator"];
-        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache"});
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "bounces", "spp"});
         if (g.contains("type")) {
             std::string t = rd.string(g["type"], "integrator.type");
             if (t == "exact") s.integrator.type = IntegratorType::Exact;
@@ -198,6 +198,8 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
         if (g.contains("step")) s.integrator.step = rd.number(g["step"], "integrator.step");
         if (g.contains("seed")) s.integrator.seed = uint64_t(rd.integer(g["seed"], "integrator.seed", 0, 9007199254740991L));
         if (g.contains("threshold")) s.integrator.threshold = rd.number(g["threshold"], "integrator.threshold");
+        if (g.contains("bounces")) s.integrator.bounces = int(rd.integer(g["bounces"], "integrator.bounces", 0, 1000));
+        if (g.contains("spp")) s.integrator.spp = int(rd.integer(g["spp"], "integrator.spp", 1, 1 << 20));
         if (g.contains("shadow_cache")) {
             if (!g["shadow_cache"].is_boolean()) rd.fail("integrator.shadow_cache", "expected true or false");
             s.integrator.shadowCache = g["shadow_cache"].get<bool>();

@@ -74,6 +74,9 @@ RayResult integrateMarch(const Volume& vol, Filter filter, const MediumCoeffs& m
                          const glm::dvec3& d, double tmin, double tmax, double threshold, double stepVoxels,
                          double jitter, WalkCounters& counters);
 
+// The filtered density at a cell-space point.
+double densityAtCell(const DensityTree& tree, Filter filter, const glm::dvec3& q);
+
 // Integral of the (unscaled) density along the ray over [tmin, tmax], by the exact traversal without early
 // termination. Used by tests and tools.
 double densityIntegral(const Volume& vol, Filter filter, const glm::dvec3& o, const glm::dvec3& d, double tmin,

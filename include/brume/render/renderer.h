@@ -22,6 +22,7 @@ struct RenderOptions {
 struct RenderPlan {
     bool emission = false;     // e > 0 somewhere
     bool scattering = false;   // sigma_s > 0 and a light that delivers something
+    bool multipleScattering = false;  // bounces > 0, sigma_s > 0 and a light or an environment
     std::vector<Light> lights; // the lights that contribute to single scattering
     glm::dvec3 environment{0.0};  // radiance seen behind the volume
     std::vector<std::string> explain;  // one line per effect: on or off, and why

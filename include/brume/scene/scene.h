@@ -52,6 +52,8 @@ struct IntegratorDesc {
     uint64_t seed = 0;
     double threshold = 1e-6;  // stop once transmittance is below this, in every channel
     bool shadowCache = false;  // directional lights read a precomputed transmittance cache
+    int bounces = 0;           // multiple scattering: scattering events per path (0: none)
+    int spp = 1;               // samples per pixel of the random walks
 };
 
 struct FilmDesc {

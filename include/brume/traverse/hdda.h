@@ -96,7 +96,11 @@ inline bool ddaGrid(const CellRay& r, const glm::dvec3& origin, double size, int
     return true;
 }
 
-template <class Visitor>
+// With Coarse = true the walk stops at leaf-sized slots and hands each to the visitor whole with its range's
+// maximum, a majorant for delta and ratio tracking:
+//   bool majorant(double t0, double t1, float maxDensity);
+// (constant regions still come as constant()).
+template <class Visitor, bool Coarse = false>
 class TreeWalker {
 public:
     // `trilinear` picks dual cells and halo ranges; otherwise voxel cells and plain ranges.
@@ -148,6 +152,12 @@ private:
         if (range.isConstant()) {
             ++mCount.cells;
             return mVis.constant(t0, t1, range.lo);
+        }
+        if constexpr (Coarse) {
+            if (level == 1) {
+                ++mCount.cells;
+                return mVis.majorant(t0, t1, range.hi);
+            }
         }
         ++mCount.nodes;
         if (child == kNoChild) return virtualTile(r, level, origin, tile, range, t0, t1);
@@ -235,6 +245,12 @@ private:
                 if (h.isConstant()) {
                     ++mCount.cells;
                     return mVis.constant(t0, t1, h.lo);
+                }
+                if constexpr (Coarse) {
+                    if (level - 1 == 1) {
+                        ++mCount.cells;
+                        return mVis.majorant(t0, t1, h.hi);
+                    }
                 }
                 return virtualTile(r, level - 1, so, value, h, t0, t1);
             }
