@@ -1,5 +1,6 @@
 #include "brume/render/pathtrace.h"
 #include "brume/render/phase.h"
+#include "brume/render/shadow_cache.h"
 
 #include <cmath>
 #include <limits>
@@ -155,6 +156,14 @@ glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm
             }
             double phase = hgPhase(glm::dot(toLight, w), ctx.m.g);
             if (phase <= 0.0) continue;
+            if (l.cache) {
+                double D = l.cache->densityIntegral(glm::dvec3(ctx.vol->indexFromWorld * glm::dvec4(x, 1.0)));
+                if (D >= 0.0) {
+                    ++counters.cacheLookups;
+                    L += beta * phase * radiance * glm::exp(-ctx.m.sigmaT * D);
+                    continue;
+                }
+            }
             ++counters.shadowRays;
             L += beta * phase * radiance * transmittance(ctx, x, toLight, dist, counters);
         }
