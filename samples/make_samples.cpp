@@ -2,6 +2,7 @@
 //   cloud.vdb   fractal noise inside a sphere, 256^3 voxels (the default sample)
 //   box.vdb     a constant-density box, 64 x 48 x 32 voxels
 //   sphere.vdb  a fog sphere of radius 40 voxels with a smooth edge
+//   fire.vdb    a flame: smoke density and a temperature grid in Kelvin
 //   blobs.vdb   six soft blobs spread over a 3000^3-voxel domain (eight root nodes), almost all of it empty
 // Usage: brume_samples OUTDIR [--cloud-size N]   (N: cloud resolution, default 256)
 #include "brume/core/error.h"
@@ -127,6 +128,29 @@ void makeBlobs(const std::string& path)
     b.write(path, "density");
 }
 
+// A flame: a tapering column of turbulent noise, with smoke density and a temperature grid (K) that is
+// hottest low in the core.
+void makeFire(const std::string& path)
+{
+    const double vs = 0.02;
+    GridBuilder density(vs), temperature(vs);
+    const int r = 40, h = 160;
+    for (int x = -r; x <= r; ++x)
+        for (int y = 0; y < h; ++y)
+            for (int z = -r; z <= r; ++z) {
+                double fy = double(y) / h;
+                double radius = r * (1.0 - 0.7 * fy);
+                double d = std::sqrt(double(x * x + z * z)) / radius;
+                double n = fbm(x * 0.06, y * 0.04 - 3.0, z * 0.06);
+                double shape = 1.0 - d + 0.6 * n;
+                if (shape <= 0.0) continue;
+                double core = std::clamp(shape * (1.2 - fy), 0.0, 1.0);
+                density.setVoxel({x, y, z}, float(0.15 + 0.5 * std::clamp(shape, 0.0, 1.0) * fy));
+                if (core > 0.05) temperature.setVoxel({x, y, z}, float(800.0 + 2200.0 * core));
+            }
+    GridBuilder::writeGrids(path, {{"density", &density}, {"temperature", &temperature}});
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -147,6 +171,7 @@ int main(int argc, char** argv)
         makeBox(dir + "/box.vdb");
         makeSphere(dir + "/sphere.vdb");
         makeBlobs(dir + "/blobs.vdb");
+        makeFire(dir + "/fire.vdb");
     } catch (const Error& e) {
         std::fprintf(stderr, "brume_samples: %s\n", e.what());
         return 1;

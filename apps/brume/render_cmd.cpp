@@ -7,6 +7,7 @@
 #include "commands.h"
 
 #include <cstdio>
+#include <deque>
 #include <map>
 #include <optional>
 #include <thread>
@@ -288,6 +289,23 @@ int renderCommand(const std::vector<std::string>& args)
         plan = makePlan(medium, scene.lights, scene.integrator, vol && vol->tree.hasDensity());
     } catch (const ValueError& e) {
         throw UsageError(e.what());
+    }
+    // Emission grids live in the density's file; each keeps its own tree and transform.
+    std::deque<Volume> emitters;
+    if (vol) {
+        glm::dvec3 colour = glm::any(glm::greaterThan(medium.emission, glm::dvec3(0.0))) ? medium.emission : glm::dvec3(1.0);
+        auto addGrid = [&](const std::string& name, bool temperature) {
+            emitters.push_back(loadVolume(scene.volumes[0].file, name));
+            EmissionGrid eg;
+            eg.grid = &emitters.back();
+            eg.temperature = temperature;
+            eg.scale = temperature ? medium.temperatureScale : medium.emissionScale;
+            eg.offset = temperature ? medium.temperatureOffset : 0.0;
+            eg.color = temperature ? colour * medium.emissionScale : colour;
+            plan.emissionGrids.push_back(eg);
+        };
+        if (!medium.emissionGrid.empty()) addGrid(medium.emissionGrid, false);
+        if (!medium.temperatureGrid.empty()) addGrid(medium.temperatureGrid, true);
     }
     if (ra.explain)
         for (const std::string& line : plan.explain) std::printf("plan: %s\n", line.c_str());

@@ -53,7 +53,8 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
         out.radiance = radiance;
         plan.lights.push_back(out);
     }
-    plan.emission = density && positive(medium.emission);
+    const bool fromGrids = !medium.emissionGrid.empty() || !medium.temperatureGrid.empty();
+    plan.emission = density && positive(medium.emission) && !fromGrids;
     bool scatters = density && positive(medium.sigmaS);
     plan.scattering = scatters && !plan.lights.empty();
     plan.multipleScattering = scatters && integ.bounces > 0 && (!plan.lights.empty() || positive(plan.environment));
@@ -61,8 +62,15 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
     if (!density) x.push_back("volume: off (no density, or density_scale 0): every ray sees the background");
     else x.push_back(std::string("volume: on, ") + (integ.type == IntegratorType::Exact ? "exact" : "march") + " integrator, " +
                      (integ.filter == Filter::Trilinear ? "trilinear" : "nearest") + " filter");
-    x.push_back(plan.emission ? "emission: on (emission " + rgb(medium.emission) + ")"
-                              : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms");
+    if (fromGrids)
+        x.push_back("emission: from " +
+                    (medium.emissionGrid.empty() ? std::string() : "emission grid '" + medium.emissionGrid + "'") +
+                    (!medium.emissionGrid.empty() && !medium.temperatureGrid.empty() ? " and " : "") +
+                    (medium.temperatureGrid.empty() ? std::string() : "temperature grid '" + medium.temperatureGrid + "' (blackbody)") +
+                    ": each walked with its own DDA, 2-point Gauss-Legendre per cell against the exact transmittance");
+    else
+        x.push_back(plan.emission ? "emission: on (emission " + rgb(medium.emission) + ", proportional to density)"
+                                  : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms");
     if (plan.multipleScattering)
         x.push_back("multiple scattering: on (" + std::to_string(integ.bounces) + " bounces, " + std::to_string(integ.spp) +
                     " samples per pixel): delta-tracked random walks with per-node majorants, next-event estimation "
@@ -89,6 +97,8 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
                                                    : "; light scattered from it needs --bounces 1 or more")
                     : "environment: off (none): the film background is seen behind the volume");
     if (unused) x.push_back("lights: " + std::to_string(unused) + " with zero colour or intensity ignored");
+    if (fromGrids && integ.type == IntegratorType::March)
+        throw UsageError("emission from grids is computed by the exact integrator only (use --integrator exact)");
     if ((plan.scattering || plan.multipleScattering) && integ.type == IntegratorType::March)
         throw UsageError("single scattering is computed by the exact integrator only (use --integrator exact)");
     return plan;
@@ -142,7 +152,17 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     WalkSettings walk;
     walk.bounces = integ.bounces;
     walk.environment = plan.environment;
-    auto pathPixel = [&](int x, int y, WalkCounters& counters) {
+    auto emissionFromGrids = [&](const glm::dvec3& o, const glm::dvec3& d, OpticalDepthProfile& profile,
+                                 WalkCounters& counters) {
+        glm::dvec3 L(0.0);
+        if (plan.emissionGrids.empty()) return L;
+        CellRay dr = toCellRay(*vol, integ.filter, o, d);
+        recordProfile(ctx, dr, profile, counters);
+        for (const EmissionGrid& eg : plan.emissionGrids)
+            L += gridEmission(eg, integ.filter, m.sigmaT, profile, dr, o, d, std::numeric_limits<double>::infinity(), counters);
+        return L;
+    };
+    auto pathPixel = [&](int x, int y, OpticalDepthProfile& profile, WalkCounters& counters) {
         const int spp = integ.spp, n = int(std::ceil(std::sqrt(double(spp))));
         RayResult sum;
         sum.T = glm::dvec3(0.0);
@@ -152,6 +172,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
             glm::dvec3 o, d;
             camera.ray(x + jx, y + jy, o, d);
             RayResult ea = kernel(ctx, o, d, 0.0, std::numeric_limits<double>::infinity(), counters);
+            ea.L += emissionFromGrids(o, d, profile, counters);
             WalkSettings ws = walk;
             ws.channel = grey ? -1 : int(rng.next() % 3u);
             sum.L += ea.L + walkRadiance(ctx, ws, o, d, rng, counters);
@@ -164,19 +185,22 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
 
     auto body = [&](const tbb::blocked_range2d<int>& r) {
         WalkCounters counters;
+        OpticalDepthProfile profile;  // reused by every ray of this task
         for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty) {
             for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
                 for (int y = ty * tile; y < std::min(img.height, (ty + 1) * tile); ++y) {
                     for (int x = tx * tile; x < std::min(img.width, (tx + 1) * tile); ++x) {
                         RayResult res;
                         if (vol && plan.multipleScattering) {
-                            res = pathPixel(x, y, counters);
+                            res = pathPixel(x, y, profile, counters);
                         } else if (vol) {
                             glm::dvec3 o, d;
                             camera.ray(x + 0.5, y + 0.5, o, d);
                             const double inf = std::numeric_limits<double>::infinity();
-                            if (integ.type == IntegratorType::Exact)
+                            if (integ.type == IntegratorType::Exact) {
                                 res = kernel(ctx, o, d, 0.0, inf, counters);
+                                res.L += emissionFromGrids(o, d, profile, counters);
+                            }
                             else
                                 res = integrateMarch(*vol, integ.filter, m, o, d, 0.0, inf, integ.threshold, integ.step,
                                                      pixelJitter(integ.seed, x, y), counters);

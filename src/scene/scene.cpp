@@ -140,11 +140,17 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
             if (v.contains("medium")) {
                 const json& m = v["medium"];
                 std::string mp = p + ".medium";
-                rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale"});
+                rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
+                                     "temperature_grid", "temperature_scale", "temperature_offset"});
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
                 if (m.contains("sigma_s")) vd.medium.sigmaS = rd.color(m["sigma_s"], mp + ".sigma_s");
                 if (m.contains("g")) vd.medium.g = rd.number(m["g"], mp + ".g");
                 if (m.contains("emission")) vd.medium.emission = rd.color(m["emission"], mp + ".emission");
+                if (m.contains("emission_grid")) vd.medium.emissionGrid = rd.string(m["emission_grid"], mp + ".emission_grid");
+                if (m.contains("temperature_grid")) vd.medium.temperatureGrid = rd.string(m["temperature_grid"], mp + ".temperature_grid");
+                if (m.contains("emission_scale")) vd.medium.emissionScale = rd.number(m["emission_scale"], mp + ".emission_scale");
+                if (m.contains("temperature_scale")) vd.medium.temperatureScale = rd.number(m["temperature_scale"], mp + ".temperature_scale");
+                if (m.contains("temperature_offset")) vd.medium.temperatureOffset = rd.number(m["temperature_offset"], mp + ".temperature_offset");
                 if (m.contains("density_scale")) vd.medium.densityScale = rd.number(m["density_scale"], mp + ".density_scale");
             }
             s.volumes.push_back(vd);
@@ -233,6 +239,7 @@ void validateScene(const SceneDesc& s)
         if (!nonNegative(m.emission)) throw ValueError(p + "emission must not be negative");
         if (!(m.densityScale >= 0.0)) throw ValueError(p + "density_scale must not be negative");
         if (!nonNegative(m.sigmaS)) throw ValueError(p + "sigma_s must not be negative");
+        if (!(m.emissionScale >= 0.0)) throw ValueError(p + "emission_scale must not be negative");
         if (!(m.g >= -1.0 && m.g <= 1.0)) throw ValueError(p + "g must be in [-1, 1]");
     }
     for (size_t i = 0; i < s.lights.size(); ++i) {

@@ -69,13 +69,19 @@ Volume GridBuilder::build(const std::string& name) const
     return volumeFromGrid(*copy, "<memory>");
 }
 
-void GridBuilder::write(const std::string& path, const std::string& name) const
+void GridBuilder::write(const std::string& path, const std::string& name) const { writeGrids(path, {{name, this}}); }
+
+void GridBuilder::writeGrids(const std::string& path, const std::vector<std::pair<std::string, const GridBuilder*>>& grids)
 {
-    mImpl->grid->setName(name);
+    openvdb::GridPtrVec out;
+    for (const auto& [name, builder] : grids) {
+        builder->mImpl->grid->setName(name);
+        out.push_back(builder->mImpl->grid);
+    }
     std::string tmp = path + ".tmp";
     try {
         openvdb::io::File file(tmp);
-        file.write({mImpl->grid});
+        file.write(out);
         file.close();
     } catch (const std::exception& e) {
         std::remove(tmp.c_str());

@@ -1,6 +1,7 @@
 // Renders a frame: one ray per pixel centre, tiles in parallel; the image depends on nothing but the scene.
 #pragma once
 #include "brume/io/image.h"
+#include "brume/render/emission.h"
 #include "brume/render/integrator.h"
 #include "brume/scene/camera.h"
 #include "brume/scene/scene.h"
@@ -25,6 +26,7 @@ struct RenderPlan {
     bool multipleScattering = false;  // bounces > 0, sigma_s > 0 and a light or an environment
     std::vector<Light> lights; // the lights that contribute to single scattering
     glm::dvec3 environment{0.0};  // radiance seen behind the volume
+    std::vector<EmissionGrid> emissionGrids;  // filled by the caller, who loads the grids the medium names
     std::vector<std::string> explain;  // one line per effect: on or off, and why
 };
 

@@ -18,6 +18,11 @@ struct MediumDesc {
     double g = 0.0;  // Henyey-Greenstein asymmetry in [-1, 1]
     glm::dvec3 emission{0.0};
     double densityScale = 1.0;
+    // Emission from other grids of the same file (then `emission` is their colour, 1 where it is 0, and
+    // emission proportional to density is off).
+    std::string emissionGrid;     // e = emission * emission_scale * value
+    std::string temperatureGrid;  // e = blackbody(value * temperature_scale + temperature_offset) * emission_scale
+    double emissionScale = 1.0, temperatureScale = 1.0, temperatureOffset = 0.0;
 };
 
 struct LightDesc {

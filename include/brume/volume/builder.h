@@ -6,6 +6,8 @@
 
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace brume {
 
@@ -30,6 +32,8 @@ public:
 
     Volume build(const std::string& name = "density") const;
     void write(const std::string& path, const std::string& name = "density") const;
+    // Several grids in one file, each with its name.
+    static void writeGrids(const std::string& path, const std::vector<std::pair<std::string, const GridBuilder*>>& grids);
 
 private:
     struct Impl;

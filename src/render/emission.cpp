@@ -1,0 +1,163 @@
+#include "brume/render/emission.h"
+#include "brume/render/blackbody.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+namespace brume {
+namespace {
+
+inline double lerp8(const float* c, const glm::dvec3& u)
+{
+    double c00 = c[0] + (c[1] - c[0]) * u.z, c01 = c[2] + (c[3] - c[2]) * u.z;
+    double c10 = c[4] + (c[5] - c[4]) * u.z, c11 = c[6] + (c[7] - c[6]) * u.z;
+    double c0 = c00 + (c01 - c00) * u.y, c1 = c10 + (c11 - c10) * u.y;
+    return c0 + (c1 - c0) * u.x;
+}
+
+inline double simpson(const CellRay& r, const Coord& ijk, const float* c, double a, double b)
+{
+    glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+    return (b - a) / 6.0 * (lerp8(c, base + a * r.d) + 4.0 * lerp8(c, base + 0.5 * (a + b) * r.d) + lerp8(c, base + b * r.d));
+}
+
+struct EmissionVisitor {
+    const EmissionGrid& eg;
+    const CellRay& r;  // in the emission grid's cell space
+    const glm::dvec3& sigmaT;
+    const OpticalDepthProfile& profile;
+    const CellRay& densityRay;
+    double cellsPerT;
+    WalkCounters& counters;
+    glm::dvec3 L{0.0};
+
+    glm::dvec3 emitted(double value) const
+    {
+        if (!eg.temperature) return eg.color * (eg.scale * value);
+        return eg.color * blackbodyRgbFast(value * eg.scale + eg.offset);
+    }
+
+    template <class Value>
+    void integrate(double t0, double t1, Value&& value)
+    {
+        const double kNode = 0.5 / std::sqrt(3.0);
+        int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
+        double h = (t1 - t0) / n;
+        for (int i = 0; i < n; ++i) {
+            double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
+            double mid = 0.5 * (a + b), off = kNode * (b - a);
+            for (double tn : {mid - off, mid + off}) {
+                double v = value(tn);
+                if (v <= 0.0) continue;
+                ++counters.samples;
+                L += 0.5 * (b - a) * glm::exp(-sigmaT * profile.to(tn, densityRay)) * emitted(v);
+            }
+        }
+    }
+    bool constant(double t0, double t1, float v)
+    {
+        integrate(t0, t1, [&](double) { return double(v); });
+        return true;
+    }
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        integrate(t0, t1, [&](double t) { return lerp8(c, base + t * r.d); });
+        return true;
+    }
+};
+
+struct ProfileVisitor {
+    const CellRay& r;
+    OpticalDepthProfile& profile;
+    double stopAt;
+    double sum = 0.0;
+    bool constant(double t0, double t1, float v)
+    {
+        profile.addConstant(t0, t1, v);
+        sum += double(v) * (t1 - t0);
+        return sum < stopAt;
+    }
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        profile.addCell(t0, t1, ijk, c, r);
+        sum += simpson(r, ijk, c, t0, t1);
+        return sum < stopAt;
+    }
+};
+
+} // namespace
+
+void recordProfile(const RayContext& ctx, const CellRay& r, OpticalDepthProfile& profile, WalkCounters& counters)
+{
+    profile.clear();
+    double sigmaMin = std::min(ctx.m.sigmaT.x, std::min(ctx.m.sigmaT.y, ctx.m.sigmaT.z));
+    double stopAt = ctx.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(ctx.threshold) / sigmaMin
+                                                            : std::numeric_limits<double>::infinity();
+    ProfileVisitor vis{r, profile, stopAt};
+    TreeWalker<ProfileVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
+    walker.walk(r, 0.0, std::numeric_limits<double>::infinity());
+}
+
+void OpticalDepthProfile::add(const Seg& s)
+{
+    mSegs.push_back(s);
+    if (mSegs.size() > 1) mSegs.back().before = mSegs[mSegs.size() - 2].before + mSegs[mSegs.size() - 2].total;
+}
+
+void OpticalDepthProfile::addConstant(double t0, double t1, float v)
+{
+    Seg s{t0, t1, 0.0, double(v) * (t1 - t0), true, v, {}, {}};
+    add(s);
+}
+
+void OpticalDepthProfile::addCell(double t0, double t1, const Coord& ijk, const float* c, const CellRay& r)
+{
+    Seg s{t0, t1, 0.0, 0.0, false, 0.f, ijk, {}};
+    std::copy(c, c + 8, s.c);
+    s.total = simpson(r, ijk, c, t0, t1);
+    add(s);
+}
+
+double OpticalDepthProfile::to(double t, const CellRay& r) const
+{
+    // The last segment starting before t; segments are in order and do not overlap.
+    auto it = std::upper_bound(mSegs.begin(), mSegs.end(), t, [](double v, const Seg& s) { return v < s.t0; });
+    if (it == mSegs.begin()) return 0.0;
+    const Seg& s = *(it - 1);
+    if (t >= s.t1) return s.before + s.total;
+    return s.before + (s.constant ? double(s.v) * (t - s.t0) : simpson(r, s.ijk, s.c, s.t0, t));
+}
+
+glm::dvec3 gridEmission(const EmissionGrid& eg, Filter filter, const glm::dvec3& sigmaT, const OpticalDepthProfile& profile,
+                        const CellRay& densityRay, const glm::dvec3& o, const glm::dvec3& d, double tmax,
+                        WalkCounters& counters)
+{
+    CellRay r = toCellRay(*eg.grid, filter, o, d);
+    EmissionVisitor vis{eg, r, sigmaT, profile, densityRay, glm::length(r.d), counters};
+    TreeWalker<EmissionVisitor> walker(eg.grid->tree, filter == Filter::Trilinear, vis, counters);
+    walker.walk(r, 0.0, tmax);
+    return vis.L;
+}
+
+glm::dvec3 blackbodyRgbFast(double kelvin)
+{
+    // 10 K steps, linearly interpolated: the colour changes by under 0.1% between entries above 1000 K.
+    static std::vector<glm::dvec3> table;
+    static std::once_flag once;
+    const int kSteps = 5000;
+    const double kStep = 10.0;
+    std::call_once(once, [&] {
+        table.resize(kSteps + 1);
+        for (int k = 0; k <= kSteps; ++k) table[size_t(k)] = blackbodyRgb(k * kStep);
+    });
+    if (!(kelvin > 0.0)) return glm::dvec3(0.0);
+    double k = std::min(kelvin / kStep, double(kSteps));
+    int i = std::min(int(k), kSteps - 1);
+    double f = k - i;
+    return table[size_t(i)] * (1.0 - f) + table[size_t(i) + 1] * f;
+}
+
+} // namespace brume
