@@ -33,7 +33,8 @@ add_library(brume_volume STATIC
   src/volume/tree.cpp
   src/volume/load.cpp
   src/volume/builder.cpp
-  src/volume/convert.cpp)
+  src/volume/convert.cpp
+  src/volume/isolate.cpp)
 target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TBB::tbb)
 
 add_library(brume_io STATIC

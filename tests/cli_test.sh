@@ -77,6 +77,12 @@ check junk-file 1 "$brume" render "$dir/junk.vdb" -o "$dir/x.exr"
 check empty-file 1 "$brume" render "$dir/empty.vdb" -o "$dir/x.exr"
 head -c 3000 "$dir/cloud.vdb" >"$dir/trunc.vdb"
 check truncated-file 1 "$brume" render "$dir/trunc.vdb" -o "$dir/x.exr"
+# Truncations that make OpenVDB 10 hang, allocate without bound or load a different tree in process.
+for n in 10 100 200 300 500 1000 20000; do
+    head -c $n "$dir/box.vdb" >"$dir/cut$n.vdb"
+    check truncated-$n 1 timeout 120 "$brume" render "$dir/cut$n.vdb" -o "$dir/x.exr"
+    check info-truncated-$n 1 timeout 120 "$brume" info "$dir/cut$n.vdb"
+done
 check wrong-grid 1 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --grid nope
 check missing-folder 1 "$brume" render "$dir/cloud.vdb" -o "$dir/no/such/x.exr"
 mkdir "$dir/isdir.exr"

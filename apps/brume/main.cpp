@@ -1,6 +1,7 @@
 // brume: a renderer for sparse volumes in OpenVDB files. One try/catch maps errors to exit statuses:
 // 0 success, 1 a run-time failure (bad file, I/O), 2 a usage error.
 #include "brume/core/error.h"
+#include "brume/volume/volume.h"
 #include "commands.h"
 
 #include <cstdio>
@@ -41,6 +42,9 @@ int main(int argc, char** argv)
             std::puts("brume " BRUME_VERSION);
             return 0;
         }
+        if (cmd == "__check-vdb" && rest.size() == 1) return brume::checkFileMain(rest[0]);
+        // Files are untrusted: read each one in a child process first (see volume.h).
+        brume::setIsolatedLoading("/proc/self/exe");
         if (cmd == "render") return brume::renderCommand(rest);
         if (cmd == "info") return brume::infoCommand(rest);
         throw brume::UsageError("unknown command '" + cmd + "' (try 'brume --help')");

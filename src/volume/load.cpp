@@ -1,6 +1,7 @@
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
 #include "convert.h"
+#include "isolate.h"
 
 #include <openvdb/io/File.h>
 
@@ -37,29 +38,68 @@ std::string oneLine(std::string s)
     return s;
 }
 
+// OpenVDB records, when it writes a grid, its active voxel count and bounding box; a grid that loads but
+// disagrees with them was truncated or corrupted on the way.
+void checkAgainstFileMetadata(const std::string& path, const openvdb::GridBase& g)
+{
+    const std::string name = "grid '" + g.getName() + "'";
+    if (auto count = g.getMetadata<openvdb::Int64Metadata>("file_voxel_count")) {
+        auto loaded = openvdb::Int64(g.activeVoxelCount());
+        if (loaded != count->value())
+            throw IoError(path + ": " + name + " has " + std::to_string(loaded) + " active voxels but the file says " +
+                          std::to_string(count->value()) + " (truncated or corrupt)");
+    }
+    auto lo = g.getMetadata<openvdb::Vec3IMetadata>("file_bbox_min");
+    auto hi = g.getMetadata<openvdb::Vec3IMetadata>("file_bbox_max");
+    if (lo && hi && g.activeVoxelCount() > 0) {
+        openvdb::CoordBBox box = g.evalActiveVoxelBoundingBox();
+        if (box.min().asVec3i() != lo->value() || box.max().asVec3i() != hi->value())
+            throw IoError(path + ": " + name + "'s active bounding box disagrees with the file's own (truncated or corrupt)");
+    }
+}
+
+std::string gIsolationExe;  // set by the program: read untrusted files in a child process first
+
 openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
 {
     initOpenVdb();
     checkReadable(path);
+    if (!gIsolationExe.empty()) checkInChildProcess(gIsolationExe, path);
+    openvdb::GridPtrVecPtr grids;
     try {
         openvdb::io::File file(path);
         file.open(/*delayLoad=*/false);  // eager: OpenVDB 10's delayed leaf loading is not exception-safe
-        openvdb::GridPtrVecPtr grids = file.getGrids();
+        grids = file.getGrids();
         file.close();
-        return grids;
     } catch (const openvdb::Exception& e) {
         throw IoError(path + ": cannot read as a .vdb file: " + oneLine(e.what()));
     } catch (const std::exception& e) {
         throw IoError(path + ": cannot read as a .vdb file: " + oneLine(e.what()));
     }
+    if (grids)
+        for (const auto& g : *grids) checkAgainstFileMetadata(path, *g);
+    return grids;
 }
 
 } // namespace
 
+void setIsolatedLoading(const std::string& exe) { gIsolationExe = exe; }
+
+int checkFileMain(const std::string& path)
+{
+    try {
+        readAllGrids(path);
+    } catch (const Error& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 1;
+    }
+    return 0;
+}
+
 Volume loadVolume(const std::string& path, const std::string& gridName)
 {
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
-    if (!grids || grids->empty()) throw IoError(path + ": file holds no grids");
+    if (!grids || grids->empty()) throw IoError(path + ": holds no grids (empty or truncated file)");
     openvdb::GridBase::Ptr chosen;
     std::string names;
     for (const auto& g : *grids) {

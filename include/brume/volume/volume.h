@@ -35,6 +35,13 @@ struct Volume {
 // eagerly. Throws IoError naming the file for unreadable files, missing grids and wrong grid types.
 Volume loadVolume(const std::string& path, const std::string& gridName);
 
+// From now on, loadVolume and inspectFile first read each file in a child process (`exe __check-vdb FILE`,
+// which must call checkFileMain) with limits on time and memory, so that a file that crashes OpenVDB,
+// hangs it or makes it allocate without bound fails with a clear error instead. Empty: read in process.
+void setIsolatedLoading(const std::string& exe);
+// The child's side: reads and checks the file; prints the error and returns 1, or returns 0.
+int checkFileMain(const std::string& path);
+
 // One line of `brume info`: a description of each grid in a .vdb file.
 struct GridInfo {
     std::string name, type, gridClass;
