@@ -4,6 +4,9 @@
 #include "isolate.h"
 
 #include <openvdb/io/File.h>
+#include <openvdb/io/Stream.h>
+
+#include <sstream>
 
 #include <cerrno>
 #include <cstdio>
@@ -78,6 +81,14 @@ openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
     }
     if (grids)
         for (const auto& g : *grids) checkAgainstFileMetadata(path, *g);
+    if (!grids || grids->empty()) {
+        // OpenVDB reads a cut header as a file of no grids; a real one is at least as long as an empty file.
+        std::ostringstream empty;
+        openvdb::io::Stream(empty).write(openvdb::GridCPtrVec());
+        struct stat st{};
+        if (stat(path.c_str(), &st) == 0 && size_t(st.st_size) < empty.str().size())
+            throw IoError(path + ": truncated .vdb header (" + std::to_string(st.st_size) + " bytes)");
+    }
     return grids;
 }
 
