@@ -1,5 +1,6 @@
 #include "brume/render/emission.h"
 #include "brume/render/blackbody.h"
+#include "cell_math.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,20 +9,6 @@
 
 namespace brume {
 namespace {
-
-inline double lerp8(const float* c, const glm::dvec3& u)
-{
-    double c00 = c[0] + (c[1] - c[0]) * u.z, c01 = c[2] + (c[3] - c[2]) * u.z;
-    double c10 = c[4] + (c[5] - c[4]) * u.z, c11 = c[6] + (c[7] - c[6]) * u.z;
-    double c0 = c00 + (c01 - c00) * u.y, c1 = c10 + (c11 - c10) * u.y;
-    return c0 + (c1 - c0) * u.x;
-}
-
-inline double simpson(const CellRay& r, const Coord& ijk, const float* c, double a, double b)
-{
-    glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
-    return (b - a) / 6.0 * (lerp8(c, base + a * r.d) + 4.0 * lerp8(c, base + 0.5 * (a + b) * r.d) + lerp8(c, base + b * r.d));
-}
 
 struct EmissionVisitor {
     const EmissionGrid& eg;
@@ -64,7 +51,7 @@ struct EmissionVisitor {
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
     {
         glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
-        integrate(t0, t1, [&](double t) { return lerp8(c, base + t * r.d); });
+        integrate(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
         return true;
     }
 };
@@ -83,7 +70,7 @@ struct ProfileVisitor {
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
     {
         profile.addCell(t0, t1, ijk, c, r);
-        sum += simpson(r, ijk, c, t0, t1);
+        sum += cellIntegral(r, t0, t1, ijk, c);
         return sum < stopAt;
     }
 };
@@ -117,7 +104,7 @@ void OpticalDepthProfile::addCell(double t0, double t1, const Coord& ijk, const 
 {
     Seg s{t0, t1, 0.0, 0.0, false, 0.f, ijk, {}};
     std::copy(c, c + 8, s.c);
-    s.total = simpson(r, ijk, c, t0, t1);
+    s.total = cellIntegral(r, t0, t1, ijk, c);
     add(s);
 }
 
@@ -128,7 +115,7 @@ double OpticalDepthProfile::to(double t, const CellRay& r) const
     if (it == mSegs.begin()) return 0.0;
     const Seg& s = *(it - 1);
     if (t >= s.t1) return s.before + s.total;
-    return s.before + (s.constant ? double(s.v) * (t - s.t0) : simpson(r, s.ijk, s.c, s.t0, t));
+    return s.before + (s.constant ? double(s.v) * (t - s.t0) : cellIntegral(r, s.t0, t, s.ijk, s.c));
 }
 
 glm::dvec3 gridEmission(const EmissionGrid& eg, Filter filter, const glm::dvec3& sigmaT, const OpticalDepthProfile& profile,

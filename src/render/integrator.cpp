@@ -1,4 +1,5 @@
 #include "brume/render/integrator.h"
+#include "cell_math.h"
 #include "brume/render/phase.h"
 #include "brume/render/shadow_cache.h"
 
@@ -7,25 +8,6 @@
 
 namespace brume {
 namespace {
-
-// Trilinear interpolation of corners c (index dx*4 + dy*2 + dz) at local position u in [0, 1]^3.
-inline double lerp3(const float* c, const glm::dvec3& u)
-{
-    double c00 = c[0] + (c[1] - c[0]) * u.z, c01 = c[2] + (c[3] - c[2]) * u.z;
-    double c10 = c[4] + (c[5] - c[4]) * u.z, c11 = c[6] + (c[7] - c[6]) * u.z;
-    double c0 = c00 + (c01 - c00) * u.y, c1 = c10 + (c11 - c10) * u.y;
-    return c0 + (c1 - c0) * u.x;
-}
-
-// Integral of the density over one cell crossing [t0, t1]. Along a ray the trilinear density is a cubic in t,
-// so Simpson's rule is exact.
-inline double cellIntegral(const CellRay& r, double t0, double t1, const Coord& ijk, const float* c)
-{
-    glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
-    double tm = 0.5 * (t0 + t1);
-    double f0 = lerp3(c, base + t0 * r.d), fm = lerp3(c, base + tm * r.d), f1 = lerp3(c, base + t1 * r.d);
-    return (t1 - t0) * (f0 + 4.0 * fm + f1) / 6.0;
-}
 
 // exp(-sigma_t I) - 1 per channel, one transcendental per distinct sigma_t.
 inline void expm1Tau(const glm::dvec3& sigmaT, double rhoInt, double* e1)
@@ -89,30 +71,13 @@ struct ExactVisitor {
         ++counters.inscatter;
         glm::dvec3 S(0.0);
         for (const Light& l : ctx.lights) {
-            glm::dvec3 toLight, radiance = l.radiance;
-            double dist = std::numeric_limits<double>::infinity();
-            if (l.type == Light::Type::Directional) {
-                toLight = -l.direction;
-            } else {
-                glm::dvec3 v = l.position - x;
-                dist = glm::length(v);
-                if (!(dist > 0.0)) continue;
-                toLight = v / dist;
-                radiance /= dist * dist;
-            }
+            glm::dvec3 toLight, radiance;
+            double dist;
+            if (!lightGeometry(l, x, toLight, dist, radiance)) continue;
             // Light travels along -toLight, then towards the camera along -d.
             double phase = hgPhase(glm::dot(-toLight, -d), ctx.m.g);
             if (phase <= 0.0) continue;
-            if (l.cache) {
-                double D = l.cache->densityIntegral(indexPoint);
-                if (D >= 0.0) {
-                    ++counters.cacheLookups;
-                    S += phase * radiance * glm::exp(-ctx.m.sigmaT * D);
-                    continue;
-                }
-            }
-            ++counters.shadowRays;
-            S += phase * radiance * transmittance(ctx, x, toLight, dist, counters);
+            S += phase * radiance * lightTransmittance(ctx, l, x, indexPoint, toLight, dist, counters);
         }
         return S;
     }
@@ -233,6 +198,36 @@ CellRay toCellRay(const Volume& vol, Filter filter, const glm::dvec3& o, const g
     r.o = glm::dvec3(vol.indexFromWorld * glm::dvec4(o, 1.0)) + shift;
     r.d = glm::dvec3(vol.indexFromWorld * glm::dvec4(d, 0.0));
     return r;
+}
+
+bool lightGeometry(const Light& l, const glm::dvec3& x, glm::dvec3& toLight, double& dist, glm::dvec3& radiance)
+{
+    radiance = l.radiance;
+    if (l.type == Light::Type::Directional) {
+        toLight = -l.direction;
+        dist = std::numeric_limits<double>::infinity();
+        return true;
+    }
+    glm::dvec3 v = l.position - x;
+    dist = glm::length(v);
+    if (!(dist > 0.0)) return false;
+    toLight = v / dist;
+    radiance /= dist * dist;
+    return true;
+}
+
+glm::dvec3 lightTransmittance(const RayContext& ctx, const Light& l, const glm::dvec3& x, const glm::dvec3& indexPoint,
+                              const glm::dvec3& toLight, double dist, WalkCounters& counters)
+{
+    if (l.cache) {
+        double D = l.cache->densityIntegral(indexPoint);
+        if (D >= 0.0) {
+            ++counters.cacheLookups;
+            return glm::exp(-ctx.m.sigmaT * D);
+        }
+    }
+    ++counters.shadowRays;
+    return transmittance(ctx, x, toLight, dist, counters);
 }
 
 ExactKernel chooseExactKernel(bool emission, bool scattering)

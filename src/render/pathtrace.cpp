@@ -1,6 +1,5 @@
 #include "brume/render/pathtrace.h"
 #include "brume/render/phase.h"
-#include "brume/render/shadow_cache.h"
 
 #include <cmath>
 #include <limits>
@@ -142,30 +141,14 @@ glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm
             continue;
         }
         // Next-event estimation: light travels along -toLight, scatters into -w.
+        const glm::dvec3 indexPoint = glm::dvec3(ctx.vol->indexFromWorld * glm::dvec4(x, 1.0));
         for (const Light& l : ctx.lights) {
-            glm::dvec3 toLight, radiance = l.radiance;
-            double dist = kInf;
-            if (l.type == Light::Type::Directional) {
-                toLight = -l.direction;
-            } else {
-                glm::dvec3 v = l.position - x;
-                dist = glm::length(v);
-                if (!(dist > 0.0)) continue;
-                toLight = v / dist;
-                radiance /= dist * dist;
-            }
+            glm::dvec3 toLight, radiance;
+            double dist;
+            if (!lightGeometry(l, x, toLight, dist, radiance)) continue;
             double phase = hgPhase(glm::dot(toLight, w), ctx.m.g);
             if (phase <= 0.0) continue;
-            if (l.cache) {
-                double D = l.cache->densityIntegral(glm::dvec3(ctx.vol->indexFromWorld * glm::dvec4(x, 1.0)));
-                if (D >= 0.0) {
-                    ++counters.cacheLookups;
-                    L += beta * phase * radiance * glm::exp(-ctx.m.sigmaT * D);
-                    continue;
-                }
-            }
-            ++counters.shadowRays;
-            L += beta * phase * radiance * transmittance(ctx, x, toLight, dist, counters);
+            L += beta * phase * radiance * lightTransmittance(ctx, l, x, indexPoint, toLight, dist, counters);
         }
         if (env) {
             // The environment is constant, so sampling its direction from the phase function makes the

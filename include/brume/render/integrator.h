@@ -54,6 +54,14 @@ ExactKernel chooseExactKernel(bool emission, bool scattering);
 // once every channel is below ctx.threshold.
 glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                          WalkCounters& counters);
+// Where light `l` comes from as seen from world point x: the unit direction to it, the distance (infinite
+// for directional lights) and what arrives before attenuation (irradiance, or intensity / r^2). False when
+// x is on a point light.
+bool lightGeometry(const Light& l, const glm::dvec3& x, glm::dvec3& toLight, double& dist, glm::dvec3& radiance);
+// The transmittance from x to light `l`: from its transmittance cache where it has one and x (indexPoint in
+// index space) lies in a leaf, otherwise by an exact shadow ray. Counts either.
+glm::dvec3 lightTransmittance(const RayContext& ctx, const Light& l, const glm::dvec3& x, const glm::dvec3& indexPoint,
+                              const glm::dvec3& toLight, double dist, WalkCounters& counters);
 // The density integral behind that transmittance (capped where every channel is below the threshold).
 double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                              WalkCounters& counters);
