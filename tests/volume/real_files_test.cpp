@@ -58,6 +58,26 @@ TEST(RealFiles, EveryFloatGridRendersFinitePixels)
             if (vol.tree.hasDensity()) EXPECT_GT(alpha, 1.0) << f << ": blank picture of a non-empty grid";
             else EXPECT_EQ(alpha, 0.0) << f;
         }
+        // Lit: single scattering through the transmittance cache, and random walks; every pixel finite.
+        glm::dvec3 lo, hi;
+        vol.densityBoundsWorld(true, lo, hi);
+        Camera cam = frameBox(lo, hi, CameraType::Perspective, 40, 24, 14);
+        cam.prepare();
+        MediumDesc m;
+        m.sigmaS = glm::dvec3(2.0);
+        LightDesc sun, sky;
+        sun.direction = {0.2, -1.0, -0.6};
+        sky.type = LightDesc::Type::Environment;
+        sky.color = glm::dvec3(0.3);
+        for (int bounces : {0, 2}) {
+            IntegratorDesc integ;
+            integ.shadowCache = true;
+            integ.bounces = bounces;
+            RenderPlan plan = makePlan(m, {sun, sky}, integ, vol.tree.hasDensity());
+            RenderStats stats;
+            Image img = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, stats);
+            for (float v : img.rgba) ASSERT_TRUE(std::isfinite(v)) << f << " bounces " << bounces;
+        }
         ++rendered;
     }
     EXPECT_GE(rendered, 5);
