@@ -292,6 +292,7 @@ int renderCommand(const std::vector<std::string>& args)
     }
     // Emission grids live in the density's file; each keeps its own tree and transform.
     std::deque<Volume> emitters;
+    ColorGrid colorGrid;
     if (vol) {
         glm::dvec3 colour = glm::any(glm::greaterThan(medium.emission, glm::dvec3(0.0))) ? medium.emission : glm::dvec3(1.0);
         auto addGrid = [&](const std::string& name, bool temperature) {
@@ -305,6 +306,11 @@ int renderCommand(const std::vector<std::string>& args)
             plan.emissionGrids.push_back(eg);
         };
         if (!medium.emissionGrid.empty()) addGrid(medium.emissionGrid, false);
+        if (!medium.colorGrid.empty() && (plan.scattering || plan.multipleScattering)) {
+            for (Volume& c : loadVectorComponents(scene.volumes[0].file, medium.colorGrid)) emitters.push_back(std::move(c));
+            for (int k = 0; k < 3; ++k) colorGrid.component[k] = &emitters[emitters.size() - 3 + size_t(k)];
+            plan.color = &colorGrid;
+        }
         if (!medium.temperatureGrid.empty()) addGrid(medium.temperatureGrid, true);
     }
     if (ra.explain)

@@ -36,7 +36,7 @@ inline void composite(RayResult& res, const MediumCoeffs& m, double rhoInt)
 inline double maxOf(const glm::dvec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
 
 // Exact kernels, specialised at compile time for the effects a frame needs.
-template <bool Emit, bool Scatter>
+template <bool Emit, bool Scatter, bool Colored>
 struct ExactVisitor {
     const RayContext& ctx;
     const CellRay& r;
@@ -101,7 +101,10 @@ struct ExactVisitor {
                 glm::dvec3 Tn = res.T * glm::dvec3(1.0 + e1[0], 1.0 + e1[1], 1.0 + e1[2]);
                 glm::dvec3 cellPoint = r.o + tn * r.d;
                 glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
-                res.L += 0.5 * (b - a) * Tn * ctx.m.sigmaS * rn * inscatteredSource(o + tn * d, indexPoint);
+                glm::dvec3 x = o + tn * d;
+                glm::dvec3 sigmaS = ctx.m.sigmaS;
+                if constexpr (Colored) sigmaS *= ctx.color->at(x, ctx.filter);
+                res.L += 0.5 * (b - a) * Tn * sigmaS * rn * inscatteredSource(x, indexPoint);
             }
             composite<Emit>(res, ctx.m, integral(a, b));
             if (maxOf(res.T) < ctx.threshold) return false;
@@ -110,14 +113,14 @@ struct ExactVisitor {
     }
 };
 
-template <bool Emit, bool Scatter>
+template <bool Emit, bool Scatter, bool Colored>
 RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmin, double tmax,
                       WalkCounters& counters)
 {
     CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
     bool tri = ctx.filter == Filter::Trilinear;
-    ExactVisitor<Emit, Scatter> vis{ctx, r, o, d, glm::length(r.d), counters, {}};
-    TreeWalker<ExactVisitor<Emit, Scatter>> walker(ctx.vol->tree, tri, vis, counters);
+    ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, {}};
+    TreeWalker<ExactVisitor<Emit, Scatter, Colored>> walker(ctx.vol->tree, tri, vis, counters);
     walker.walk(r, tmin, tmax);
     return vis.res;
 }
@@ -230,10 +233,22 @@ glm::dvec3 lightTransmittance(const RayContext& ctx, const Light& l, const glm::
     return transmittance(ctx, x, toLight, dist, counters);
 }
 
-ExactKernel chooseExactKernel(bool emission, bool scattering)
+ExactKernel chooseExactKernel(bool emission, bool scattering, bool colored)
 {
-    if (scattering) return emission ? &exactKernel<true, true> : &exactKernel<false, true>;
-    return emission ? &exactKernel<true, false> : &exactKernel<false, false>;
+    if (scattering && colored) return emission ? &exactKernel<true, true, true> : &exactKernel<false, true, true>;
+    if (scattering) return emission ? &exactKernel<true, true, false> : &exactKernel<false, true, false>;
+    return emission ? &exactKernel<true, false, false> : &exactKernel<false, false, false>;
+}
+
+glm::dvec3 ColorGrid::at(const glm::dvec3& world, Filter filter) const
+{
+    glm::dvec3 c;
+    for (int k = 0; k < 3; ++k) {
+        const Volume& v = *component[k];
+        glm::dvec3 q = glm::dvec3(v.indexFromWorld * glm::dvec4(world, 1.0)) + (filter == Filter::Nearest ? 0.5 : 0.0);
+        c[k] = densityAtCell(v.tree, filter, q);
+    }
+    return c;
 }
 
 glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,

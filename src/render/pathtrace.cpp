@@ -126,7 +126,7 @@ glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm
     // a path only when it escapes, where the environment is counted instead.
     const bool deltaPhase = std::abs(ctx.m.g) >= 1.0;
     glm::dvec3 L(0.0), x = o, w = d;
-    double beta = 1.0;
+    glm::dvec3 beta(1.0);
     for (int bounce = 0; bounce < ws.bounces; ++bounce) {
         double t;
         if (!deltaTrack(ctx, sigmaT, x, w, kInf, rng, t, counters)) {
@@ -136,6 +136,7 @@ glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm
         x += t * w;
         ++counters.inscatter;
         beta *= albedo;
+        if (ctx.color) beta *= ctx.color->at(x, ctx.filter);  // per scattering event, not per sample
         if (deltaPhase) {
             w = ctx.m.g > 0 ? w : -w;
             continue;
@@ -160,7 +161,7 @@ glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm
         // Continue: the new direction from the phase function around the current one.
         w = directionAround(w, hgSampleCos(ctx.m.g, rng.uniform()), rng.uniform());
         if (bounce >= 3) {  // Russian roulette on a path that carries little
-            double q = std::min(1.0, beta * 4.0);
+            double q = std::min(1.0, std::max(beta.x, std::max(beta.y, beta.z)) * 4.0);
             if (rng.uniform() >= q) break;
             beta /= q;
         }

@@ -96,6 +96,9 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
                           (plan.multipleScattering ? ", and scattered by the random walks"
                                                    : "; light scattered from it needs --bounces 1 or more")
                     : "environment: off (none): the film background is seen behind the volume");
+    if (!medium.colorGrid.empty())
+        x.push_back("colour: sigma_s multiplied by vec3 grid '" + medium.colorGrid + "'" +
+                    (plan.scattering || plan.multipleScattering ? "" : " (unused: nothing scatters)"));
     if (unused) x.push_back("lights: " + std::to_string(unused) + " with zero colour or intensity ignored");
     if (fromGrids && integ.type == IntegratorType::March)
         throw UsageError("emission from grids is computed by the exact integrator only (use --integrator exact)");
@@ -126,7 +129,9 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     m.sigmaT = medium.sigmaA * medium.densityScale + m.sigmaS;
     m.emission = plan.emission ? medium.emission * medium.densityScale : glm::dvec3(0.0);
     m.g = medium.g;
-    const ExactKernel kernel = chooseExactKernel(plan.emission, plan.scattering && !plan.multipleScattering);
+    ctx.color = plan.color;
+    const ExactKernel kernel =
+        chooseExactKernel(plan.emission, plan.scattering && !plan.multipleScattering, plan.color != nullptr);
     std::vector<std::unique_ptr<ShadowCache>> caches;
     if (vol && plan.scattering && integ.shadowCache) {
         auto cacheStart = std::chrono::steady_clock::now();

@@ -141,11 +141,12 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 const json& m = v["medium"];
                 std::string mp = p + ".medium";
                 rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
-                                     "temperature_grid", "temperature_scale", "temperature_offset"});
+                                     "temperature_grid", "temperature_scale", "temperature_offset", "color_grid"});
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
                 if (m.contains("sigma_s")) vd.medium.sigmaS = rd.color(m["sigma_s"], mp + ".sigma_s");
                 if (m.contains("g")) vd.medium.g = rd.number(m["g"], mp + ".g");
                 if (m.contains("emission")) vd.medium.emission = rd.color(m["emission"], mp + ".emission");
+                if (m.contains("color_grid")) vd.medium.colorGrid = rd.string(m["color_grid"], mp + ".color_grid");
                 if (m.contains("emission_grid")) vd.medium.emissionGrid = rd.string(m["emission_grid"], mp + ".emission_grid");
                 if (m.contains("temperature_grid")) vd.medium.temperatureGrid = rd.string(m["temperature_grid"], mp + ".temperature_grid");
                 if (m.contains("emission_scale")) vd.medium.emissionScale = rd.number(m["emission_scale"], mp + ".emission_scale");

@@ -129,6 +129,32 @@ Volume loadVolume(const std::string& path, const std::string& gridName)
     return volumeFromGrid(*floatGrid, path);
 }
 
+std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName)
+{
+    openvdb::GridPtrVecPtr grids = readAllGrids(path);
+    openvdb::GridBase::Ptr chosen;
+    if (grids)
+        for (const auto& g : *grids)
+            if (!chosen && g->getName() == gridName) chosen = g;
+    if (!chosen) throw IoError(path + ": no grid named '" + gridName + "' for the colour");
+    auto vec = openvdb::gridPtrCast<openvdb::Vec3SGrid>(chosen);
+    if (!vec) throw IoError(path + ": grid '" + gridName + "' holds " + chosen->valueType() + " values, not vec3s colours");
+    std::vector<Volume> out;
+    for (int k = 0; k < 3; ++k) {
+        auto comp = openvdb::FloatGrid::create(0.f);
+        comp->setTransform(vec->transform().copy());
+        comp->setName(gridName + "[" + std::to_string(k) + "]");
+        auto acc = comp->getAccessor();
+        for (auto it = vec->cbeginValueOn(); it; ++it) {
+            float v = (*it)[k];
+            if (it.isVoxelValue()) acc.setValue(it.getCoord(), v);
+            else comp->tree().fill(it.getBoundingBox(), v, true);
+        }
+        out.push_back(volumeFromGrid(*comp, path));
+    }
+    return out;
+}
+
 namespace {
 
 inline double magnitude(double v) { return v; }

@@ -177,3 +177,32 @@ TEST(Plan, SingleScatteringWithTheMarchIsRefused)
     integ.type = IntegratorType::March;
     EXPECT_THROW(makePlan(m, {on}, integ, true), Error);
 }
+
+TEST(SingleScattering, ColourGridMultipliesTheScattering)
+{
+    // The lit slab again, with a constant colour grid covering it: each channel scales by its colour.
+    const float rho = 0.5f;
+    const int L = 20;
+    Volume vol = slab(rho, L);
+    std::vector<Volume> parts;
+    for (float c : {0.5f, 1.0f, 0.25f}) parts.push_back(slab(c, L + 2));
+    ColorGrid colour;
+    for (int k = 0; k < 3; ++k) colour.component[k] = &parts[size_t(k)];
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.02);
+    m.sigmaS = glm::dvec3(0.08);
+    m.colorGrid = "Cd";
+    LightDesc light;
+    light.direction = {0, 0, -1};
+    IntegratorDesc integ;
+    integ.filter = Filter::Nearest;
+    integ.threshold = 0.0;
+    RenderPlan plain = makePlan(m, {light}, integ, true), coloured = plain;
+    coloured.color = &colour;
+    RenderStats s1, s2;
+    Image a = renderFrame(orthoDown(4), &vol, m, plain, integ, FilmDesc{}, {1, false}, s1);
+    Image b = renderFrame(orthoDown(4), &vol, m, coloured, integ, FilmDesc{}, {1, false}, s2);
+    const float c[3] = {0.5f, 1.0f, 0.25f};
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.pixel(1, 1)[k], a.pixel(1, 1)[k] * c[k], 1e-6 * a.pixel(1, 1)[k]) << k;
+    EXPECT_EQ(a.pixel(1, 1)[3], b.pixel(1, 1)[3]);  // colour changes scattering, not extinction
+}

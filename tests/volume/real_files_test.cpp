@@ -28,6 +28,23 @@ std::vector<std::string> vdbFiles()
 }
 } // namespace
 
+TEST(RealFiles, Vec3GridLoadsAsColourComponents)
+{
+    std::string f = std::string(BRUME_SHARED_DATA) + "/voxelviewer_hspots.vdb";
+    if (vdbFiles().empty()) GTEST_SKIP() << BRUME_SHARED_DATA << " is not here";
+    std::vector<Volume> parts = loadVectorComponents(f, "colorGrid");
+    ASSERT_EQ(parts.size(), 3u);
+    // The grid's largest magnitude is sqrt(3) (info says 1.73205): components in [0, 1], some at 1.
+    float hi = 0;
+    for (const Volume& v : parts) {
+        EXPECT_LE(v.tree.valueRange().hi, 1.0f);
+        hi = std::max(hi, v.tree.valueRange().hi);
+    }
+    EXPECT_EQ(hi, 1.0f);
+    EXPECT_THROW(loadVectorComponents(f, "distanceField"), IoError);
+    EXPECT_THROW(loadVectorComponents(f, "nope"), IoError);
+}
+
 TEST(RealFiles, EveryFloatGridRendersFinitePixels)
 {
     auto files = vdbFiles();

@@ -36,8 +36,15 @@ struct MediumCoeffs {
 };
 
 // Everything one kernel needs besides the ray, fixed for a frame.
+// A colour field from a vec3 grid: one volume per component, sampled with the frame's filter.
+struct ColorGrid {
+    const Volume* component[3] = {nullptr, nullptr, nullptr};
+    glm::dvec3 at(const glm::dvec3& world, Filter filter) const;
+};
+
 struct RayContext {
     const Volume* vol = nullptr;
+    const ColorGrid* color = nullptr;  // multiplies sigma_s where the medium has a colour grid
     Filter filter = Filter::Trilinear;
     MediumCoeffs m;
     std::vector<Light> lights;  // only lights that contribute
@@ -47,8 +54,9 @@ struct RayContext {
 // An exact kernel specialised for the effects a frame needs (see chooseExactKernel).
 using ExactKernel = RayResult (*)(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmin,
                                   double tmax, WalkCounters& counters);
-// The kernel that computes exactly what is asked: emission or not, single scattering from ctx.lights or not.
-ExactKernel chooseExactKernel(bool emission, bool scattering);
+// The kernel that computes exactly what is asked: emission or not, single scattering from ctx.lights or not,
+// scattering coloured by ctx.color or not.
+ExactKernel chooseExactKernel(bool emission, bool scattering, bool colored = false);
 
 // Exact transmittance from o along d over [0, tmax] (a shadow ray), per channel with ctx.m.sigmaT; it stops
 // once every channel is below ctx.threshold.

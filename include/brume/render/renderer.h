@@ -27,6 +27,7 @@ struct RenderPlan {
     std::vector<Light> lights; // the lights that contribute to single scattering
     glm::dvec3 environment{0.0};  // radiance seen behind the volume
     std::vector<EmissionGrid> emissionGrids;  // filled by the caller, who loads the grids the medium names
+    const ColorGrid* color = nullptr;         // likewise, for the medium's colour grid
     std::vector<std::string> explain;  // one line per effect: on or off, and why
 };
 

@@ -23,6 +23,7 @@ struct MediumDesc {
     std::string emissionGrid;     // e = emission * emission_scale * value
     std::string temperatureGrid;  // e = blackbody(value * temperature_scale + temperature_offset) * emission_scale
     double emissionScale = 1.0, temperatureScale = 1.0, temperatureOffset = 0.0;
+    std::string colorGrid;  // a vec3 grid whose value multiplies sigma_s (the scattering colour)
 };
 
 struct LightDesc {

@@ -35,6 +35,10 @@ struct Volume {
 // eagerly. Throws IoError naming the file for unreadable files, missing grids and wrong grid types.
 Volume loadVolume(const std::string& path, const std::string& gridName);
 
+// The three components of the vec3 grid `gridName` as float volumes (active values and tiles), for colour.
+// Throws IoError naming the file when the grid is missing or not a vec3 grid.
+std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName);
+
 // From now on, loadVolume and inspectFile first read each file in a child process (`exe __check-vdb FILE`,
 // which must call checkFileMain) with limits on time and memory, so that a file that crashes OpenVDB,
 // hangs it or makes it allocate without bound fails with a clear error instead. Empty: read in process.
