@@ -323,7 +323,9 @@ int renderCommand(const std::vector<std::string>& args)
         std::string samples = scene.integrator.type == IntegratorType::March
                                   ? ", " + human(double(stats.samples)) + " samples"
                                   : std::string();
-        samples += ", " + human(double(stats.shadowRays)) + " shadow rays";
+        samples += ", " + human(double(stats.shadowRays)) + " shadow rays, " + human(double(stats.inscatter)) +
+                   " scatter events, " + human(double(stats.emissionLookups)) + " emission lookups, " +
+                   human(double(stats.colorLookups)) + " colour lookups";
         if (stats.cacheRays)
             samples += " (+" + human(double(stats.cacheRays)) + " building the transmittance cache in " +
                        std::to_string(stats.cacheSeconds).substr(0, 5) + " s)";

@@ -38,7 +38,7 @@ struct EmissionVisitor {
             for (double tn : {mid - off, mid + off}) {
                 double v = value(tn);
                 if (v <= 0.0) continue;
-                ++counters.samples;
+                ++counters.emissionLookups;
                 L += 0.5 * (b - a) * glm::exp(-sigmaT * profile.to(tn, densityRay)) * emitted(v);
             }
         }

@@ -103,7 +103,10 @@ struct ExactVisitor {
                 glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
                 glm::dvec3 x = o + tn * d;
                 glm::dvec3 sigmaS = ctx.m.sigmaS;
-                if constexpr (Colored) sigmaS *= ctx.color->at(x, ctx.filter);
+                if constexpr (Colored) {
+                    ++counters.colorLookups;
+                    sigmaS *= ctx.color->at(x, ctx.filter);
+                }
                 res.L += 0.5 * (b - a) * Tn * sigmaS * rn * inscatteredSource(x, indexPoint);
             }
             composite<Emit>(res, ctx.m, integral(a, b));

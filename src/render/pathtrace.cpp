@@ -136,7 +136,10 @@ glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm
         x += t * w;
         ++counters.inscatter;
         beta *= albedo;
-        if (ctx.color) beta *= ctx.color->at(x, ctx.filter);  // per scattering event, not per sample
+        if (ctx.color) {  // per scattering event, not per sample
+            ++counters.colorLookups;
+            beta *= ctx.color->at(x, ctx.filter);
+        }
         if (deltaPhase) {
             w = ctx.m.g > 0 ? w : -w;
             continue;

@@ -8,10 +8,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <cstdio>
 
 namespace brume {
@@ -148,7 +148,8 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     const int tile = 16;
     const int tilesX = (img.width + tile - 1) / tile, tilesY = (img.height + tile - 1) / tile;
     Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
-    std::atomic<uint64_t> cells{0}, nodes{0}, samples{0}, shadowRays{0}, inscatter{0}, cacheLookups{0};
+    WalkCounters total;
+    std::mutex totalMutex;
 
     // Multiple scattering: spp stratified samples per pixel; each takes the emission and the transmittance
     // from the exact kernel and the scattered light from one random walk.
@@ -220,23 +221,21 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
                 progress.advance();
             }
         }
-        cells += counters.cells;
-        nodes += counters.nodes;
-        samples += counters.samples;
-        shadowRays += counters.shadowRays;
-        inscatter += counters.inscatter;
-        cacheLookups += counters.cacheLookups;
+        std::lock_guard<std::mutex> lock(totalMutex);
+        total.add(counters);
     };
     tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1), body); });
     progress.finish();
     stats.rays += uint64_t(img.width) * uint64_t(img.height);
-    stats.cells += cells;
-    stats.nodes += nodes;
-    stats.samples += samples;
-    stats.shadowRays += shadowRays;
-    stats.inscatter += inscatter;
-    stats.cacheLookups += cacheLookups;
+    stats.cells += total.cells;
+    stats.nodes += total.nodes;
+    stats.samples += total.samples;
+    stats.shadowRays += total.shadowRays;
+    stats.inscatter += total.inscatter;
+    stats.cacheLookups += total.cacheLookups;
+    stats.emissionLookups += total.emissionLookups;
+    stats.colorLookups += total.colorLookups;
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return img;
 }

@@ -61,6 +61,8 @@ TEST(GridEmission, EmissionBeyondTheDensityIsAttenuatedExactly)
         // 2-point Gauss-Legendre per voxel on exp(-sigma t): relative error ~ sigma^4 / 4320 < 1e-6.
         EXPECT_NEAR(img.pixel(0, 0)[c], expected, 1e-5 * expected) << c;
     }
+    EXPECT_GT(stats.emissionLookups, 0u);
+    EXPECT_EQ(stats.shadowRays, 0u);
 }
 
 TEST(GridEmission, TemperatureGridGlowsWithBlackbodyColour)

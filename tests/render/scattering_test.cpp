@@ -165,6 +165,12 @@ TEST(Plan, EffectsNotCalledForCostNothingAndChangeNothing)
     Image d = render({on}, ms, lit);
     EXPECT_EQ(unlit.shadowRays, 0u);
     EXPECT_GT(lit.shadowRays, 0u);
+    // No emission grid and no colour grid: nothing reads them.
+    for (const RenderStats* st : {&none, &dark, &noScatter, &unlit, &lit}) {
+        EXPECT_EQ(st->emissionLookups, 0u);
+        EXPECT_EQ(st->colorLookups, 0u);
+    }
+    EXPECT_EQ(none.inscatter, 0u);
     EXPECT_GT(d.pixel(4, 4)[0], e.pixel(4, 4)[0] + 1e-3);
 }
 
@@ -205,4 +211,6 @@ TEST(SingleScattering, ColourGridMultipliesTheScattering)
     const float c[3] = {0.5f, 1.0f, 0.25f};
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.pixel(1, 1)[k], a.pixel(1, 1)[k] * c[k], 1e-6 * a.pixel(1, 1)[k]) << k;
     EXPECT_EQ(a.pixel(1, 1)[3], b.pixel(1, 1)[3]);  // colour changes scattering, not extinction
+    EXPECT_EQ(s1.colorLookups, 0u);
+    EXPECT_GT(s2.colorLookups, 0u);
 }

@@ -37,6 +37,19 @@ struct WalkCounters {
     uint64_t shadowRays = 0;  // transmittance rays towards lights
     uint64_t inscatter = 0;   // points where light scattered towards the camera was evaluated
     uint64_t cacheLookups = 0;  // light transmittances read from a transmittance cache
+    uint64_t emissionLookups = 0;  // emission or temperature grid values read
+    uint64_t colorLookups = 0;     // colour grid values read
+    void add(const WalkCounters& o)
+    {
+        nodes += o.nodes;
+        cells += o.cells;
+        samples += o.samples;
+        shadowRays += o.shadowRays;
+        inscatter += o.inscatter;
+        cacheLookups += o.cacheLookups;
+        emissionLookups += o.emissionLookups;
+        colorLookups += o.colorLookups;
+    }
 };
 
 // Clips [ta, tb] to the half-open box [lo, hi) along each axis. Returns false when nothing is left.
