@@ -118,6 +118,24 @@ double OpticalDepthProfile::to(double t, const CellRay& r) const
     return s.before + (s.constant ? double(s.v) * (t - s.t0) : cellIntegral(r, s.t0, t, s.ijk, s.c));
 }
 
+double OpticalDepthProfile::density(double t, const CellRay& r) const
+{
+    auto it = std::upper_bound(mSegs.begin(), mSegs.end(), t, [](double v, const Seg& s) { return v < s.t0; });
+    if (it == mSegs.begin()) return 0.0;
+    const Seg& s = *(it - 1);
+    if (t > s.t1) return 0.0;
+    if (s.constant) return s.v;
+    return lerp3(s.c, r.o + t * r.d - glm::dvec3(s.ijk.x, s.ijk.y, s.ijk.z));
+}
+
+void OpticalDepthProfile::boundaries(std::vector<double>& out) const
+{
+    for (const Seg& s : mSegs) {
+        out.push_back(s.t0);
+        out.push_back(s.t1);
+    }
+}
+
 glm::dvec3 gridEmission(const EmissionGrid& eg, Filter filter, const glm::dvec3& sigmaT, const OpticalDepthProfile& profile,
                         const CellRay& densityRay, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                         WalkCounters& counters)

@@ -117,8 +117,6 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
 Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const RenderPlan& plan,
                   const IntegratorDesc& integ, const FilmDesc& film, const RenderOptions& opts, RenderStats& stats)
 {
-    auto start = std::chrono::steady_clock::now();
-    Image img(camera.width, camera.height);
     RayContext ctx;
     ctx.vol = vol;
     ctx.filter = integ.filter;
@@ -144,13 +142,6 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
         stats.cacheRays += built.shadowRays;
         stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
-    const glm::dvec4& bg = film.background;
-    const int tile = 16;
-    const int tilesX = (img.width + tile - 1) / tile, tilesY = (img.height + tile - 1) / tile;
-    Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
-    WalkCounters total;
-    std::mutex totalMutex;
-
     // Multiple scattering: spp stratified samples per pixel; each takes the emission and the transmittance
     // from the exact kernel and the scattered light from one random walk.
     const bool grey = m.sigmaT.x == m.sigmaT.y && m.sigmaT.x == m.sigmaT.z && m.sigmaS.x == m.sigmaS.y &&
@@ -189,32 +180,47 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
         return sum;
     };
 
+    Image img = renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
+                            [&](int x, int y, WalkCounters& counters, OpticalDepthProfile& profile) {
+        RayResult res;
+        if (!vol) return res;
+        if (plan.multipleScattering) return pathPixel(x, y, profile, counters);
+        glm::dvec3 o, d;
+        camera.ray(x + 0.5, y + 0.5, o, d);
+        const double inf = std::numeric_limits<double>::infinity();
+        if (integ.type == IntegratorType::March)
+            return integrateMarch(*vol, integ.filter, m, o, d, 0.0, inf, integ.threshold, integ.step,
+                                  pixelJitter(integ.seed, x, y), counters);
+        res = kernel(ctx, o, d, 0.0, inf, counters);
+        res.L += emissionFromGrids(o, d, profile, counters);
+        return res;
+    });
+    stats.seconds += stats.cacheSeconds;
+    return img;
+}
+
+Image renderTiles(int width, int height, const glm::dvec3& environment, const FilmDesc& film, const RenderOptions& opts,
+                  RenderStats& stats, const PixelFn& pixel)
+{
+    auto start = std::chrono::steady_clock::now();
+    Image img(width, height);
+    const glm::dvec4& bg = film.background;
+    const int tile = 16;
+    const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
+    Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
+    WalkCounters total;
+    std::mutex totalMutex;
     auto body = [&](const tbb::blocked_range2d<int>& r) {
         WalkCounters counters;
         OpticalDepthProfile profile;  // reused by every ray of this task
         for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty) {
             for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
-                for (int y = ty * tile; y < std::min(img.height, (ty + 1) * tile); ++y) {
-                    for (int x = tx * tile; x < std::min(img.width, (tx + 1) * tile); ++x) {
-                        RayResult res;
-                        if (vol && plan.multipleScattering) {
-                            res = pathPixel(x, y, profile, counters);
-                        } else if (vol) {
-                            glm::dvec3 o, d;
-                            camera.ray(x + 0.5, y + 0.5, o, d);
-                            const double inf = std::numeric_limits<double>::infinity();
-                            if (integ.type == IntegratorType::Exact) {
-                                res = kernel(ctx, o, d, 0.0, inf, counters);
-                                res.L += emissionFromGrids(o, d, profile, counters);
-                            }
-                            else
-                                res = integrateMarch(*vol, integ.filter, m, o, d, 0.0, inf, integ.threshold, integ.step,
-                                                     pixelJitter(integ.seed, x, y), counters);
-                        }
+                for (int y = ty * tile; y < std::min(height, (ty + 1) * tile); ++y) {
+                    for (int x = tx * tile; x < std::min(width, (tx + 1) * tile); ++x) {
+                        RayResult res = pixel(x, y, counters, profile);
                         float* p = img.pixel(x, y);
                         double tAvg = (res.T.x + res.T.y + res.T.z) / 3.0;
-                        for (int c = 0; c < 3; ++c)
-                            p[c] = float(res.L[c] + res.T[c] * (plan.environment[c] + bg[c] * bg.w));
+                        for (int c = 0; c < 3; ++c) p[c] = float(res.L[c] + res.T[c] * (environment[c] + bg[c] * bg.w));
                         p[3] = float(1.0 - tAvg + tAvg * bg.w);
                     }
                 }
@@ -227,7 +233,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1), body); });
     progress.finish();
-    stats.rays += uint64_t(img.width) * uint64_t(img.height);
+    stats.rays += uint64_t(width) * uint64_t(height);
     stats.cells += total.cells;
     stats.nodes += total.nodes;
     stats.samples += total.samples;

@@ -18,6 +18,10 @@ public:
     void addCell(double t0, double t1, const Coord& ijk, const float* c, const CellRay& r);
     // Integral of the density from the ray's start to t (r: the density's cell-space ray).
     double to(double t, const CellRay& r) const;
+    // The density at t (0 between segments).
+    double density(double t, const CellRay& r) const;
+    // Appends every segment's ends.
+    void boundaries(std::vector<double>& out) const;
 
 private:
     struct Seg {

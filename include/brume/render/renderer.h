@@ -8,6 +8,7 @@
 #include "brume/volume/volume.h"
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,12 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
 // The same without lights.
 Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const IntegratorDesc& integ,
                   const FilmDesc& film, const RenderOptions& opts, RenderStats& stats);
+
+// The frame loop every renderer shares: 16x16 tiles in parallel, one result per pixel from `pixel`, which
+// is composited over the environment and the film background. Adds rays, counters and time to stats.
+using PixelFn = std::function<RayResult(int x, int y, WalkCounters& counters, OpticalDepthProfile& profile)>;
+Image renderTiles(int width, int height, const glm::dvec3& environment, const FilmDesc& film, const RenderOptions& opts,
+                  RenderStats& stats, const PixelFn& pixel);
 
 // The deterministic jitter in [0, 1) used by the march for pixel (x, y).
 double pixelJitter(uint64_t seed, int x, int y);

@@ -1,0 +1,28 @@
+// Several volumes in one scene, overlapping or not, each with its own medium. Each volume's density along
+// the camera ray is recorded with its own hierarchical DDA; the segments' ends of all volumes cut the ray
+// into intervals inside which every volume's density is one cubic (or constant), integrated exactly:
+// optical depth sum_v sigma_t,v I_v. Emission proportional to density adds E (1 - exp(-tau)) / tau with
+// E = sum_v e_v I_v, exact where one volume is present or the volumes' e / sigma_t agree. Single scattering
+// takes 2-point Gauss-Legendre nodes per interval piece of at most one cell, with the light's
+// transmittance through every volume by exact shadow rays.
+#pragma once
+#include "brume/render/renderer.h"
+
+#include <vector>
+
+namespace brume {
+
+struct VolumeLayer {
+    const Volume* vol = nullptr;
+    MediumDesc medium;
+};
+
+// Throws UsageError for what several volumes do not support yet (multiple scattering, emission and colour
+// grids, the transmittance cache, the march).
+RenderPlan makeMultiPlan(const std::vector<VolumeLayer>& layers, const std::vector<LightDesc>& lights,
+                         const IntegratorDesc& integ);
+
+Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& layers, const RenderPlan& plan,
+                       const IntegratorDesc& integ, const FilmDesc& film, const RenderOptions& opts, RenderStats& stats);
+
+} // namespace brume
