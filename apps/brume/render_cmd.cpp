@@ -1,6 +1,7 @@
 #include "brume/core/error.h"
 #include "brume/core/parse.h"
 #include "brume/io/image.h"
+#include "brume/render/multi.h"
 #include "brume/render/renderer.h"
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
@@ -266,10 +267,20 @@ int renderCommand(const std::vector<std::string>& args)
         }
     }
 
+    // Further volumes, each with its own medium (the first is `vol`).
+    std::deque<Volume> others;
+    for (size_t i = 1; i < scene.volumes.size(); ++i) others.push_back(loadVolume(scene.volumes[i].file, scene.volumes[i].grid));
+
     const CameraDesc& cd = scene.camera;
     Camera cam;
     glm::dvec3 lo(-0.5), hi(0.5);
     if (vol) vol->densityBoundsWorld(scene.integrator.filter == Filter::Trilinear, lo, hi);
+    for (const Volume& v : others) {
+        glm::dvec3 a, b;
+        v.densityBoundsWorld(scene.integrator.filter == Filter::Trilinear, a, b);
+        lo = glm::min(lo, a);
+        hi = glm::max(hi, b);
+    }
     cam = frameBox(lo, hi, cd.type, cd.fovDeg, scene.film.width, scene.film.height);
     if (cd.lookAt) cam.lookAt = *cd.lookAt;
     if (cd.eye) cam.eye = *cd.eye;
@@ -285,8 +296,15 @@ int renderCommand(const std::vector<std::string>& args)
     opts.threads = threads;
     opts.progress = !ra.quiet;
     RenderPlan plan;
+    std::vector<VolumeLayer> layers;
     try {
-        plan = makePlan(medium, scene.lights, scene.integrator, vol && vol->tree.hasDensity());
+        if (others.empty()) {
+            plan = makePlan(medium, scene.lights, scene.integrator, vol && vol->tree.hasDensity());
+        } else {
+            layers.push_back({&*vol, scene.volumes[0].medium});
+            for (size_t i = 0; i < others.size(); ++i) layers.push_back({&others[i], scene.volumes[i + 1].medium});
+            plan = makeMultiPlan(layers, scene.lights, scene.integrator);
+        }
     } catch (const ValueError& e) {
         throw UsageError(e.what());
     }
@@ -316,7 +334,9 @@ int renderCommand(const std::vector<std::string>& args)
     if (ra.explain)
         for (const std::string& line : plan.explain) std::printf("plan: %s\n", line.c_str());
     RenderStats stats;
-    Image img = renderFrame(cam, vol ? &*vol : nullptr, medium, plan, scene.integrator, scene.film, opts, stats);
+    Image img = layers.empty()
+                    ? renderFrame(cam, vol ? &*vol : nullptr, medium, plan, scene.integrator, scene.film, opts, stats)
+                    : renderFrameMulti(cam, layers, plan, scene.integrator, scene.film, opts, stats);
     writeImage(scene.film.output, img);
     if (!ra.quiet) {
         int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));

@@ -251,8 +251,6 @@ void validateScene(const SceneDesc& s)
         if (l.type == LightDesc::Type::Directional && !(glm::length(l.direction) > 0.0))
             throw ValueError(p + "direction must not be zero");
     }
-    if (s.volumes.size() > 1)
-        throw ValueError("volumes: this version renders one volume per scene (several volumes come with lights and scattering)");
     if (!(s.integrator.step > 0.0)) throw ValueError("integrator.step must be positive");
     if (!(s.integrator.threshold >= 0.0 && s.integrator.threshold < 1.0)) throw ValueError("integrator.threshold must be in [0, 1)");
     if (s.camera.type == CameraType::Perspective && !(s.camera.fovDeg > 0.0 && s.camera.fovDeg < 180.0))

@@ -1,0 +1,142 @@
+#include "brume/render/multi.h"
+#include "brume/core/error.h"
+#include "brume/render/phase.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace brume {
+namespace {
+
+struct Layer {
+    RayContext ctx;
+    glm::dvec3 emission;
+    CellRay r;
+    OpticalDepthProfile profile;
+};
+
+inline glm::dvec3 expNeg(const glm::dvec3& tau) { return glm::exp(-tau); }
+
+} // namespace
+
+RenderPlan makeMultiPlan(const std::vector<VolumeLayer>& layers, const std::vector<LightDesc>& lights,
+                         const IntegratorDesc& integ)
+{
+    RenderPlan plan;
+    plan.explain.push_back("volumes: " + std::to_string(layers.size()) +
+                           ", each walked with its own DDA, composited exactly over the merged intervals");
+    for (size_t i = 0; i < layers.size(); ++i) {
+        const MediumDesc& m = layers[i].medium;
+        if (!m.emissionGrid.empty() || !m.temperatureGrid.empty() || !m.colorGrid.empty())
+            throw UsageError("volumes[" + std::to_string(i) + "]: emission, temperature and colour grids work with one volume per scene only");
+        RenderPlan p = makePlan(m, lights, integ, layers[i].vol->tree.hasDensity());
+        if (p.multipleScattering)
+            throw UsageError("multiple scattering (--bounces) works with one volume per scene only");
+        plan.emission = plan.emission || p.emission;
+        plan.scattering = plan.scattering || p.scattering;
+        if (i == 0) {
+            plan.lights = p.lights;
+            plan.environment = p.environment;
+        }
+        for (const std::string& line : p.explain) plan.explain.push_back("volume[" + std::to_string(i) + "] " + line);
+    }
+    if (integ.type == IntegratorType::March) throw UsageError("several volumes are rendered by the exact integrator only");
+    if (integ.shadowCache && plan.scattering)
+        plan.explain.push_back("transmittance cache: not used with several volumes; shadows are exact rays through all of them");
+    return plan;
+}
+
+Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& layers, const RenderPlan& plan,
+                       const IntegratorDesc& integ, const FilmDesc& film, const RenderOptions& opts, RenderStats& stats)
+{
+    std::vector<Layer> base(layers.size());
+    for (size_t v = 0; v < layers.size(); ++v) {
+        const MediumDesc& md = layers[v].medium;
+        RayContext& c = base[v].ctx;
+        c.vol = layers[v].vol;
+        c.filter = integ.filter;
+        c.threshold = 0.0;  // each layer's own walk must not stop: only the sum decides
+        c.m.sigmaS = md.sigmaS * md.densityScale;
+        c.m.sigmaT = md.sigmaA * md.densityScale + c.m.sigmaS;
+        c.m.g = md.g;
+        base[v].emission = md.emission * md.densityScale;
+    }
+    // Light reaching x through every volume, exact.
+    auto transmittanceAll = [&](std::vector<Layer>& ls, const glm::dvec3& x, const glm::dvec3& toLight, double dist,
+                                WalkCounters& counters) {
+        glm::dvec3 T(1.0);
+        for (Layer& l : ls) {
+            ++counters.shadowRays;
+            T *= transmittance(l.ctx, x, toLight, dist, counters);
+        }
+        return T;
+    };
+
+    return renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
+                       [&](int x, int y, WalkCounters& counters, OpticalDepthProfile&) {
+        thread_local std::vector<Layer> ls;
+        thread_local std::vector<double> ts;
+        ls = base;
+        glm::dvec3 o, d;
+        camera.ray(x + 0.5, y + 0.5, o, d);
+        ts.clear();
+        double cellsPerT = 0.0;
+        for (Layer& l : ls) {
+            l.r = toCellRay(*l.ctx.vol, l.ctx.filter, o, d);
+            recordProfile(l.ctx, l.r, l.profile, counters);
+            l.profile.boundaries(ts);
+            cellsPerT = std::max(cellsPerT, glm::length(l.r.d));
+        }
+        std::sort(ts.begin(), ts.end());
+        ts.erase(std::unique(ts.begin(), ts.end()), ts.end());
+        RayResult res;
+        const double kNode = 0.5 / std::sqrt(3.0);
+        for (size_t k = 0; k + 1 < ts.size(); ++k) {
+            double a = ts[k], b = ts[k + 1];
+            int n = plan.scattering ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * cellsPerT)))) : 1;
+            for (int i = 0; i < n; ++i) {
+                double pa = a + (b - a) * i / n, pb = i + 1 == n ? b : a + (b - a) * (i + 1) / n;
+                if (plan.scattering) {
+                    double mid = 0.5 * (pa + pb), off = kNode * (pb - pa);
+                    for (double tn : {mid - off, mid + off}) {
+                        glm::dvec3 tau(0.0), source(0.0);
+                        glm::dvec3 xn = o + tn * d;
+                        bool any = false;
+                        for (Layer& l : ls) tau += l.ctx.m.sigmaT * (l.profile.to(tn, l.r) - l.profile.to(pa, l.r));
+                        for (const Light& light : plan.lights) {
+                            glm::dvec3 toLight, radiance;
+                            double dist;
+                            if (!lightGeometry(light, xn, toLight, dist, radiance)) continue;
+                            glm::dvec3 weight(0.0);
+                            for (Layer& l : ls) {
+                                double rho = l.profile.density(tn, l.r);
+                                if (rho <= 0.0) continue;
+                                weight += l.ctx.m.sigmaS * rho * hgPhase(glm::dot(-toLight, -d), l.ctx.m.g);
+                            }
+                            if (!(weight.x > 0 || weight.y > 0 || weight.z > 0)) continue;
+                            any = true;
+                            ++counters.inscatter;
+                            source += weight * radiance * transmittanceAll(ls, xn, toLight, dist, counters);
+                        }
+                        if (any) res.L += 0.5 * (pb - pa) * res.T * expNeg(tau) * source;
+                    }
+                }
+                glm::dvec3 tau(0.0), E(0.0);
+                for (Layer& l : ls) {
+                    double I = l.profile.to(pb, l.r) - l.profile.to(pa, l.r);
+                    tau += l.ctx.m.sigmaT * I;
+                    E += l.emission * I;
+                }
+                // Emission distributed like the extinction inside the piece: exact for one volume.
+                for (int c = 0; c < 3; ++c)
+                    res.L[c] += res.T[c] * E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
+                res.T *= expNeg(tau);
+            }
+            if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < integ.threshold) break;
+        }
+        return res;
+    });
+}
+
+} // namespace brume
