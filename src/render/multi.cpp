@@ -1,5 +1,6 @@
 #include "brume/render/multi.h"
 #include "brume/core/error.h"
+#include "brume/render/pathtrace.h"
 #include "brume/render/phase.h"
 
 #include <algorithm>
@@ -31,10 +32,9 @@ RenderPlan makeMultiPlan(const std::vector<VolumeLayer>& layers, const std::vect
         if (!m.emissionGrid.empty() || !m.temperatureGrid.empty() || !m.colorGrid.empty())
             throw UsageError("volumes[" + std::to_string(i) + "]: emission, temperature and colour grids work with one volume per scene only");
         RenderPlan p = makePlan(m, lights, integ, layers[i].vol->tree.hasDensity());
-        if (p.multipleScattering)
-            throw UsageError("multiple scattering (--bounces) works with one volume per scene only");
         plan.emission = plan.emission || p.emission;
         plan.scattering = plan.scattering || p.scattering;
+        plan.multipleScattering = plan.multipleScattering || p.multipleScattering;
         if (i == 0) {
             plan.lights = p.lights;
             plan.environment = p.environment;
@@ -73,13 +73,11 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
         return T;
     };
 
-    return renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
-                       [&](int x, int y, WalkCounters& counters, OpticalDepthProfile&) {
+    // The exact composite of every volume along one ray; in-scattering only when `scatter`.
+    auto trace = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters) {
         thread_local std::vector<Layer> ls;
         thread_local std::vector<double> ts;
         ls = base;
-        glm::dvec3 o, d;
-        camera.ray(x + 0.5, y + 0.5, o, d);
         ts.clear();
         double cellsPerT = 0.0;
         for (Layer& l : ls) {
@@ -94,10 +92,10 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
         const double kNode = 0.5 / std::sqrt(3.0);
         for (size_t k = 0; k + 1 < ts.size(); ++k) {
             double a = ts[k], b = ts[k + 1];
-            int n = plan.scattering ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * cellsPerT)))) : 1;
+            int n = scatter ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * cellsPerT)))) : 1;
             for (int i = 0; i < n; ++i) {
                 double pa = a + (b - a) * i / n, pb = i + 1 == n ? b : a + (b - a) * (i + 1) / n;
-                if (plan.scattering) {
+                if (scatter) {
                     double mid = 0.5 * (pa + pb), off = kNode * (pb - pa);
                     for (double tn : {mid - off, mid + off}) {
                         glm::dvec3 tau(0.0), source(0.0);
@@ -136,6 +134,48 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
             if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < integ.threshold) break;
         }
         return res;
+    };
+
+    // Random walks through all volumes, for multiple scattering.
+    std::vector<RayContext> walkCtx;
+    for (const Layer& l : base) {
+        walkCtx.push_back(l.ctx);
+        walkCtx.back().lights = plan.lights;
+        walkCtx.back().threshold = integ.threshold;
+    }
+    std::vector<const RayContext*> walkLayers;
+    for (const RayContext& c : walkCtx) walkLayers.push_back(&c);
+    bool grey = true;
+    for (const RayContext& c : walkCtx)
+        grey = grey && c.m.sigmaT.x == c.m.sigmaT.y && c.m.sigmaT.x == c.m.sigmaT.z && c.m.sigmaS.x == c.m.sigmaS.y &&
+               c.m.sigmaS.x == c.m.sigmaS.z;
+    WalkSettings walk;
+    walk.bounces = integ.bounces;
+    walk.environment = plan.environment;
+
+    return renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
+                       [&](int x, int y, WalkCounters& counters, OpticalDepthProfile&) {
+        glm::dvec3 o, d;
+        if (!plan.multipleScattering) {
+            camera.ray(x + 0.5, y + 0.5, o, d);
+            return trace(o, d, plan.scattering, counters);
+        }
+        const int spp = integ.spp, n = int(std::ceil(std::sqrt(double(spp))));
+        RayResult sum;
+        sum.T = glm::dvec3(0.0);
+        for (int s = 0; s < spp; ++s) {
+            Rng rng(integ.seed, (uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 4096u + uint64_t(s));
+            double jx = (s % n + rng.uniform()) / n, jy = (s / n + rng.uniform()) / std::ceil(double(spp) / n);
+            camera.ray(x + jx, y + jy, o, d);
+            RayResult ea = trace(o, d, false, counters);
+            WalkSettings ws = walk;
+            ws.channel = grey ? -1 : int(rng.next() % 3u);
+            sum.L += ea.L + walkRadiance(walkLayers.data(), walkLayers.size(), ws, o, d, rng, counters);
+            sum.T += ea.T;
+        }
+        sum.L /= double(spp);
+        sum.T /= double(spp);
+        return sum;
     });
 }
 

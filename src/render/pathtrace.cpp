@@ -118,48 +118,78 @@ glm::dvec3 ratioTracking(const RayContext& ctx, const glm::dvec3& o, const glm::
 glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d,
                         Rng& rng, WalkCounters& counters)
 {
-    const double sigmaT = pick(ctx.m.sigmaT, ws.channel);
-    if (!(sigmaT > 0.0)) return glm::dvec3(0.0);
-    const double albedo = pick(ctx.m.sigmaS, ws.channel) / sigmaT;
+    const RayContext* one = &ctx;
+    return walkRadiance(&one, 1, ws, o, d, rng, counters);
+}
+
+glm::dvec3 walkRadiance(const RayContext* const* layers, size_t count, const WalkSettings& ws, const glm::dvec3& o,
+                        const glm::dvec3& d, Rng& rng, WalkCounters& counters)
+{
     const bool env = ws.environment.x > 0 || ws.environment.y > 0 || ws.environment.z > 0;
-    // With |g| = 1 the phase function is a delta: next-event estimation cannot hit it, so light reaches such
-    // a path only when it escapes, where the environment is counted instead.
-    const bool deltaPhase = std::abs(ctx.m.g) >= 1.0;
+    // Light reaching x along toLight through every layer: the cache where there is one layer with one.
+    auto toLightThroughAll = [&](const Light& l, const glm::dvec3& x, const glm::dvec3& toLight, double dist) {
+        if (count == 1)
+            return lightTransmittance(*layers[0], l, x, glm::dvec3(layers[0]->vol->indexFromWorld * glm::dvec4(x, 1.0)),
+                                      toLight, dist, counters);
+        glm::dvec3 T(1.0);
+        for (size_t v = 0; v < count; ++v) {
+            ++counters.shadowRays;
+            T *= transmittance(*layers[v], x, toLight, dist, counters);
+        }
+        return T;
+    };
     glm::dvec3 L(0.0), x = o, w = d;
     glm::dvec3 beta(1.0);
+    bool lastDelta = false;
     for (int bounce = 0; bounce < ws.bounces; ++bounce) {
-        double t;
-        if (!deltaTrack(ctx, sigmaT, x, w, kInf, rng, t, counters)) {
-            if (deltaPhase && bounce > 0) L += beta * ws.environment;
+        // The first collision in a sum of independent media is the nearest of each medium's first collision.
+        double t = kInf;
+        const RayContext* hit = nullptr;
+        for (size_t v = 0; v < count; ++v) {
+            double sigmaT = pick(layers[v]->m.sigmaT, ws.channel), tv;
+            if (sigmaT > 0.0 && deltaTrack(*layers[v], sigmaT, x, w, t, rng, tv, counters) && tv < t) {
+                t = tv;
+                hit = layers[v];
+            }
+        }
+        if (!hit) {
+            // With |g| = 1 the phase function is a delta that next-event estimation cannot hit: light reaches
+            // such a path only when it escapes, where the environment is counted instead.
+            if (lastDelta) L += beta * ws.environment;
             break;
         }
+        const RayContext& ctx = *hit;
         x += t * w;
         ++counters.inscatter;
-        beta *= albedo;
+        beta *= pick(ctx.m.sigmaS, ws.channel) / pick(ctx.m.sigmaT, ws.channel);
         if (ctx.color) {  // per scattering event, not per sample
             ++counters.colorLookups;
             beta *= ctx.color->at(x, ctx.filter);
         }
-        if (deltaPhase) {
+        lastDelta = std::abs(ctx.m.g) >= 1.0;
+        if (lastDelta) {
             w = ctx.m.g > 0 ? w : -w;
             continue;
         }
         // Next-event estimation: light travels along -toLight, scatters into -w.
-        const glm::dvec3 indexPoint = glm::dvec3(ctx.vol->indexFromWorld * glm::dvec4(x, 1.0));
         for (const Light& l : ctx.lights) {
             glm::dvec3 toLight, radiance;
             double dist;
             if (!lightGeometry(l, x, toLight, dist, radiance)) continue;
             double phase = hgPhase(glm::dot(toLight, w), ctx.m.g);
             if (phase <= 0.0) continue;
-            L += beta * phase * radiance * lightTransmittance(ctx, l, x, indexPoint, toLight, dist, counters);
+            L += beta * phase * radiance * toLightThroughAll(l, x, toLight, dist);
         }
         if (env) {
             // The environment is constant, so sampling its direction from the phase function makes the
             // estimate environment * transmittance (phase / pdf = 1).
             glm::dvec3 wl = directionAround(w, hgSampleCos(ctx.m.g, rng.uniform()), rng.uniform());
-            ++counters.shadowRays;
-            L += beta * ws.environment * transmittance(ctx, x, wl, kInf, counters);
+            glm::dvec3 T(1.0);
+            for (size_t v = 0; v < count; ++v) {
+                ++counters.shadowRays;
+                T *= transmittance(*layers[v], x, wl, kInf, counters);
+            }
+            L += beta * ws.environment * T;
         }
         // Continue: the new direction from the phase function around the current one.
         w = directionAround(w, hgSampleCos(ctx.m.g, rng.uniform()), rng.uniform());

@@ -2,6 +2,7 @@
 // nothing, by linearity of the density and of the optical depth.
 #include "brume/core/error.h"
 #include "brume/render/multi.h"
+#include "brume/render/pathtrace.h"
 #include "brume/volume/builder.h"
 
 #include <gtest/gtest.h>
@@ -94,12 +95,94 @@ TEST(SeveralVolumes, WhatTheyDoNotSupportIsRefused)
     m.sigmaS = glm::dvec3(1.0);
     LightDesc sun;
     IntegratorDesc integ;
-    integ.bounces = 2;
-    EXPECT_THROW(makeMultiPlan({{&a, m}, {&b, m}}, {sun}, integ), UsageError);
-    integ.bounces = 0;
     MediumDesc g = m;
     g.temperatureGrid = "temperature";
     EXPECT_THROW(makeMultiPlan({{&a, g}, {&b, m}}, {sun}, integ), UsageError);
     integ.type = IntegratorType::March;
     EXPECT_THROW(makeMultiPlan({{&a, MediumDesc{}}, {&b, MediumDesc{}}}, {}, integ), UsageError);
+}
+
+TEST(SeveralVolumes, FurnaceThroughTwoOverlappingMedia)
+{
+    // Two overlapping spheres of albedo 1, offset, different g, under a white environment: the walk picks
+    // the nearer of the two media's collisions and must still return the environment, 1.
+    auto sphere = [](int cx) {
+        GridBuilder b(1.0);
+        for (int x = -10; x <= 10; ++x)
+            for (int y = -10; y <= 10; ++y)
+                for (int z = -10; z <= 10; ++z)
+                    if (x * x + y * y + z * z <= 100) b.setVoxel({cx + x, y, z}, 1.0f);
+        return b.build();
+    };
+    Volume a = sphere(-4), b = sphere(4);
+    RayContext ca, cb;
+    ca.vol = &a;
+    cb.vol = &b;
+    ca.filter = cb.filter = Filter::Nearest;
+    ca.m.sigmaT = ca.m.sigmaS = glm::dvec3(0.3);
+    cb.m.sigmaT = cb.m.sigmaS = glm::dvec3(0.2);
+    ca.m.g = 0.5;
+    cb.m.g = -0.3;
+    ca.threshold = cb.threshold = 0.0;
+    const RayContext* layers[2] = {&ca, &cb};
+    WalkSettings ws;
+    ws.bounces = 1000;
+    ws.environment = glm::dvec3(1.0);
+    Rng rng(5, 77);
+    const int n = 20000;
+    double sum = 0, sum2 = 0;
+    WalkCounters c;
+    for (int i = 0; i < n; ++i) {
+        glm::dvec3 o(rng.uniform() * 12 - 6, rng.uniform() * 8 - 4, -30), d(0, 0, 1);
+        double T = transmittance(ca, o, d, 1e30, c).x * transmittance(cb, o, d, 1e30, c).x;
+        double v = walkRadiance(layers, 2, ws, o, d, rng, c).x + T;
+        sum += v;
+        sum2 += v * v;
+    }
+    double mean = sum / n, var = std::max(0.0, sum2 / n - mean * mean);
+    EXPECT_NEAR(mean, 1.0, 4.5 * std::sqrt(var / n) + 1e-3);
+}
+
+TEST(SeveralVolumes, RandomWalksThroughHalvesMatchTheWhole)
+{
+    // One medium against two overlapping copies with half its coefficients (albedo 0.8, lit by a sun): the
+    // walks must agree in expectation. 4.5 standard errors of the difference of the two means.
+    GridBuilder gb(1.0);
+    for (int x = -8; x <= 8; ++x)
+        for (int y = -8; y <= 8; ++y)
+            for (int z = -8; z <= 8; ++z) gb.setVoxel({x, y, z}, float(0.5 + 0.4 * std::sin(0.4 * x + 0.3 * z)));
+    Volume v = gb.build();
+    Light sun;
+    sun.direction = glm::normalize(glm::dvec3(0.4, -1.0, 0.3));
+    sun.radiance = glm::dvec3(3.0);
+    RayContext whole, half;
+    whole.vol = half.vol = &v;
+    whole.m.sigmaT = glm::dvec3(0.5);
+    whole.m.sigmaS = glm::dvec3(0.4);
+    half.m.sigmaT = whole.m.sigmaT * 0.5;
+    half.m.sigmaS = whole.m.sigmaS * 0.5;
+    whole.m.g = half.m.g = 0.3;
+    whole.lights = half.lights = {sun};
+    whole.threshold = half.threshold = 0.0;
+    const RayContext* two[2] = {&half, &half};
+    WalkSettings ws;
+    ws.bounces = 50;
+    auto stats = [&](const RayContext* const* layers, size_t count, uint64_t stream) {
+        Rng rng(1, stream);
+        WalkCounters c;
+        const int n = 20000;
+        double sum = 0, sum2 = 0;
+        for (int i = 0; i < n; ++i) {
+            double x = walkRadiance(layers, count, ws, {0.5, 0.3, -30}, {0, 0, 1}, rng, c).x;
+            sum += x;
+            sum2 += x * x;
+        }
+        double mean = sum / n;
+        return std::make_pair(mean, std::max(0.0, sum2 / n - mean * mean) / n);
+    };
+    const RayContext* one[1] = {&whole};
+    auto [m1, v1] = stats(one, 1, 3);
+    auto [m2, v2] = stats(two, 2, 4);
+    EXPECT_GT(m1, 0.05);
+    EXPECT_NEAR(m1, m2, 4.5 * std::sqrt(v1 + v2));
 }

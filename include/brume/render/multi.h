@@ -4,7 +4,8 @@
 // optical depth sum_v sigma_t,v I_v. Emission proportional to density adds E (1 - exp(-tau)) / tau with
 // E = sum_v e_v I_v, exact where one volume is present or the volumes' e / sigma_t agree. Single scattering
 // takes 2-point Gauss-Legendre nodes per interval piece of at most one cell, with the light's
-// transmittance through every volume by exact shadow rays.
+// transmittance through every volume by exact shadow rays. Multiple scattering walks all volumes at once:
+// the first collision is the nearest of each medium's own delta-tracked collision.
 #pragma once
 #include "brume/render/renderer.h"
 
@@ -17,8 +18,8 @@ struct VolumeLayer {
     MediumDesc medium;
 };
 
-// Throws UsageError for what several volumes do not support yet (multiple scattering, emission and colour
-// grids, the transmittance cache, the march).
+// Throws UsageError for what several volumes do not support yet (emission, temperature and colour grids;
+// the march). The transmittance cache is not used with several volumes.
 RenderPlan makeMultiPlan(const std::vector<VolumeLayer>& layers, const std::vector<LightDesc>& lights,
                          const IntegratorDesc& integ);
 

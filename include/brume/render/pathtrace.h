@@ -31,6 +31,12 @@ struct WalkSettings {
 glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d,
                         Rng& rng, WalkCounters& counters);
 
+// The same through several volumes (layers), each with its own medium: the first collision is the nearest
+// of each medium's own, and next-event estimation goes through all of them. Lights come from each layer's
+// context (the same list in each).
+glm::dvec3 walkRadiance(const RayContext* const* layers, size_t count, const WalkSettings& ws, const glm::dvec3& o,
+                        const glm::dvec3& d, Rng& rng, WalkCounters& counters);
+
 // Delta tracking: samples the distance to the first real collision along o + t d, t in [0, tmax], with
 // extinction sigmaT per unit density. Returns false when the ray leaves without one.
 bool deltaTrack(const RayContext& ctx, double sigmaT, const glm::dvec3& o, const glm::dvec3& d, double tmax, Rng& rng,
