@@ -51,7 +51,8 @@ cat >"$dir/two.json" <<JSON
 JSON
 check two-volumes 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --explain
 grep -q "volumes: 2" "$dir/out" || { echo "FAIL: two volumes not explained"; fails=$((fails + 1)); }
-check two-volumes-bounces 2 "$brume" render "$dir/two.json" -o "$dir/two.exr" --sigma-s 1 --bounces 2
+check two-volumes-bounces 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --bounces 2 --spp 2
+check two-volumes-march 2 "$brume" render "$dir/two.json" -o "$dir/two.exr" --integrator march
 [ -s "$dir/override.exr" ] || { echo "FAIL: -o did not override the scene"; fails=$((fails + 1)); }
 
 check explain 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --sigma-s 2 --light 0,0,-1 --light -1,0,0,1,0.5,0.2 --env 0.1 --shadow-cache
