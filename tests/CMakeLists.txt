@@ -11,6 +11,7 @@ set(BRUME_TEST_SOURCES
   render/pathtrace_test.cpp
   render/emission_test.cpp
   render/multi_test.cpp
+  render/numeric_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})

@@ -28,6 +28,17 @@ GridBuilder::~GridBuilder() = default;
 
 void GridBuilder::setTransform(const glm::dmat4& w)
 {
+    // A uniform scale and a translation go through a scale map: OpenVDB refuses affine maps with tiny
+    // determinants (1e-6 voxels) as nearly singular, but not scale maps.
+    bool uniform = w[0][0] > 0 && w[0][0] == w[1][1] && w[0][0] == w[2][2] && w[3][3] == 1.0;
+    for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 4; ++r) uniform = uniform && (r == c || w[c][r] == 0.0);
+    if (uniform) {
+        auto xf = openvdb::math::Transform::createLinearTransform(w[0][0]);
+        xf->postTranslate(openvdb::Vec3d(w[3][0], w[3][1], w[3][2]));
+        mImpl->grid->setTransform(xf);
+        return;
+    }
     openvdb::Mat4d m;
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) m(c, r) = w[c][r];
