@@ -29,19 +29,13 @@ struct EmissionVisitor {
     template <class Value>
     void integrate(double t0, double t1, Value&& value)
     {
-        const double kNode = 0.5 / std::sqrt(3.0);
-        int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
-        double h = (t1 - t0) / n;
-        for (int i = 0; i < n; ++i) {
-            double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
-            double mid = 0.5 * (a + b), off = kNode * (b - a);
-            for (double tn : {mid - off, mid + off}) {
-                double v = value(tn);
-                if (v <= 0.0) continue;
-                ++counters.emissionLookups;
-                L += 0.5 * (b - a) * glm::exp(-sigmaT * profile.to(tn, densityRay)) * emitted(v);
-            }
-        }
+        auto node = [&](double, double, double tn, double w) {
+            double v = value(tn);
+            if (v <= 0.0) return;
+            ++counters.emissionLookups;
+            L += w * glm::exp(-sigmaT * profile.to(tn, densityRay)) * emitted(v);
+        };
+        gaussPieces(t0, t1, cellsPerT, node, [](double, double) { return true; });
     }
     bool constant(double t0, double t1, float v)
     {

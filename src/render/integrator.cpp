@@ -87,32 +87,27 @@ struct ExactVisitor {
     template <class Rho, class Integral>
     bool scatterSegment(double t0, double t1, Rho&& rho, Integral&& integral)
     {
-        const double kNode = 0.5 / std::sqrt(3.0);
-        int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
-        double h = (t1 - t0) / n;
-        for (int i = 0; i < n; ++i) {
-            double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
-            double mid = 0.5 * (a + b), off = kNode * (b - a);
-            for (double tn : {mid - off, mid + off}) {
-                double rn = rho(tn);
-                if (rn <= 0.0) continue;
-                double e1[3];
-                expm1Tau(ctx.m.sigmaT, integral(a, tn), e1);
-                glm::dvec3 Tn = res.T * glm::dvec3(1.0 + e1[0], 1.0 + e1[1], 1.0 + e1[2]);
-                glm::dvec3 cellPoint = r.o + tn * r.d;
-                glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
-                glm::dvec3 x = o + tn * d;
-                glm::dvec3 sigmaS = ctx.m.sigmaS;
-                if constexpr (Colored) {
-                    ++counters.colorLookups;
-                    sigmaS *= ctx.color->at(x, ctx.filter);
-                }
-                res.L += 0.5 * (b - a) * Tn * sigmaS * rn * inscatteredSource(x, indexPoint);
+        auto node = [&](double a, double, double tn, double w) {
+            double rn = rho(tn);
+            if (rn <= 0.0) return;
+            double e1[3];
+            expm1Tau(ctx.m.sigmaT, integral(a, tn), e1);
+            glm::dvec3 Tn = res.T * glm::dvec3(1.0 + e1[0], 1.0 + e1[1], 1.0 + e1[2]);
+            glm::dvec3 cellPoint = r.o + tn * r.d;
+            glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
+            glm::dvec3 x = o + tn * d;
+            glm::dvec3 sigmaS = ctx.m.sigmaS;
+            if constexpr (Colored) {
+                ++counters.colorLookups;
+                sigmaS *= ctx.color->at(x, ctx.filter);
             }
+            res.L += w * Tn * sigmaS * rn * inscatteredSource(x, indexPoint);
+        };
+        auto piece = [&](double a, double b) {
             composite<Emit>(res, ctx.m, integral(a, b));
-            if (maxOf(res.T) < ctx.threshold) return false;
-        }
-        return true;
+            return maxOf(res.T) >= ctx.threshold;
+        };
+        return gaussPieces(t0, t1, cellsPerT, node, piece);
     }
 };
 

@@ -160,22 +160,13 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
             camera.ray(x + 0.5, y + 0.5, o, d);
             return trace(o, d, plan.scattering, counters);
         }
-        const int spp = integ.spp, n = int(std::ceil(std::sqrt(double(spp))));
-        RayResult sum;
-        sum.T = glm::dvec3(0.0);
-        for (int s = 0; s < spp; ++s) {
-            Rng rng(integ.seed, (uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 4096u + uint64_t(s));
-            double jx = (s % n + rng.uniform()) / n, jy = (s / n + rng.uniform()) / std::ceil(double(spp) / n);
-            camera.ray(x + jx, y + jy, o, d);
-            RayResult ea = trace(o, d, false, counters);
+        return stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& so, const glm::dvec3& sd, Rng& rng) {
+            RayResult ea = trace(so, sd, false, counters);
             WalkSettings ws = walk;
             ws.channel = grey ? -1 : int(rng.next() % 3u);
-            sum.L += ea.L + walkRadiance(walkLayers.data(), walkLayers.size(), ws, o, d, rng, counters);
-            sum.T += ea.T;
-        }
-        sum.L /= double(spp);
-        sum.T /= double(spp);
-        return sum;
+            ea.L += walkRadiance(walkLayers.data(), walkLayers.size(), ws, so, sd, rng, counters);
+            return ea;
+        });
     });
 }
 

@@ -160,24 +160,14 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
         return L;
     };
     auto pathPixel = [&](int x, int y, OpticalDepthProfile& profile, WalkCounters& counters) {
-        const int spp = integ.spp, n = int(std::ceil(std::sqrt(double(spp))));
-        RayResult sum;
-        sum.T = glm::dvec3(0.0);
-        for (int s = 0; s < spp; ++s) {
-            Rng rng(integ.seed, (uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 4096u + uint64_t(s));
-            double jx = (s % n + rng.uniform()) / n, jy = (s / n + rng.uniform()) / std::ceil(double(spp) / n);
-            glm::dvec3 o, d;
-            camera.ray(x + jx, y + jy, o, d);
+        return stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& o, const glm::dvec3& d, Rng& rng) {
             RayResult ea = kernel(ctx, o, d, 0.0, std::numeric_limits<double>::infinity(), counters);
             ea.L += emissionFromGrids(o, d, profile, counters);
             WalkSettings ws = walk;
             ws.channel = grey ? -1 : int(rng.next() % 3u);
-            sum.L += ea.L + walkRadiance(ctx, ws, o, d, rng, counters);
-            sum.T += ea.T;
-        }
-        sum.L /= double(spp);
-        sum.T /= double(spp);
-        return sum;
+            ea.L += walkRadiance(ctx, ws, o, d, rng, counters);
+            return ea;
+        });
     };
 
     Image img = renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
@@ -197,6 +187,26 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     });
     stats.seconds += stats.cacheSeconds;
     return img;
+}
+
+RayResult stratifiedPixel(const Camera& camera, const IntegratorDesc& integ, int x, int y, const SampleFn& sample)
+{
+    const int spp = integ.spp, n = int(std::ceil(std::sqrt(double(spp))));
+    const double rows = std::ceil(double(spp) / n);
+    RayResult sum;
+    sum.T = glm::dvec3(0.0);
+    for (int s = 0; s < spp; ++s) {
+        Rng rng(integ.seed, (uint64_t(uint32_t(y)) << 32 | uint32_t(x)) * 4096u + uint64_t(s));
+        double jx = (s % n + rng.uniform()) / n, jy = (s / n + rng.uniform()) / rows;
+        glm::dvec3 o, d;
+        camera.ray(x + jx, y + jy, o, d);
+        RayResult r = sample(o, d, rng);
+        sum.L += r.L;
+        sum.T += r.T;
+    }
+    sum.L /= double(spp);
+    sum.T /= double(spp);
+    return sum;
 }
 
 Image renderTiles(int width, int height, const glm::dvec3& environment, const FilmDesc& film, const RenderOptions& opts,

@@ -3,6 +3,7 @@
 #include "brume/io/image.h"
 #include "brume/render/emission.h"
 #include "brume/render/integrator.h"
+#include "brume/render/pathtrace.h"
 #include "brume/scene/camera.h"
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
@@ -63,6 +64,11 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
 using PixelFn = std::function<RayResult(int x, int y, WalkCounters& counters, OpticalDepthProfile& profile)>;
 Image renderTiles(int width, int height, const glm::dvec3& environment, const FilmDesc& film, const RenderOptions& opts,
                   RenderStats& stats, const PixelFn& pixel);
+
+// integ.spp samples stratified over pixel (x, y), each with its own PCG32 stream keyed by (seed, pixel,
+// sample), so the result does not depend on which thread computes it; returns the average of sample().
+using SampleFn = std::function<RayResult(const glm::dvec3& o, const glm::dvec3& d, Rng& rng)>;
+RayResult stratifiedPixel(const Camera& camera, const IntegratorDesc& integ, int x, int y, const SampleFn& sample);
 
 // The deterministic jitter in [0, 1) used by the march for pixel (x, y).
 double pixelJitter(uint64_t seed, int x, int y);
