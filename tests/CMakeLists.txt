@@ -22,11 +22,14 @@ target_compile_definitions(brume_tests PRIVATE
   BRUME_SAMPLES_EXE="$<TARGET_FILE:brume_samples>"
   BRUME_EXE="$<TARGET_FILE:brume>"
   BRUME_SAMPLE_SCENE="${CMAKE_SOURCE_DIR}/samples/cloud.json")
-add_dependencies(brume_tests brume brume_samples)
+add_dependencies(brume_tests brume brume_samples make_test_files)
 include(GoogleTest)
 gtest_discover_tests(brume_tests PROPERTIES TIMEOUT 300)
 
-add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>)
+add_executable(make_test_files tools/make_test_files.cpp)
+target_link_libraries(make_test_files PRIVATE brume_volume)
+add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
+                               $<TARGET_FILE:make_test_files>)
 set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
 
 # Benchmarking aids (not tests): image differences and the lookup micro-benchmark.

@@ -3,6 +3,7 @@
 set -u
 brume=$1
 samples=$2
+testfiles=$3
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fails=0
@@ -62,6 +63,14 @@ grep -q "single scattering: off" "$dir/out" || { echo "FAIL: --explain without s
 for opt in --sigma-s --g --light --env --shadow-cache --explain; do
     "$brume" render --help | grep -q -- "$opt" || { echo "FAIL: render --help lacks $opt"; fails=$((fails + 1)); }
 done
+
+# Voxels that are not densities: rendered as 0 with one warning line, or refused with --strict.
+"$testfiles" "$dir" || { echo "FAIL: test files"; exit 1; }
+"$brume" render "$dir/nan.vdb" -o "$dir/nan.exr" --res 16x16 >"$dir/out" 2>"$dir/err"
+[ $? = 0 ] && grep -q "3 voxels are not a density (1 NaN, 1 infinite, 1 negative)" "$dir/err" \
+    && [ "$(grep -c warning "$dir/err")" = 1 ] || { echo "FAIL: NaN voxels warning"; cat "$dir/err"; fails=$((fails + 1)); }
+check strict 1 "$brume" render "$dir/nan.vdb" -o "$dir/strict.exr" --strict
+[ ! -e "$dir/strict.exr" ] || { echo "FAIL: --strict left an image"; fails=$((fails + 1)); }
 
 # Usage errors: status 2.
 check bad-light 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --light 1,2

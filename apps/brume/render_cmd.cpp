@@ -57,6 +57,7 @@ const char* kRenderHelp =
     "  --seed N                 seed of the march's jitter (default 0)\n"
     "Running:\n"
     "  --threads N              worker threads (default: all cores); the image is the same for any N\n"
+    "  --strict                 refuse a grid with NaN, infinite or negative voxels (default: render them as 0)\n"
     "  --explain                print what each ray computes (the plan) and why, then render\n"
     "  --quiet                  no progress bar, warnings or summary line\n"
     "  -h, --help               this text\n";
@@ -70,6 +71,7 @@ struct RenderArgs {
     bool quiet = false;
     bool explain = false;
     bool shadowCache = false;
+    bool strict = false;
 };
 
 const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--res",        "--camera",
@@ -100,6 +102,7 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
         if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
         if (a == "--explain") { ra.explain = true; continue; }
         if (a == "--shadow-cache") { ra.shadowCache = true; continue; }
+        if (a == "--strict") { ra.strict = true; continue; }
         if (a.size() > 1 && a[0] == '-') {
             std::string name = a, value;
             size_t eq = a.find('=');
@@ -250,6 +253,12 @@ int renderCommand(const std::vector<std::string>& args)
     if (!scene.volumes.empty()) {
         vol = loadVolume(scene.volumes[0].file, scene.volumes[0].grid);
         medium = scene.volumes[0].medium;
+        if (ra.strict && vol->sanitized.total()) {
+            const SanitizeReport& s = vol->sanitized;
+            throw IoError(vol->file + ": grid '" + vol->gridName + "' has " + std::to_string(s.total()) +
+                          " voxels that are not a density (" + std::to_string(s.nan) + " NaN, " + std::to_string(s.infinite) +
+                          " infinite, " + std::to_string(s.negative) + " negative; --strict)");
+        }
         if (!ra.quiet) {
             const SanitizeReport& s = vol->sanitized;
             if (s.total())

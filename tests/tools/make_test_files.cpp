@@ -1,0 +1,28 @@
+// Writes small .vdb files with content no sample has, for the CLI test: nan.vdb holds NaN, infinite and
+// negative voxels beside good ones.
+#include "brume/core/error.h"
+#include "brume/volume/builder.h"
+
+#include <cstdio>
+#include <limits>
+#include <string>
+
+int main(int argc, char** argv)
+{
+    if (argc != 2) {
+        std::fprintf(stderr, "usage: make_test_files OUTDIR\n");
+        return 2;
+    }
+    try {
+        brume::GridBuilder b(0.1);
+        b.fillBox({0, 0, 0}, {15, 15, 15}, 0.5f);
+        b.setVoxel({3, 3, 3}, std::numeric_limits<float>::quiet_NaN());
+        b.setVoxel({4, 3, 3}, std::numeric_limits<float>::infinity());
+        b.setVoxel({5, 3, 3}, -2.0f);
+        b.write(std::string(argv[1]) + "/nan.vdb");
+    } catch (const brume::Error& e) {
+        std::fprintf(stderr, "make_test_files: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}
