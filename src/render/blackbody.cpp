@@ -11,14 +11,9 @@ double lobe(double x, double mu, double s1, double s2)
     return std::exp(-0.5 * t * t);
 }
 
-// Wyman, Sloan, Shirley 2013, "Simple Analytic Approximations to the CIE XYZ Color Matching Functions".
-glm::dvec3 cmf(double nm)
-{
-    double x = 1.056 * lobe(nm, 599.8, 37.9, 31.0) + 0.362 * lobe(nm, 442.0, 16.0, 26.7) - 0.065 * lobe(nm, 501.1, 20.4, 26.2);
-    double y = 0.821 * lobe(nm, 568.8, 46.9, 40.5) + 0.286 * lobe(nm, 530.9, 16.3, 31.1);
-    double z = 1.217 * lobe(nm, 437.0, 11.8, 36.0) + 0.681 * lobe(nm, 459.0, 26.0, 13.8);
-    return {x, y, z};
-}
+// The y-bar (luminance) matching function: Wyman, Sloan, Shirley 2013, "Simple Analytic Approximations to
+// the CIE XYZ Color Matching Functions", multi-lobe fit.
+double ybar(double nm) { return 0.821 * lobe(nm, 568.8, 46.9, 40.5) + 0.286 * lobe(nm, 530.9, 16.3, 31.1); }
 
 // Spectral radiance of a blackbody (Planck), per metre of wavelength; only ratios matter here.
 double planck(double nm, double kelvin)
@@ -32,7 +27,7 @@ double planck(double nm, double kelvin)
 double luminance(double kelvin)
 {
     double sum = 0.0;
-    for (double nm = 360.0; nm <= 830.0; nm += 1.0) sum += planck(nm, kelvin) * cmf(nm).y;
+    for (double nm = 360.0; nm <= 830.0; nm += 1.0) sum += planck(nm, kelvin) * ybar(nm);
     return sum;
 }
 

@@ -10,9 +10,12 @@
 namespace brume {
 namespace {
 
-struct Layer {
+struct Layer {  // fixed for the frame
     RayContext ctx;
     glm::dvec3 emission;
+};
+
+struct LayerRay {  // one camera ray through one layer
     CellRay r;
     OpticalDepthProfile profile;
 };
@@ -63,10 +66,9 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
         base[v].emission = md.emission * md.densityScale;
     }
     // Light reaching x through every volume, exact.
-    auto transmittanceAll = [&](std::vector<Layer>& ls, const glm::dvec3& x, const glm::dvec3& toLight, double dist,
-                                WalkCounters& counters) {
+    auto transmittanceAll = [&](const glm::dvec3& x, const glm::dvec3& toLight, double dist, WalkCounters& counters) {
         glm::dvec3 T(1.0);
-        for (Layer& l : ls) {
+        for (const Layer& l : base) {
             ++counters.shadowRays;
             T *= transmittance(l.ctx, x, toLight, dist, counters);
         }
@@ -75,16 +77,18 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
 
     // The exact composite of every volume along one ray; in-scattering only when `scatter`.
     auto trace = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters) {
-        thread_local std::vector<Layer> ls;
+        // Per-thread scratch, reused by every ray: no allocation once the profiles have grown.
+        thread_local std::vector<LayerRay> rays;
         thread_local std::vector<double> ts;
-        ls = base;
+        rays.resize(base.size());
         ts.clear();
         double cellsPerT = 0.0;
-        for (Layer& l : ls) {
-            l.r = toCellRay(*l.ctx.vol, l.ctx.filter, o, d);
-            recordProfile(l.ctx, l.r, l.profile, counters);
-            l.profile.boundaries(ts);
-            cellsPerT = std::max(cellsPerT, glm::length(l.r.d));
+        for (size_t v = 0; v < base.size(); ++v) {
+            LayerRay& lr = rays[v];
+            lr.r = toCellRay(*base[v].ctx.vol, base[v].ctx.filter, o, d);
+            recordProfile(base[v].ctx, lr.r, lr.profile, counters);
+            lr.profile.boundaries(ts);
+            cellsPerT = std::max(cellsPerT, glm::length(lr.r.d));
         }
         std::sort(ts.begin(), ts.end());
         ts.erase(std::unique(ts.begin(), ts.end()), ts.end());
@@ -101,30 +105,31 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
                         glm::dvec3 tau(0.0), source(0.0);
                         glm::dvec3 xn = o + tn * d;
                         bool any = false;
-                        for (Layer& l : ls) tau += l.ctx.m.sigmaT * (l.profile.to(tn, l.r) - l.profile.to(pa, l.r));
+                        for (size_t v = 0; v < base.size(); ++v)
+                            tau += base[v].ctx.m.sigmaT * (rays[v].profile.to(tn, rays[v].r) - rays[v].profile.to(pa, rays[v].r));
                         for (const Light& light : plan.lights) {
                             glm::dvec3 toLight, radiance;
                             double dist;
                             if (!lightGeometry(light, xn, toLight, dist, radiance)) continue;
                             glm::dvec3 weight(0.0);
-                            for (Layer& l : ls) {
-                                double rho = l.profile.density(tn, l.r);
+                            for (size_t v = 0; v < base.size(); ++v) {
+                                double rho = rays[v].profile.density(tn, rays[v].r);
                                 if (rho <= 0.0) continue;
-                                weight += l.ctx.m.sigmaS * rho * hgPhase(glm::dot(-toLight, -d), l.ctx.m.g);
+                                weight += base[v].ctx.m.sigmaS * rho * hgPhase(glm::dot(-toLight, -d), base[v].ctx.m.g);
                             }
                             if (!(weight.x > 0 || weight.y > 0 || weight.z > 0)) continue;
                             any = true;
                             ++counters.inscatter;
-                            source += weight * radiance * transmittanceAll(ls, xn, toLight, dist, counters);
+                            source += weight * radiance * transmittanceAll(xn, toLight, dist, counters);
                         }
                         if (any) res.L += 0.5 * (pb - pa) * res.T * expNeg(tau) * source;
                     }
                 }
                 glm::dvec3 tau(0.0), E(0.0);
-                for (Layer& l : ls) {
-                    double I = l.profile.to(pb, l.r) - l.profile.to(pa, l.r);
-                    tau += l.ctx.m.sigmaT * I;
-                    E += l.emission * I;
+                for (size_t v = 0; v < base.size(); ++v) {
+                    double I = rays[v].profile.to(pb, rays[v].r) - rays[v].profile.to(pa, rays[v].r);
+                    tau += base[v].ctx.m.sigmaT * I;
+                    E += base[v].emission * I;
                 }
                 // Emission distributed like the extinction inside the piece: exact for one volume.
                 for (int c = 0; c < 3; ++c)
