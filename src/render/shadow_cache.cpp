@@ -8,8 +8,11 @@
 namespace brume {
 
 ShadowCache::ShadowCache(const RayContext& ctx, const glm::dvec3& direction, WalkCounters& counters)
-    : mTree(&ctx.vol->tree), mValues(ctx.vol->tree.leaves.size() * 729, 0.f)
+    : mTree(&ctx.vol->tree), mNearest(ctx.filter == Filter::Nearest), mValues(ctx.vol->tree.leaves.size() * 729, 0.f)
 {
+    // Moving by dp in index space moves by worldFromIndex * dp in the world, shortening the path to the
+    // light by dot(worldFromIndex * dp, toLight) = dot(dp, transpose(linear part) * toLight).
+    mGradient = glm::transpose(glm::dmat3(ctx.vol->worldFromIndex)) * (-glm::normalize(direction));
     const DensityTree& tree = *mTree;
     const glm::dvec3 toLight = -glm::normalize(direction);
     const double inf = std::numeric_limits<double>::infinity();
@@ -52,6 +55,15 @@ ShadowCache::ShadowCache(const RayContext& ctx, const glm::dvec3& direction, Wal
 
 double ShadowCache::densityIntegral(const glm::dvec3& p) const
 {
+    if (mNearest) {
+        Coord c{int32_t(std::floor(p.x + 0.5)), int32_t(std::floor(p.y + 0.5)), int32_t(std::floor(p.z + 0.5))};
+        const LeafNode* leaf = mTree->leafAt(c);
+        if (!leaf) return -1.0;
+        int x = c.x & 7, y = c.y & 7, z = c.z & 7;
+        double D = mValues[size_t(leaf - mTree->leaves.data()) * 729 + size_t(LeafNode::index(x, y, z))];
+        double rho = leaf->at(x, y, z);
+        return std::max(0.0, D - rho * glm::dot(p - glm::dvec3(c.x, c.y, c.z), mGradient));
+    }
     Coord i{int32_t(std::floor(p.x)), int32_t(std::floor(p.y)), int32_t(std::floor(p.z))};
     const LeafNode* leaf = mTree->leafAt(i);
     if (!leaf) return -1.0;

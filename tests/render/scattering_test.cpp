@@ -214,3 +214,35 @@ TEST(SingleScattering, ColourGridMultipliesTheScattering)
     EXPECT_EQ(s1.colorLookups, 0u);
     EXPECT_GT(s2.colorLookups, 0u);
 }
+
+TEST(SingleScattering, TransmittanceCacheMatchesExactShadows)
+{
+    // A sun shining along -x into the side of a slab. With the nearest filter the cache moves each voxel
+    // centre's density integral through the voxel's own density, which is exact here (every path leaves
+    // through the slab's +x face). Voxels, not tiles: the cache lives in leaves.
+    GridBuilder b(1.0);
+    for (int x = -60; x <= 20; ++x)
+        for (int y = -20; y < 20; ++y)
+            for (int z = 0; z < 40; ++z) b.setVoxel({x, y, z}, 0.5f);
+    Volume vol = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.02);
+    m.sigmaS = glm::dvec3(0.08);
+    LightDesc sun;
+    sun.direction = {-1, 0, 0};
+    IntegratorDesc integ;
+    integ.filter = Filter::Nearest;
+    integ.threshold = 0.0;
+    RenderPlan plan = makePlan(m, {sun}, integ, true);
+    RenderStats exactStats, cacheStats;
+    Image exact = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, exactStats);
+    integ.shadowCache = true;
+    Image cached = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, cacheStats);
+    EXPECT_GT(cacheStats.cacheRays, 0u);
+    EXPECT_LT(cacheStats.shadowRays * 20, exactStats.shadowRays);  // all but points at the slab's edge
+    for (int c = 0; c < 3; ++c) {
+        double e = exact.pixel(1, 1)[c], k = cached.pixel(1, 1)[c];
+        // 1e-6: the cache stores float density integrals (6e-8 relative).
+        EXPECT_NEAR(k, e, 1e-6 * e) << c;
+    }
+}

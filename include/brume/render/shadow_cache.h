@@ -3,7 +3,10 @@
 // then exp(-sigma_t * D) with D interpolated trilinearly between the eight surrounding voxel centres: an
 // interpolation error instead of one exact shadow ray per point. Points outside leaves fall back to exact
 // shadow rays. Storing the density integral, not the transmittance, keeps one cache for every colour
-// channel and makes the interpolation exact wherever D is linear.
+// channel and makes the interpolation exact wherever D is linear. With the nearest filter the density is
+// constant inside a voxel, so D is instead taken from the point's own voxel centre and moved along the
+// light through that voxel's density: exact while the two paths leave the voxel the same way, and free of
+// the interpolation across a face towards empty space that the trilinear form has.
 #pragma once
 #include "brume/render/integrator.h"
 
@@ -21,6 +24,8 @@ public:
 
 private:
     const DensityTree* mTree;
+    bool mNearest;
+    glm::dvec3 mGradient;  // d(path length to the light) / d(index position) is -mGradient
     std::vector<float> mValues;  // 729 per leaf, in the leaves' order and apron layout
 };
 
