@@ -34,7 +34,8 @@ add_library(brume_volume STATIC
   src/volume/load.cpp
   src/volume/builder.cpp
   src/volume/convert.cpp
-  src/volume/isolate.cpp)
+  src/volume/isolate.cpp
+  src/volume/vdb_layout.cpp)
 target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TBB::tbb)
 
 add_library(brume_io STATIC

@@ -28,6 +28,8 @@ gtest_discover_tests(brume_tests PROPERTIES TIMEOUT 300)
 
 add_executable(make_test_files tools/make_test_files.cpp)
 target_link_libraries(make_test_files PRIVATE brume_volume)
+add_executable(make_bad_files tools/make_bad_files.cpp)
+target_link_libraries(make_bad_files PRIVATE OpenVDB::openvdb)
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
                                $<TARGET_FILE:make_test_files>)
 set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
@@ -37,3 +39,45 @@ add_executable(exr_diff bench/exr_diff.cpp)
 target_link_libraries(exr_diff PRIVATE brume_io)
 add_executable(lookup_bench bench/lookup_bench.cpp)
 target_link_libraries(lookup_bench PRIVATE brume_volume OpenVDB::openvdb)
+
+# Bad input, one ctest entry per case: make_bad_files writes the corrupt files once (a fixture), and
+# bad_input.sh checks that brume refuses each with one line naming it, status 1, in bounded time, leaving
+# nothing behind. Cases per compression (none, zip, blosc), then single files, scenes and outputs.
+set(BAD_VDB_CASES_PER_KIND
+  cut-magic cut-version cut-uuid cut-file-metadata cut-descriptor cut-grid-positions cut-grid-metadata
+  cut-transform cut-topology cut-leaf-buffers cut-last-byte
+  size-name-2e31 size-name-negative size-type-2e31 size-grid-count-2e31 size-grid-count-negative
+  size-metadata-count-2e31 size-metadata-name-2e31 size-metadata-value-2e31 size-map-name-2e31
+  offset-grid-past-end offset-grid-2e47 offset-grid-negative offset-block-past-end offset-end-past-end
+  type-unknown type-mismatched type-unknown-map metadata-voxel-count metadata-bbox
+  voxel-size-zero voxel-size-nan voxel-size-infinite)
+set(BAD_VDB_CASES_COMPRESSED
+  size-leaf-chunk-2e31 size-leaf-chunk-2e47 size-leaf-chunk-negative-2e31 size-leaf-chunk-negative-2e47
+  size-leaf-chunk-negative-1)
+set(BAD_CASES zero-grids singular-transform non-affine-transform nan-background wrong-grid-type zero-filled
+  random-bytes not-vdb flips output-missing-folder output-is-folder output-read-only-folder output-full-disk
+  output-full-disk-png)
+foreach(kind none zip blosc)
+  foreach(c ${BAD_VDB_CASES_PER_KIND})
+    list(APPEND BAD_CASES ${c}-${kind})
+  endforeach()
+  if(NOT kind STREQUAL "none")
+    foreach(c ${BAD_VDB_CASES_COMPRESSED})
+      list(APPEND BAD_CASES ${c}-${kind})
+    endforeach()
+  endif()
+endforeach()
+set(BAD_DIR ${CMAKE_CURRENT_BINARY_DIR}/bad_input)
+add_test(NAME bad_input.make_files COMMAND ${CMAKE_COMMAND} -E env bash -c
+         "rm -rf '${BAD_DIR}' && mkdir -p '${BAD_DIR}' && '$<TARGET_FILE:make_bad_files>' '${BAD_DIR}' --flips 40 && cp '${CMAKE_CURRENT_SOURCE_DIR}'/data/bad_scenes/*.json '${BAD_DIR}'/")
+set_tests_properties(bad_input.make_files PROPERTIES FIXTURES_SETUP bad_files)
+file(GLOB BAD_SCENES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes/*.json)
+foreach(s ${BAD_SCENES})
+  string(REPLACE ".json" "" name ${s})
+  list(APPEND BAD_CASES ${name})
+endforeach()
+foreach(c ${BAD_CASES})
+  add_test(NAME bad_input.${c} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input.sh $<TARGET_FILE:brume>
+                                       $<TARGET_FILE:exr_diff> ${BAD_DIR} ${c})
+  set_tests_properties(bad_input.${c} PROPERTIES FIXTURES_REQUIRED bad_files TIMEOUT 600)
+endforeach()

@@ -248,10 +248,20 @@ int renderCommand(const std::vector<std::string>& args)
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
     checkWritable(scene.film.output);
 
+    // A volume named by a scene: its errors say which scene entry named it.
+    const bool fromScene = endsWith(ra.input, ".json");
+    auto load = [&](size_t i, const std::string& grid) {
+        try {
+            return loadVolume(scene.volumes[i].file, grid);
+        } catch (const IoError& e) {
+            if (!fromScene) throw;
+            throw IoError(ra.input + ": volumes[" + std::to_string(i) + "]: " + e.what());
+        }
+    };
     std::optional<Volume> vol;
     MediumDesc medium;
     if (!scene.volumes.empty()) {
-        vol = loadVolume(scene.volumes[0].file, scene.volumes[0].grid);
+        vol = load(0, scene.volumes[0].grid);
         medium = scene.volumes[0].medium;
         if (ra.strict && vol->sanitized.total()) {
             const SanitizeReport& s = vol->sanitized;
@@ -278,7 +288,7 @@ int renderCommand(const std::vector<std::string>& args)
 
     // Further volumes, each with its own medium (the first is `vol`).
     std::deque<Volume> others;
-    for (size_t i = 1; i < scene.volumes.size(); ++i) others.push_back(loadVolume(scene.volumes[i].file, scene.volumes[i].grid));
+    for (size_t i = 1; i < scene.volumes.size(); ++i) others.push_back(load(i, scene.volumes[i].grid));
 
     const CameraDesc& cd = scene.camera;
     Camera cam;
@@ -323,7 +333,7 @@ int renderCommand(const std::vector<std::string>& args)
     if (vol) {
         glm::dvec3 colour = glm::any(glm::greaterThan(medium.emission, glm::dvec3(0.0))) ? medium.emission : glm::dvec3(1.0);
         auto addGrid = [&](const std::string& name, bool temperature) {
-            emitters.push_back(loadVolume(scene.volumes[0].file, name));
+            emitters.push_back(load(0, name));
             EmissionGrid eg;
             eg.grid = &emitters.back();
             eg.temperature = temperature;

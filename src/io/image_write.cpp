@@ -29,9 +29,18 @@ std::string folderOf(const std::string& path)
     return slash == 0 ? "/" : path.substr(0, slash);
 }
 
+// libpng prints its errors and warnings itself unless given handlers; brume reports one line of its own.
+void pngError(png_structp png, png_const_charp msg)
+{
+    *static_cast<std::string*>(png_get_error_ptr(png)) = msg;
+    png_longjmp(png, 1);
+}
+void pngWarning(png_structp, png_const_charp) {}
+
 void writePng(FILE* f, const std::string& path, const Image& img)
 {
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    std::string pngMessage;
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &pngMessage, pngError, pngWarning);
     png_infop info = png ? png_create_info_struct(png) : nullptr;
     if (!png || !info) {
         png_destroy_write_struct(&png, &info);
@@ -40,8 +49,10 @@ void writePng(FILE* f, const std::string& path, const Image& img)
     std::vector<unsigned char> row(size_t(img.width) * 4);
     if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
-        throw IoError(path + ": cannot write PNG");
+        int err = errno;
+        throw IoError(path + ": cannot write PNG: " + pngMessage + (err ? std::string(" (") + std::strerror(err) + ")" : ""));
     }
+    errno = 0;  // so that the error handler's errno is the write's
     png_init_io(png, f);
     png_set_IHDR(png, info, png_uint_32(img.width), png_uint_32(img.height), 8, PNG_COLOR_TYPE_RGBA,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
@@ -115,6 +126,12 @@ void writeImage(const std::string& path, const Image& img)
         }
         if (chmod(tmp.c_str(), 0644) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0)
             throw IoError(path + ": cannot move the finished image into place: " + std::strerror(errno));
+    } catch (const Error& e) {
+        std::remove(tmp.c_str());
+        // Messages from the writers name the temporary file; the user knows only the output's name.
+        std::string msg = e.what();
+        for (size_t at; (at = msg.find(tmp)) != std::string::npos;) msg.replace(at, tmp.size(), path);
+        throw IoError(msg);
     } catch (...) {
         std::remove(tmp.c_str());
         throw;

@@ -93,7 +93,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     json root;
     try {
         root = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // syntax errors, and numbers beyond a double (1e400)
         std::string msg = e.what();
         size_t colon = msg.find(": ");
         throw IoError(file + ": not valid JSON (" + (colon == std::string::npos ? msg : msg.substr(colon + 2)) + ")");
@@ -256,6 +256,8 @@ void validateScene(const SceneDesc& s)
     if (s.camera.type == CameraType::Perspective && !(s.camera.fovDeg > 0.0 && s.camera.fovDeg < 180.0))
         throw ValueError("camera.fov_deg must be in (0, 180)");
     if (s.camera.orthoWidth && !(*s.camera.orthoWidth > 0.0)) throw ValueError("camera.ortho_width must be positive");
+    if (s.camera.eye && s.camera.lookAt && *s.camera.eye == *s.camera.lookAt)
+        throw ValueError("camera: eye and look_at are the same point");
     if (long(s.film.width) * long(s.film.height) > 268435456L)
         throw ValueError("film: " + std::to_string(s.film.width) + "x" + std::to_string(s.film.height) + " is larger than 256 megapixels");
     const glm::dvec4& b = s.film.background;

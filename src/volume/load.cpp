@@ -2,10 +2,12 @@
 #include "brume/volume/volume.h"
 #include "convert.h"
 #include "isolate.h"
+#include "vdb_layout.h"
 
 #include <openvdb/io/File.h>
 #include <openvdb/io/Stream.h>
 
+#include <cmath>
 #include <sstream>
 
 #include <cerrno>
@@ -61,12 +63,42 @@ void checkAgainstFileMetadata(const std::string& path, const openvdb::GridBase& 
     }
 }
 
+// What OpenVDB reads without complaint but brume cannot render: a transform that is singular or not
+// finite (OpenVDB throws only when the map is first used), a background that is not a number.
+void checkTransformAndBackground(const std::string& path, const openvdb::GridBase& g)
+{
+    const std::string name = "grid '" + g.getName() + "'";
+    try {
+        openvdb::math::MapBase::ConstPtr map = g.transform().baseMap();
+        openvdb::Vec3d vs = map->voxelSize();
+        bool ok = std::isfinite(vs[0]) && std::isfinite(vs[1]) && std::isfinite(vs[2]) && vs[0] > 0 && vs[1] > 0 && vs[2] > 0;
+        if (ok && map->isLinear()) {
+            openvdb::Mat4d m = map->getAffineMap()->getMat4();
+            for (int i = 0; i < 4; ++i)
+                for (int j = 0; j < 4; ++j) ok = ok && std::isfinite(m(i, j));
+            double det = m.getMat3().det();
+            ok = ok && std::isfinite(det) && det != 0.0;
+        }
+        if (!ok)
+            throw IoError(path + ": " + name + " has voxel size " + std::to_string(vs[0]) + " x " + std::to_string(vs[1]) +
+                          " x " + std::to_string(vs[2]) + ", or a singular or non-finite transform");
+    } catch (const openvdb::Exception& e) {
+        throw IoError(path + ": " + name + " has a singular or non-finite transform (" + oneLine(e.what()) + ")");
+    }
+    double background = 0.0;
+    if (auto f = dynamic_cast<const openvdb::FloatGrid*>(&g)) background = double(f->background());
+    else if (auto d = dynamic_cast<const openvdb::DoubleGrid*>(&g)) background = d->background();
+    if (!std::isfinite(background))
+        throw IoError(path + ": " + name + " has background " + std::to_string(background) + ", which is not a density");
+}
+
 std::string gIsolationExe;  // set by the program: read untrusted files in a child process first
 
 openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
 {
     initOpenVdb();
     checkReadable(path);
+    checkVdbLayout(path);
     if (!gIsolationExe.empty()) checkInChildProcess(gIsolationExe, path);
     openvdb::GridPtrVecPtr grids;
     try {
@@ -80,7 +112,10 @@ openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
         throw IoError(path + ": cannot read as a .vdb file: " + oneLine(e.what()));
     }
     if (grids)
-        for (const auto& g : *grids) checkAgainstFileMetadata(path, *g);
+        for (const auto& g : *grids) {
+            checkTransformAndBackground(path, *g);
+            checkAgainstFileMetadata(path, *g);
+        }
     if (!grids || grids->empty()) {
         // OpenVDB reads a cut header as a file of no grids; a real one is at least as long as an empty file.
         std::ostringstream empty;

@@ -1,18 +1,29 @@
 // exr_diff A.exr B.exr: RMSE and largest absolute difference of RGBA and of alpha alone, and the share of
-// pixels differing by more than 1/255 in any channel. A benchmarking aid, not part of brume.
+// pixels differing by more than 1/255 in any channel. exr_diff --finite A.exr: status 1 on a NaN or
+// infinite pixel (the bad-input tests use it). A benchmarking and test aid, not part of brume.
 #include "brume/core/error.h"
 #include "brume/io/image.h"
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 int main(int argc, char** argv)
 {
     if (argc != 3) {
-        std::fprintf(stderr, "usage: exr_diff A.exr B.exr\n");
+        std::fprintf(stderr, "usage: exr_diff A.exr B.exr | exr_diff --finite A.exr\n");
         return 2;
     }
     try {
+        if (std::string(argv[1]) == "--finite") {  // status 1 when any channel of any pixel is NaN or infinite
+            brume::Image a = brume::readExr(argv[2]);
+            for (float v : a.rgba)
+                if (!std::isfinite(v)) {
+                    std::fprintf(stderr, "exr_diff: %s has a non-finite pixel\n", argv[2]);
+                    return 1;
+                }
+            return 0;
+        }
         brume::Image a = brume::readExr(argv[1]), b = brume::readExr(argv[2]);
         if (a.width != b.width || a.height != b.height) {
             std::fprintf(stderr, "exr_diff: sizes differ\n");

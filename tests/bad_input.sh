@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# bad_input.sh BRUME EXR_DIFF DIR CASE: one bad input, as a user meets it. For a file case (DIR/CASE.vdb or
+# DIR/CASE.json): `render` and `info` exit with status 1 and one line on stderr naming the file, in bounded
+# time, leaving no output and nothing in the temporary folder. CASE "flips" runs every DIR/flip-*.vdb:
+# each either fails that way or renders an image without a NaN.
+set -u
+brume=$1 exrdiff=$2 dir=$3 case=$4
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+export TMPDIR=$work/tmp
+mkdir "$TMPDIR"
+fails=0
+fail() { echo "FAIL $case: $*"; fails=$((fails + 1)); }
+
+expect_error() {  # expect_error FILE COMMAND...
+    local file=$1
+    shift
+    local start=$SECONDS
+    timeout 300 "$@" >"$work/out" 2>"$work/err"
+    local rc=$? took=$((SECONDS - start))
+    [ "$rc" = 1 ] || { fail "$* exited $rc, expected 1"; cat "$work/err"; return; }
+    [ "$(wc -l <"$work/err")" = 1 ] || { fail "$* printed more than one line:"; cat "$work/err"; }
+    grep -qF "$(basename "$file")" "$work/err" || fail "the message does not name $(basename "$file"): $(cat "$work/err")"
+    [ "$took" -le 120 ] || fail "took $took s"
+}
+
+check_clean() {
+    [ ! -e "$work/out.exr" ] || fail "a failed render left out.exr"
+    [ -z "$(ls -A "$TMPDIR")" ] || fail "left files in TMPDIR: $(ls -A "$TMPDIR")"
+    ls -a "$work" | grep -q '\.tmp' && fail "left a temporary file: $(ls -a "$work")"
+}
+
+if [ "$case" = flips ]; then
+    n=0 ok=0
+    for f in "$dir"/flip-*-*.vdb; do
+        case $f in *flip-source*) continue ;; esac
+        n=$((n + 1))
+        timeout 300 "$brume" render "$f" -o "$work/out.exr" --res 16x16 --quiet 2>"$work/err"
+        rc=$?
+        if [ "$rc" = 0 ]; then
+            ok=$((ok + 1))
+            "$exrdiff" --finite "$work/out.exr" || fail "$f: NaN in the image"
+            rm -f "$work/out.exr"
+        elif [ "$rc" = 1 ]; then
+            [ "$(wc -l <"$work/err")" = 1 ] && grep -qF "$(basename "$f")" "$work/err" || { fail "$f: message"; cat "$work/err"; }
+        else
+            fail "$f: exit status $rc"; cat "$work/err"
+        fi
+        check_clean
+    done
+    [ "$n" -ge 30 ] || fail "only $n flipped files"
+    echo "$n flipped files: $ok rendered, $((n - ok)) refused"
+elif [ "${case#output-}" != "$case" ]; then
+    # Outputs that cannot be written; the input is good.
+    in=$dir/good-zip.vdb
+    case $case in
+        output-missing-folder) out=$work/no/such/folder/out.exr ;;
+        output-is-folder) out=$work/out.exr; mkdir "$out" ;;
+        output-read-only-folder)
+            # root writes through permission bits, so as root the read-only place is /proc.
+            if [ "$(id -u)" = 0 ]; then out=/proc/brume-test-out.exr; else mkdir "$work/ro"; chmod 555 "$work/ro"; out=$work/ro/out.exr; fi ;;
+        output-full-disk) out=$work/full.exr ;;
+        output-full-disk-png) out=$work/full.png ;;
+        *) echo "FAIL $case: unknown case"; exit 1 ;;
+    esac
+    if [ "${case#output-full-disk}" != "$case" ]; then
+        # A disk that fills during the write: a 1 KiB file size limit (SIGXFSZ ignored, so writes fail with EFBIG).
+        expect_error "$out" bash -c 'trap "" XFSZ; ulimit -f 1; exec "$@"' _ "$brume" render "$in" -o "$out" --res 256x256 --quiet
+        [ ! -e "$out" ] || fail "a failed write left $out"
+    else
+        expect_error "$out" "$brume" render "$in" -o "$out" --res 16x16 --quiet
+        [ -d "$work/out.exr" ] || [ ! -e "$work/out.exr" ] || fail "a failed render left out.exr"
+    fi
+    ls -a "$work" "$work/ro" 2>/dev/null | grep -q '\.tmp' && fail "left a temporary file"
+    [ -z "$(ls -A "$TMPDIR")" ] || fail "left files in TMPDIR"
+elif [ -e "$dir/$case.json" ]; then
+    cp "$dir"/*.json "$work/" 2>/dev/null
+    expect_error "$case.json" "$brume" render "$dir/$case.json" -o "$work/out.exr" --quiet
+    check_clean
+else
+    f=$dir/$case.vdb
+    [ -e "$f" ] || { echo "FAIL $case: $f was not made"; exit 1; }
+    expect_error "$f" "$brume" render "$f" -o "$work/out.exr" --res 16x16 --quiet
+    check_clean
+    case $case in
+        # Well-formed files that hold nothing brume can render: `info` describes them.
+        zero-grids | non-affine-transform | wrong-grid-type | type-mismatched-*)
+            "$brume" info "$f" >"$work/out" 2>"$work/err" || fail "info failed on a well-formed file: $(cat "$work/err")" ;;
+        *) expect_error "$f" "$brume" info "$f" ;;
+    esac
+fi
+[ "$fails" = 0 ] && echo "ok $case"
+[ "$fails" = 0 ]
