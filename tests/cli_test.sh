@@ -71,6 +71,20 @@ done
     && [ "$(grep -c warning "$dir/err")" = 1 ] || { echo "FAIL: NaN voxels warning"; cat "$dir/err"; fails=$((fails + 1)); }
 check strict 1 "$brume" render "$dir/nan.vdb" -o "$dir/strict.exr" --strict
 [ ! -e "$dir/strict.exr" ] || { echo "FAIL: --strict left an image"; fails=$((fails + 1)); }
+# The same for every grid a render reads: here a temperature grid, and a second volume.
+cat >"$dir/temp.json" <<JSON
+{"film": {"width": 16, "height": 16}, "volumes": [{"file": "nan_temperature.vdb", "medium": {"temperature_grid": "temperature"}}]}
+JSON
+"$brume" render "$dir/temp.json" -o "$dir/t.exr" >"$dir/out" 2>"$dir/err"
+[ $? = 0 ] && grep -q "1 voxels are not a density (1 NaN, 0 infinite, 0 negative) in .*nan_temperature.vdb 'temperature'" "$dir/err" \
+    || { echo "FAIL: NaN temperature warning"; cat "$dir/err"; fails=$((fails + 1)); }
+check strict-temperature 1 "$brume" render "$dir/temp.json" -o "$dir/strict.exr" --strict
+grep -q "'temperature' has 1 voxels" "$dir/err" || { echo "FAIL: --strict temperature message"; cat "$dir/err"; fails=$((fails + 1)); }
+cat >"$dir/twonan.json" <<JSON
+{"film": {"width": 16, "height": 16}, "volumes": [{"file": "cloud.vdb"}, {"file": "nan.vdb"}]}
+JSON
+check strict-second-volume 1 "$brume" render "$dir/twonan.json" -o "$dir/strict.exr" --strict
+[ ! -e "$dir/strict.exr" ] || { echo "FAIL: --strict left an image"; fails=$((fails + 1)); }
 
 # Usage errors: status 2.
 check bad-light 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --light 1,2

@@ -248,11 +248,29 @@ int renderCommand(const std::vector<std::string>& args)
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
     checkWritable(scene.film.output);
 
-    // A volume named by a scene: its errors say which scene entry named it.
+    // A volume named by a scene: its errors say which scene entry named it. Every grid read (densities,
+    // emission, temperature, colour) is checked for voxels that are not a density: refused with --strict,
+    // otherwise counted for one warning line.
     const bool fromScene = endsWith(ra.input, ".json");
+    SanitizeReport bad;
+    std::string badGrids;
+    auto screen = [&](Volume v) {
+        const SanitizeReport& s = v.sanitized;
+        if (ra.strict && s.total())
+            throw IoError(v.file + ": grid '" + v.gridName + "' has " + std::to_string(s.total()) +
+                          " voxels that are not a density (" + std::to_string(s.nan) + " NaN, " + std::to_string(s.infinite) +
+                          " infinite, " + std::to_string(s.negative) + " negative; --strict)");
+        if (s.total()) {
+            bad.nan += s.nan;
+            bad.infinite += s.infinite;
+            bad.negative += s.negative;
+            badGrids += (badGrids.empty() ? "" : ", ") + v.file + " '" + v.gridName + "'";
+        }
+        return v;
+    };
     auto load = [&](size_t i, const std::string& grid) {
         try {
-            return loadVolume(scene.volumes[i].file, grid);
+            return screen(loadVolume(scene.volumes[i].file, grid));
         } catch (const IoError& e) {
             if (!fromScene) throw;
             throw IoError(ra.input + ": volumes[" + std::to_string(i) + "]: " + e.what());
@@ -263,17 +281,7 @@ int renderCommand(const std::vector<std::string>& args)
     if (!scene.volumes.empty()) {
         vol = load(0, scene.volumes[0].grid);
         medium = scene.volumes[0].medium;
-        if (ra.strict && vol->sanitized.total()) {
-            const SanitizeReport& s = vol->sanitized;
-            throw IoError(vol->file + ": grid '" + vol->gridName + "' has " + std::to_string(s.total()) +
-                          " voxels that are not a density (" + std::to_string(s.nan) + " NaN, " + std::to_string(s.infinite) +
-                          " infinite, " + std::to_string(s.negative) + " negative; --strict)");
-        }
         if (!ra.quiet) {
-            const SanitizeReport& s = vol->sanitized;
-            if (s.total())
-                std::fprintf(stderr, "brume: warning: %s: %zu voxels are not a density (%zu NaN, %zu infinite, %zu negative); rendered as 0\n",
-                             vol->file.c_str(), s.total(), s.nan, s.infinite, s.negative);
             if (!vol->tree.hasDensity())
                 std::fprintf(stderr, "brume: note: %s: grid '%s' holds no density; the image is the background\n",
                              vol->file.c_str(), vol->gridName.c_str());
@@ -344,12 +352,15 @@ int renderCommand(const std::vector<std::string>& args)
         };
         if (!medium.emissionGrid.empty()) addGrid(medium.emissionGrid, false);
         if (!medium.colorGrid.empty() && (plan.scattering || plan.multipleScattering)) {
-            for (Volume& c : loadVectorComponents(scene.volumes[0].file, medium.colorGrid)) emitters.push_back(std::move(c));
+            for (Volume& c : loadVectorComponents(scene.volumes[0].file, medium.colorGrid)) emitters.push_back(screen(std::move(c)));
             for (int k = 0; k < 3; ++k) colorGrid.component[k] = &emitters[emitters.size() - 3 + size_t(k)];
             plan.color = &colorGrid;
         }
         if (!medium.temperatureGrid.empty()) addGrid(medium.temperatureGrid, true);
     }
+    if (bad.total() && !ra.quiet)
+        std::fprintf(stderr, "brume: warning: %zu voxels are not a density (%zu NaN, %zu infinite, %zu negative) in %s; rendered as 0\n",
+                     bad.total(), bad.nan, bad.infinite, bad.negative, badGrids.c_str());
     if (ra.explain)
         for (const std::string& line : plan.explain) std::printf("plan: %s\n", line.c_str());
     RenderStats stats;

@@ -1,5 +1,5 @@
 // Writes small .vdb files with content no sample has, for the CLI test: nan.vdb holds NaN, infinite and
-// negative voxels beside good ones.
+// negative voxels beside good ones; nan_temperature.vdb a good density and a temperature grid with a NaN.
 #include "brume/core/error.h"
 #include "brume/volume/builder.h"
 
@@ -20,6 +20,12 @@ int main(int argc, char** argv)
         b.setVoxel({4, 3, 3}, std::numeric_limits<float>::infinity());
         b.setVoxel({5, 3, 3}, -2.0f);
         b.write(std::string(argv[1]) + "/nan.vdb");
+        // A good density beside a temperature grid with one NaN voxel.
+        brume::GridBuilder d(0.1), t(0.1);
+        d.fillBox({0, 0, 0}, {15, 15, 15}, 0.5f);
+        t.fillBox({0, 0, 0}, {15, 15, 15}, 1500.f);
+        t.setVoxel({7, 7, 7}, std::numeric_limits<float>::quiet_NaN());
+        brume::GridBuilder::writeGrids(std::string(argv[1]) + "/nan_temperature.vdb", {{"density", &d}, {"temperature", &t}});
     } catch (const brume::Error& e) {
         std::fprintf(stderr, "make_test_files: %s\n", e.what());
         return 1;
