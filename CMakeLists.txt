@@ -21,6 +21,17 @@ find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# A fuzzing build (clang only): everything is compiled with AddressSanitizer and UBSan and libFuzzer's
+# coverage; tests/fuzz adds the targets. scripts/fuzz makes it in build-fuzz/.
+option(BRUME_FUZZ "build the libFuzzer targets (needs clang)" OFF)
+if(BRUME_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BRUME_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Only src/volume and src/io see OpenVDB or OpenEXR; the rest builds against our own headers.
 add_library(brume_core STATIC
   src/core/progress.cpp
@@ -60,6 +71,10 @@ target_link_libraries(brume PRIVATE brume_render)
 
 add_executable(brume_samples samples/make_samples.cpp)
 target_link_libraries(brume_samples PRIVATE brume_volume TBB::tbb)
+
+if(BRUME_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

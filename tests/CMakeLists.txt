@@ -81,3 +81,16 @@ foreach(c ${BAD_CASES})
                                        $<TARGET_FILE:exr_diff> ${BAD_DIR} ${c})
   set_tests_properties(bad_input.${c} PROPERTIES FIXTURES_REQUIRED bad_files TIMEOUT 600)
 endforeach()
+
+# A short bounded fuzz run of each libFuzzer target, when scripts/test has built them (build-fuzz/).
+set(BRUME_FUZZ_DIR "" CACHE PATH "build folder of the libFuzzer targets (scripts/build-fuzz)")
+if(BRUME_FUZZ_DIR)
+  foreach(t vdb scene)
+    add_test(NAME fuzz.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${t}
+             ${BRUME_FUZZ_DIR}/tests/fuzz/fuzz_${t} 45 ${CMAKE_CURRENT_BINARY_DIR}/fuzz-${t}
+             $<TARGET_FILE:brume> $<TARGET_FILE:make_bad_files> ${CMAKE_SOURCE_DIR})
+    set_tests_properties(fuzz.${t} PROPERTIES TIMEOUT 300)
+  endforeach()
+elseif("$ENV{CI}" STREQUAL "true")
+  message(FATAL_ERROR "CI=true: configure with -DBRUME_FUZZ_DIR=<build-fuzz> (scripts/test does) so the fuzz run is part of the suite")
+endif()

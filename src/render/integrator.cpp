@@ -17,8 +17,16 @@ inline void expm1Tau(const glm::dvec3& sigmaT, double rhoInt, double* e1)
     e1[2] = sigmaT[2] == sigmaT[0] ? e1[0] : sigmaT[2] == sigmaT[1] ? e1[1] : std::expm1(-sigmaT[2] * rhoInt);
 }
 
-// Composites one segment whose density integral is `rhoInt` onto the running result. exp(-tau) is taken as
-// 1 + expm1(-tau), so one transcendental per channel serves both terms.
+// exp(-tau) from e1 = expm1(-tau) where that is exact to the last bits (tau < 0.5, the common thin
+// segment); past that 1 + e1 loses T's relative precision (all of it beyond tau = 37), so exp is taken.
+inline double segmentT(double sigmaT, double rhoInt, double e1)
+{
+    double tau = sigmaT * rhoInt;
+    return tau < 0.5 ? 1.0 + e1 : std::exp(-tau);
+}
+
+// Composites one segment whose density integral is `rhoInt` onto the running result; one expm1 per
+// channel serves the emission and, for thin segments, the transmittance.
 template <bool Emit>
 inline void composite(RayResult& res, const MediumCoeffs& m, double rhoInt)
 {
@@ -29,7 +37,7 @@ inline void composite(RayResult& res, const MediumCoeffs& m, double rhoInt)
             double seg = m.sigmaT[c] > 0.0 ? m.emission[c] / m.sigmaT[c] * -e1[c] : m.emission[c] * rhoInt;
             res.L[c] += res.T[c] * seg;
         }
-        res.T[c] *= 1.0 + e1[c];
+        res.T[c] *= segmentT(m.sigmaT[c], rhoInt, e1[c]);
     }
 }
 
@@ -91,8 +99,10 @@ struct ExactVisitor {
             double rn = rho(tn);
             if (rn <= 0.0) return;
             double e1[3];
-            expm1Tau(ctx.m.sigmaT, integral(a, tn), e1);
-            glm::dvec3 Tn = res.T * glm::dvec3(1.0 + e1[0], 1.0 + e1[1], 1.0 + e1[2]);
+            double in = integral(a, tn);
+            expm1Tau(ctx.m.sigmaT, in, e1);
+            const glm::dvec3& st = ctx.m.sigmaT;
+            glm::dvec3 Tn = res.T * glm::dvec3(segmentT(st[0], in, e1[0]), segmentT(st[1], in, e1[1]), segmentT(st[2], in, e1[2]));
             glm::dvec3 cellPoint = r.o + tn * r.d;
             glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
             glm::dvec3 x = o + tn * d;

@@ -1,11 +1,14 @@
 // Hard numeric cases against exact answers: tiny densities with large scales, volumes far from the origin,
-// tiny and huge voxels, a single voxel, the camera inside the volume.
+// tiny and huge voxels, a single voxel, the camera inside the volume, sheared anisotropic transforms,
+// voxels 2^29 apart, rays that start on voxel, leaf and node faces.
+#include "brume/render/integrator.h"
 #include "brume/render/renderer.h"
 #include "brume/volume/builder.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 using namespace brume;
@@ -123,4 +126,86 @@ TEST(Numeric, SingleVoxelAndCameraInside)
     in.prepare();
     Image inside = renderFrame(in, &box, m, integ, FilmDesc{}, {1, false}, stats);
     EXPECT_NEAR(inside.pixel(0, 0)[3], 1.0 - std::exp(-0.7 * (19.5 - 3.25)), 1e-7);
+}
+
+namespace {
+
+// The world length of the ray o + t d (t >= 0) inside the parallelepiped that index box [lo, hi] maps to.
+double lengthInside(const Volume& v, glm::dvec3 o, glm::dvec3 d, glm::dvec3 lo, glm::dvec3 hi)
+{
+    glm::dvec3 io = glm::dvec3(v.indexFromWorld * glm::dvec4(o, 1.0)), id = glm::dvec3(v.indexFromWorld * glm::dvec4(d, 0.0));
+    double t0 = 0, t1 = 1e300;
+    for (int k = 0; k < 3; ++k) {
+        double a = (lo[k] - io[k]) / id[k], b = (hi[k] - io[k]) / id[k];
+        t0 = std::max(t0, std::min(a, b));
+        t1 = std::min(t1, std::max(a, b));
+    }
+    return std::max(0.0, t1 - t0) * glm::length(d);
+}
+
+} // namespace
+
+TEST(Numeric, AnisotropicShearedTransformGivesTheExactOpticalDepth)
+{
+    // Rotation about a tilted axis, voxels 0.1 x 0.3 x 0.05, and a shear: nothing is aligned or uniform.
+    glm::dmat4 m(1.0);
+    double c = std::cos(0.7), s = std::sin(0.7);
+    glm::dmat3 rot(c, s * 0.6, s * 0.8, -s, c * 0.6, c * 0.8, 0, -0.8, 0.6);
+    glm::dmat3 scale(0.0);
+    scale[0][0] = 0.1;
+    scale[1][1] = 0.3;
+    scale[2][2] = 0.05;
+    scale[1][0] = 0.04;  // shear
+    glm::dmat3 a = rot * scale;
+    for (int k = 0; k < 3; ++k) m[k] = glm::dvec4(a[k], 0.0);
+    m[3] = glm::dvec4(1.5, -2.0, 0.25, 1.0);
+    GridBuilder b;
+    b.setTransform(m);
+    b.fillBox({0, 0, 0}, {19, 29, 39}, 1.0f);
+    Volume vol = b.build();
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    glm::dvec3 centre = glm::dvec3(m * glm::dvec4(9.5, 14.5, 19.5, 1.0));
+    for (int i = 0; i < 200; ++i) {
+        glm::dvec3 d = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+        glm::dvec3 o = centre - 10.0 * d + 0.3 * glm::dvec3(u(rng), u(rng), u(rng));
+        MediumCoeffs mc;
+        mc.sigmaT = glm::dvec3(0.37);
+        WalkCounters wc;
+        RayResult r = integrateExact(vol, Filter::Nearest, mc, o, d, 0, std::numeric_limits<double>::infinity(), 0.0, wc);
+        double L = lengthInside(vol, o, d, glm::dvec3(-0.5), glm::dvec3(19.5, 29.5, 39.5));
+        // Doubles throughout; the only rounding is in the transform's inverse, about 1e-15 relative.
+        EXPECT_NEAR(-std::log(r.T.x), 0.37 * L, 1e-9) << i;
+    }
+}
+
+TEST(Numeric, VoxelsTwoToThe29ApartAndRaysStartingOnFaces)
+{
+    GridBuilder b;
+    b.setVoxel({0, 0, 0}, 1.0f);
+    b.setVoxel({1 << 29, 0, 0}, 2.0f);
+    Volume vol = b.build();
+    MediumCoeffs mc;
+    mc.sigmaT = glm::dvec3(0.5);
+    WalkCounters wc;
+    RayResult r = integrateExact(vol, Filter::Nearest, mc, {-3.0, 0.1, -0.2}, {1, 0, 0}, 0, std::numeric_limits<double>::infinity(), 0.0, wc);
+    EXPECT_NEAR(-std::log(r.T.x), 0.5 * 3.0, 1e-12);
+    // The walk skips the 2^29 voxels between them node by node instead of cell by cell.
+    EXPECT_LT(wc.cells + wc.nodes, 1000u);
+
+    // Starting inside a leaf, on a voxel face, on a leaf face, on a lower and an upper node face, in both
+    // directions and with +0 and -0 components: a constant box [0, 255]^3 spans [-0.5, 255.5].
+    GridBuilder bb;
+    bb.fillBox({0, 0, 0}, {255, 255, 255}, 1.0f);
+    Volume box = bb.build();
+    for (double x : {3.3, 7.5, 8.0, 127.5, 128.0, -0.5}) {
+        for (double zero : {0.0, -0.0}) {
+            for (double dir : {1.0, -1.0}) {
+                WalkCounters c;
+                RayResult q = integrateExact(box, Filter::Nearest, mc, {x, 17.5, 64.0}, {dir, zero, zero}, 0, std::numeric_limits<double>::infinity(), 0.0, c);
+                double L = dir > 0 ? 255.5 - x : x + 0.5;
+                EXPECT_NEAR(-std::log(q.T.x), 0.5 * L, 1e-9) << x << " " << dir;
+            }
+        }
+    }
 }

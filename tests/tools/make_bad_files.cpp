@@ -1,6 +1,7 @@
 // make_bad_files OUTDIR [--flips N]: writes the corrupt and wrong .vdb files that tests/bad_input.sh feeds
 // to brume, one file per case (OUTDIR/CASE.vdb), and with --flips N also N copies of a zip-compressed, a
 // blosc-compressed and an uncompressed file with random bits flipped (flip-KIND-SEED.vdb).
+// make_bad_files --seeds OUTDIR: small good files, the seed corpus of the fuzz_vdb fuzzer.
 //
 // Corruptions are placed by reading the file's own layout (header, grid descriptor, metadata, transform,
 // topology, leaf buffers), so each case hits the structure its name says. The tool fails loudly when the
@@ -8,6 +9,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/math/Maps.h>
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/LevelSetSphere.h>
 
 #include <cmath>
 #include <cstdint>
@@ -280,17 +282,51 @@ void makeFlips(int n)
     }
 }
 
+// Small good files for a fuzzer's seed corpus: each compression, several leaves and a tile, two grids,
+// a vec3 grid and a level set, so that mutations start from every kind of structure.
+void makeSeeds()
+{
+    const uint32_t kinds[] = {openvdb::io::COMPRESS_NONE, openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK,
+                              openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK};
+    const char* names[] = {"none", "zip", "blosc"};
+    auto small = [] {
+        auto g = openvdb::FloatGrid::create(0.f);
+        g->setName("density");
+        auto acc = g->getAccessor();
+        for (int x = 0; x < 12; ++x)
+            for (int y = 0; y < 10; ++y)
+                for (int z = 0; z < 9; ++z) acc.setValue({x, y, z}, 0.25f * float((x + y + z) % 5));
+        g->tree().addTile(1, {64, 0, 0}, 0.5f, true);
+        return g;
+    };
+    for (int k = 0; k < 3; ++k) writeGrid(std::string("seed-") + names[k], small(), kinds[k]);
+    std::string path = gDir + "/seed-two-grids.vdb";
+    auto vec = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
+    vec->setName("color");
+    vec->tree().setValue({1, 1, 1}, openvdb::Vec3s(1.f, 0.5f, 0.25f));
+    openvdb::io::File f(path);
+    f.write({small(), vec});
+    f.close();
+    auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(3.f, openvdb::Vec3f(0.f), 0.5f, 2.f);
+    writeGrid("seed-level-set", ls, openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
-    if (argc != 2 && !(argc == 4 && std::string(argv[2]) == "--flips")) {
-        std::fprintf(stderr, "usage: make_bad_files OUTDIR [--flips N]\n");
+    bool seeds = argc == 3 && std::string(argv[1]) == "--seeds";
+    if (!seeds && argc != 2 && !(argc == 4 && std::string(argv[2]) == "--flips")) {
+        std::fprintf(stderr, "usage: make_bad_files OUTDIR [--flips N] | make_bad_files --seeds OUTDIR\n");
         return 2;
     }
-    gDir = argv[1];
+    gDir = argv[seeds ? 2 : 1];
     try {
         openvdb::initialize();
+        if (seeds) {
+            makeSeeds();
+            return 0;
+        }
         makeCases();
         if (argc == 4) makeFlips(std::stoi(argv[3]));
     } catch (const std::exception& e) {
