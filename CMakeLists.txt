@@ -51,7 +51,8 @@ target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TB
 
 add_library(brume_io STATIC
   src/io/image_write.cpp
-  src/io/exr.cpp)
+  src/io/exr.cpp
+  src/io/image_compare.cpp)
 target_link_libraries(brume_io PUBLIC brume_core PRIVATE OpenEXR::OpenEXR Imath::Imath PNG::PNG)
 
 add_library(brume_render STATIC
@@ -66,7 +67,8 @@ add_library(brume_render STATIC
   src/render/multi.cpp)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
-add_executable(brume apps/brume/main.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp)
+add_executable(brume apps/brume/main.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
+  apps/brume/frontier.cpp apps/brume/svg_plot.cpp)
 target_link_libraries(brume PRIVATE brume_render)
 
 add_executable(brume_samples samples/make_samples.cpp)

@@ -60,7 +60,7 @@ check explain 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --q
 grep -q "single scattering: on" "$dir/out" || { echo "FAIL: --explain"; cat "$dir/out"; fails=$((fails + 1)); }
 check explain-off 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --light 0,0,-1
 grep -q "single scattering: off" "$dir/out" || { echo "FAIL: --explain without sigma_s"; fails=$((fails + 1)); }
-for opt in --sigma-s --g --light --env --shadow-cache --explain; do
+for opt in --sigma-s --g --light --env --shadow-cache --shadow-step --explain --dry-run --quality --error --strict --bounces --spp; do
     "$brume" render --help | grep -q -- "$opt" || { echo "FAIL: render --help lacks $opt"; fails=$((fails + 1)); }
 done
 

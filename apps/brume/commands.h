@@ -7,7 +7,9 @@ namespace brume {
 
 int renderCommand(const std::vector<std::string>& args);
 int infoCommand(const std::vector<std::string>& args);
+int benchCommand(const std::vector<std::string>& args);
 extern const char* kRenderHelp;
 extern const char* kInfoHelp;
+extern const char* kBenchHelp;
 
 } // namespace brume

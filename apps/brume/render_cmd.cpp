@@ -6,8 +6,11 @@
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
 #include "commands.h"
+#include "frontier.h"
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <deque>
 #include <map>
 #include <optional>
@@ -52,6 +55,12 @@ const char* kRenderHelp =
     "  --bounces N              multiple scattering: scattering events per path (default 0: none)\n"
     "  --spp N                  samples per pixel of the random walks (default 1), stratified\n"
     "  --shadow-cache           directional lights read a per-voxel transmittance cache built once\n"
+    "  --quality Q              draft | preview | final | reference: presets from the measured frontier\n"
+    "                           (docs/accuracy.md); options given explicitly override them\n"
+    "  --error E                pick the cheapest setting whose RMSE on a quarter-size proxy render,\n"
+    "                           against a proxy reference, is at most E; prints what it chose\n"
+    "  --dry-run                load and plan as for a render, print --explain's lines, render nothing\n"
+    "  --shadow-step S          march shadow rays at S voxels (jittered) instead of integrating them exactly\n"
     "                           (faster; interpolation error instead of exact shadow rays)\n"
     "  --threshold T            stop a ray once its transmittance is below T in every channel (default 1e-6)\n"
     "  --seed N                 seed of the march's jitter (default 0)\n"
@@ -72,6 +81,7 @@ struct RenderArgs {
     bool explain = false;
     bool shadowCache = false;
     bool strict = false;
+    bool dryRun = false;  // load, plan and explain; render nothing
 };
 
 const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--res",        "--camera",
@@ -79,7 +89,7 @@ const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--r
                                "--sigma-a", "--emission",   "--density-scale", "--background", "--integrator",
                                "--filter",  "--step",       "--threads",    "--seed",       "--threshold",
                                "--sigma-s", "--g",          "--light",      "--env",        "--bounces",
-                               "--spp"};
+                               "--spp",     "--shadow-step", "--quality", "--error"};
 
 bool takesValue(const std::string& name)
 {
@@ -101,6 +111,7 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
         if (a == "-h" || a == "--help") { help = true; return ra; }
         if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
         if (a == "--explain") { ra.explain = true; continue; }
+        if (a == "--dry-run") { ra.explain = ra.dryRun = true; continue; }
         if (a == "--shadow-cache") { ra.shadowCache = true; continue; }
         if (a == "--strict") { ra.strict = true; continue; }
         if (a.size() > 1 && a[0] == '-') {
@@ -132,6 +143,18 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
 {
     auto has = [&](const char* k) { return ra.values.count(k) > 0; };
     auto get = [&](const char* k) { return ra.values.at(k); };
+    // A preset first, so that explicit options below override it. Each sets every knob; a scene only
+    // pays for the knobs its effects use (see docs/accuracy.md for the measured frontier behind them).
+    if (has("--quality")) {
+        const std::string q = get("--quality");
+        IntegratorDesc& g = s.integrator;
+        g.type = IntegratorType::Exact;
+        if (q == "draft") { g.filter = Filter::Nearest; g.threshold = 1e-3; g.shadowCache = true; g.spp = 4; }
+        else if (q == "preview") { g.filter = Filter::Trilinear; g.threshold = 1e-4; g.shadowCache = true; g.spp = 16; }
+        else if (q == "final") { g.filter = Filter::Trilinear; g.threshold = 1e-6; g.shadowCache = false; g.spp = 256; }
+        else if (q == "reference") { g.filter = Filter::Trilinear; g.threshold = 0; g.shadowCache = false; g.spp = 1024; }
+        else throw UsageError("--quality: expected draft, preview, final or reference, got '" + q + "'");
+    }
     if (has("-o")) s.film.output = get("-o");
     if (has("--res")) {
         auto r = parseResolution(get("--res"), "--res");
@@ -205,6 +228,7 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
     if (has("--threshold")) s.integrator.threshold = parseNumber(get("--threshold"), "--threshold");
     if (has("--seed")) s.integrator.seed = uint64_t(parseInteger(get("--seed"), "--seed", 0, 9007199254740991L));
     if (ra.shadowCache) s.integrator.shadowCache = true;
+    if (has("--shadow-step")) s.integrator.shadowStep = parseNumber(get("--shadow-step"), "--shadow-step");
     if (has("--bounces")) s.integrator.bounces = int(parseInteger(get("--bounces"), "--bounces", 0, 1000));
     if (has("--spp")) s.integrator.spp = int(parseInteger(get("--spp"), "--spp", 1, 1 << 20));
     if (has("--threads")) threads = int(parseInteger(get("--threads"), "--threads", 1, 1024));
@@ -225,6 +249,93 @@ std::string human(double v)
     return buf;
 }
 
+// --error TARGET: measures the frontier's settings on a proxy (a quarter of the width and height, at
+// least 16 pixels) against a proxy reference, picks the cheapest whose RMSE is at or below TARGET, and
+// renders the frame with it. When none is, the reference's own settings are used.
+int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& ra)
+{
+    double target = parseNumber(ra.values.at("--error"), "--error");
+    if (!(target > 0)) throw UsageError("--error: expected a positive RMSE, got '" + ra.values.at("--error") + "'");
+    if (ra.values.count("--quality")) throw UsageError("--error and --quality choose the same settings; give one");
+    std::vector<std::string> rest;  // the user's options without the input, -o, --res and --error
+    int w = 1280, h = 720;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        std::string name = a.substr(0, a.find('='));
+        bool inlineValue = a.find('=') != std::string::npos && a.rfind("--", 0) == 0;
+        if (a == ra.input) continue;
+        if (name == "-o" || name == "--output" || name == "--res" || name == "--error") {
+            if (name == "--res") {
+                auto r = parseResolution(inlineValue ? a.substr(a.find('=') + 1) : args[i + 1], "--res");
+                w = r[0];
+                h = r[1];
+            }
+            if (!inlineValue) ++i;
+            continue;
+        }
+        if (a == "--quiet" || a == "-q" || a == "--explain" || a == "--dry-run") continue;
+        rest.push_back(a);
+    }
+    if (!ra.values.count("--res") && endsWith(ra.input, ".json")) {
+        SceneDesc sd = parseSceneFile(ra.input);
+        w = sd.film.width;
+        h = sd.film.height;
+    }
+    std::string proxy = std::to_string(std::max(16, w / 4)) + "x" + std::to_string(std::max(16, h / 4));
+    const char* tmp = std::getenv("TMPDIR");
+    std::string dirTemplate = std::string(tmp && *tmp ? tmp : "/tmp") + "/brume-error-XXXXXX";
+    std::vector<char> dirName(dirTemplate.begin(), dirTemplate.end());
+    dirName.push_back('\0');
+    if (!mkdtemp(dirName.data())) throw IoError("--error: cannot make a temporary folder");
+    const std::string dir(dirName.data());
+    std::vector<std::string> chosen;
+    std::string why;
+    try {
+        SceneProbe p = probeScene(ra.input, rest, proxy, dir);
+        Reference ref = renderReference(ra.input, rest, p, 256, proxy, dir);
+        double best = 1e300;
+        int tried = 0;
+        for (const Setting& s : frontierSettings(p, 256)) {
+            std::string path = dir + "/proxy.exr";
+            double secs = renderTimed(ra.input, rest, s.args, proxy, path);
+            double err = compareImages(ref.image, readExr(path)).rmse;
+            std::remove(path.c_str());
+            ++tried;
+            if (err <= target && secs < best) {
+                best = secs;
+                chosen = s.args;
+                char line[256];
+                std::snprintf(line, sizeof line, "%s, %s (proxy %s: RMSE %.3g, %.3g s", s.method.c_str(), s.label.c_str(),
+                              proxy.c_str(), err, secs);
+                why = line;
+            }
+        }
+        why += "; " + std::to_string(tried) + " settings measured)";
+        if (chosen.empty()) {
+            chosen = {"--quality", "reference"};
+            why = "the reference's settings: no setting reached RMSE " + ra.values.at("--error") + " on the proxy " + proxy;
+        }
+    } catch (...) {
+        std::error_code ec;
+        std::filesystem::remove_all(dir, ec);
+        throw;
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+    if (!ra.quiet) std::fprintf(stderr, "brume: --error %s: %s\n", ra.values.at("--error").c_str(), why.c_str());
+    std::vector<std::string> again;
+    for (size_t i = 0; i < args.size(); ++i) {
+        std::string name = args[i].substr(0, args[i].find('='));
+        if (name == "--error") {
+            if (args[i].find('=') == std::string::npos) ++i;
+            continue;
+        }
+        again.push_back(args[i]);
+    }
+    again.insert(again.end(), chosen.begin(), chosen.end());
+    return renderCommand(again);
+}
+
 } // namespace
 
 int renderCommand(const std::vector<std::string>& args)
@@ -235,6 +346,7 @@ int renderCommand(const std::vector<std::string>& args)
         std::fputs(kRenderHelp, stdout);
         return 0;
     }
+    if (ra.values.count("--error")) return renderToErrorTarget(args, ra);
     SceneDesc scene;
     if (endsWith(ra.input, ".json")) {
         scene = parseSceneFile(ra.input);
@@ -361,8 +473,21 @@ int renderCommand(const std::vector<std::string>& args)
     if (bad.total() && !ra.quiet)
         std::fprintf(stderr, "brume: warning: %zu voxels are not a density (%zu NaN, %zu infinite, %zu negative) in %s; rendered as 0\n",
                      bad.total(), bad.nan, bad.infinite, bad.negative, badGrids.c_str());
-    if (ra.explain)
+    if (ra.explain) {
         for (const std::string& line : plan.explain) std::printf("plan: %s\n", line.c_str());
+        // The view and the first volume's voxel, exactly, so that other tools (brume bench --peer) can match them.
+        std::printf("camera: %s eye %.17g,%.17g,%.17g look_at %.17g,%.17g,%.17g up %.17g,%.17g,%.17g fov %.17g ortho_width %.17g\n",
+                    cam.type == CameraType::Perspective ? "persp" : "ortho", cam.eye.x, cam.eye.y, cam.eye.z, cam.lookAt.x,
+                    cam.lookAt.y, cam.lookAt.z, cam.up.x, cam.up.y, cam.up.z, cam.fovDeg, cam.orthoWidth);
+        if (vol) {
+            std::printf("volume: %s grid '%s' voxel size %.17g,%.17g,%.17g volumes %zu\n", vol->file.c_str(),
+                        vol->gridName.c_str(), vol->voxelSize.x, vol->voxelSize.y, vol->voxelSize.z, scene.volumes.size());
+            const glm::dvec3 &a = medium.sigmaA, &e = medium.emission;
+            std::printf("medium: sigma_a %.17g,%.17g,%.17g density_scale %.17g emission %.17g,%.17g,%.17g g %.17g\n", a.x, a.y,
+                        a.z, medium.densityScale, e.x, e.y, e.z, medium.g);
+        }
+    }
+    if (ra.dryRun) return 0;
     RenderStats stats;
     Image img = layers.empty()
                     ? renderFrame(cam, vol ? &*vol : nullptr, medium, plan, scene.integrator, scene.film, opts, stats)

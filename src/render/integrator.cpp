@@ -4,6 +4,7 @@
 #include "brume/render/shadow_cache.h"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace brume {
@@ -150,6 +151,47 @@ struct ShadowVisitor {
     }
 };
 
+// A shadow ray's density integral by a fixed-step march: samples at tOrigin + (k + jitter) h.
+struct MarchShadowVisitor {
+    const CellRay& r;
+    double h, jitter, stopAt;
+    double sum = 0.0;
+    WalkCounters& counters;
+    template <class Density>
+    bool run(double t0, double t1, Density&& rho)
+    {
+        double k = std::ceil(t0 / h - jitter);
+        double t = (k + jitter) * h;
+        if (t < t0) t = (++k + jitter) * h;
+        for (; t < t1; t = (++k + jitter) * h) {
+            ++counters.samples;
+            sum += rho(t) * h;
+            if (sum >= stopAt) return false;
+        }
+        return true;
+    }
+    bool constant(double t0, double t1, float v) { return run(t0, t1, [&](double) { return double(v); }); }
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        return run(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
+    }
+};
+
+// A jitter in [0, 1) from the shadow ray's origin: the same for any thread count or tile order.
+double jitterFrom(const glm::dvec3& o)
+{
+    uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (int k = 0; k < 3; ++k) {
+        uint64_t bits;
+        std::memcpy(&bits, &o[k], sizeof bits);
+        h ^= bits + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+        h *= 0xbf58476d1ce4e5b9ull;
+        h ^= h >> 31;
+    }
+    return double(h >> 11) * 0x1.0p-53;
+}
+
 struct IntegralVisitor {
     const CellRay& r;
     double sum = 0.0;
@@ -272,6 +314,12 @@ double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const g
     double sigmaMin = std::min(ctx.m.sigmaT.x, std::min(ctx.m.sigmaT.y, ctx.m.sigmaT.z));
     double stopAt = ctx.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(ctx.threshold) / sigmaMin
                                                             : std::numeric_limits<double>::infinity();
+    if (ctx.shadowStep > 0.0) {
+        MarchShadowVisitor vis{r, ctx.shadowStep / glm::length(r.d), jitterFrom(o), stopAt, 0.0, counters};
+        TreeWalker<MarchShadowVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
+        walker.walk(r, 0.0, tmax);
+        return std::min(vis.sum, stopAt);
+    }
     ShadowVisitor vis{r, stopAt};
     TreeWalker<ShadowVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
     walker.walk(r, 0.0, tmax);

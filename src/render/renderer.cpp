@@ -85,8 +85,10 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
         x.push_back("single scattering: on (sigma_s " + rgb(medium.sigmaS) + ", g " + std::to_string(medium.g) + ", " +
                     std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
                     "): 2-point Gauss-Legendre in-scattering per cell, " +
-                    (integ.shadowCache ? "directional lights from a transmittance cache, point lights by exact shadow rays"
-                                       : "exact shadow rays"));
+                    (integ.shadowCache ? "directional lights from a transmittance cache, point lights by " +
+                                             std::string(integ.shadowStep > 0 ? "marched" : "exact") + " shadow rays"
+                     : integ.shadowStep > 0 ? "shadow rays marched at " + std::to_string(integ.shadowStep) + " voxels"
+                                            : std::string("exact shadow rays")));
     else
         x.push_back(std::string("single scattering: off (") +
                     (!scatters ? "sigma_s is 0 or no density" : "no directional or point light delivers light") +
@@ -121,6 +123,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
     ctx.vol = vol;
     ctx.filter = integ.filter;
     ctx.threshold = integ.threshold;
+    ctx.shadowStep = integ.shadowStep;
     ctx.lights = plan.lights;
     MediumCoeffs& m = ctx.m;
     m.sigmaS = medium.sigmaS * medium.densityScale;

@@ -189,7 +189,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("integrator")) {
         const json& g = root["integrator"];
-        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "bounces", "spp"});
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_step", "bounces", "spp"});
         if (g.contains("type")) {
             std::string t = rd.string(g["type"], "integrator.type");
             if (t == "exact") s.integrator.type = IntegratorType::Exact;
@@ -205,6 +205,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
         if (g.contains("step")) s.integrator.step = rd.number(g["step"], "integrator.step");
         if (g.contains("seed")) s.integrator.seed = uint64_t(rd.integer(g["seed"], "integrator.seed", 0, 9007199254740991L));
         if (g.contains("threshold")) s.integrator.threshold = rd.number(g["threshold"], "integrator.threshold");
+        if (g.contains("shadow_step")) s.integrator.shadowStep = rd.number(g["shadow_step"], "integrator.shadow_step");
         if (g.contains("bounces")) s.integrator.bounces = int(rd.integer(g["bounces"], "integrator.bounces", 0, 1000));
         if (g.contains("spp")) s.integrator.spp = int(rd.integer(g["spp"], "integrator.spp", 1, 1 << 20));
         if (g.contains("shadow_cache")) {
@@ -252,6 +253,8 @@ void validateScene(const SceneDesc& s)
             throw ValueError(p + "direction must not be zero");
     }
     if (!(s.integrator.step > 0.0)) throw ValueError("integrator.step must be positive");
+    if (!(s.integrator.shadowStep >= 0.0 && s.integrator.shadowStep < 1e9))
+        throw ValueError("integrator.shadow_step must be 0 (exact shadows) or a positive step in voxels");
     if (!(s.integrator.threshold >= 0.0 && s.integrator.threshold < 1.0)) throw ValueError("integrator.threshold must be in [0, 1)");
     if (s.camera.type == CameraType::Perspective && !(s.camera.fovDeg > 0.0 && s.camera.fovDeg < 180.0))
         throw ValueError("camera.fov_deg must be in (0, 180)");

@@ -25,29 +25,9 @@ int main(int argc, char** argv)
             return 0;
         }
         brume::Image a = brume::readExr(argv[1]), b = brume::readExr(argv[2]);
-        if (a.width != b.width || a.height != b.height) {
-            std::fprintf(stderr, "exr_diff: sizes differ\n");
-            return 1;
-        }
-        double se = 0, seA = 0, maxAbs = 0, maxA = 0;
-        size_t over = 0, n = size_t(a.width) * size_t(a.height);
-        for (size_t p = 0; p < n; ++p) {
-            bool big = false;
-            for (int c = 0; c < 4; ++c) {
-                double d = double(a.rgba[p * 4 + size_t(c)]) - double(b.rgba[p * 4 + size_t(c)]);
-                se += d * d;
-                maxAbs = std::max(maxAbs, std::abs(d));
-                big = big || std::abs(d) > 1.0 / 255.0;
-                if (c == 3) {
-                    seA += d * d;
-                    maxA = std::max(maxA, std::abs(d));
-                }
-            }
-            over += big;
-        }
-        std::printf("rmse_rgba=%.3g max_rgba=%.3g rmse_alpha=%.3g max_alpha=%.3g over_1/255=%.2f%%\n",
-                    std::sqrt(se / (4.0 * double(n))), maxAbs, std::sqrt(seA / double(n)), maxA,
-                    100.0 * double(over) / double(n));
+        brume::ImageError e = brume::compareImages(a, b);
+        std::printf("rmse_rgba=%.3g max_rgba=%.3g rmse_alpha=%.3g max_alpha=%.3g over_1/255=%.2f%%\n", e.rmse, e.maxAbs,
+                    e.rmseAlpha, e.maxAlpha, 100.0 * e.over255);
     } catch (const brume::Error& e) {
         std::fprintf(stderr, "exr_diff: %s\n", e.what());
         return 1;

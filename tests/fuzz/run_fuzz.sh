@@ -2,7 +2,7 @@
 # run_fuzz.sh vdb|scene FUZZER SECONDS WORKDIR BRUME MAKE_BAD_FILES SOURCE_DIR
 # Runs one libFuzzer target for SECONDS from a seed corpus made here (small good .vdb files from
 # make_bad_files --seeds, or the sample and bad-input scenes), keeping what it finds under WORKDIR:
-# corpus/ grows between runs, crash-* / leak-* / timeout-* files are findings. Exit status 0 when the
+# corpus/ grows between runs, crash-* / leak-* / timeout-* / oom-* files are findings. Exit status 0 when the
 # run found nothing.
 set -u
 kind=$1 fuzzer=$2 seconds=$3 work=$4 brume=$5 makebad=$6 src=$7
@@ -25,8 +25,10 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$src/tests
     -artifact_prefix="$work/findings/" "${extra[@]}" >"$work/log" 2>&1
 status=$?
 grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb|^#[0-9]+.*DONE" "$work/log" | tail -3
-findings=$(ls -A "$work/findings" | wc -l)
-echo "$kind: $seconds s, exit $status, $findings findings, corpus $(ls "$work/corpus" | wc -l) inputs"
+# slow-unit-* are inputs that took over 10 s: bounded (the child's time and memory limits), so reported, not failed.
+slow=$(ls -A "$work/findings" | grep -c '^slow-unit-')
+findings=$(ls -A "$work/findings" | grep -vc '^slow-unit-')
+echo "$kind: $seconds s, exit $status, $findings findings, $slow slow inputs (over 10 s), corpus $(ls "$work/corpus" | wc -l) inputs"
 if [ "$status" != 0 ] || [ "$findings" != 0 ]; then
     grep -E "ERROR|SUMMARY|==[0-9]+==" "$work/log" | head -20
     ls "$work/findings"

@@ -24,6 +24,13 @@ void checkWritable(const std::string& path);
 void writeExr(const std::string& path, const Image& img);  // to exactly this path, not atomic
 Image readExr(const std::string& path);                    // R, G, B, A float or half channels
 
+// How far image b is from reference a: RMSE and largest absolute difference over RGBA and over alpha alone,
+// and the share of pixels differing by more than 1/255 in any channel. Sizes must match (ValueError).
+struct ImageError {
+    double rmse = 0, maxAbs = 0, rmseAlpha = 0, maxAlpha = 0, over255 = 0;
+};
+ImageError compareImages(const Image& a, const Image& b);
+
 // 8-bit sRGB encoding of one linear value in [0, 1] (clamped), as the sRGB standard's curve.
 unsigned char linearToSrgb8(float v);
 

@@ -49,6 +49,7 @@ struct RayContext {
     MediumCoeffs m;
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;
+    double shadowStep = 0.0;  // voxels: shadow rays by a jittered fixed-step march; 0: exact
 };
 
 // An exact kernel specialised for the effects a frame needs (see chooseExactKernel).

@@ -58,6 +58,7 @@ struct IntegratorDesc {
     uint64_t seed = 0;
     double threshold = 1e-6;  // stop once transmittance is below this, in every channel
     bool shadowCache = false;  // directional lights read a precomputed transmittance cache
+    double shadowStep = 0.0;   // voxels: shadow rays marched at this step (0: exact shadow rays)
     int bounces = 0;           // multiple scattering: scattering events per path (0: none)
     int spp = 1;               // samples per pixel of the random walks
 };

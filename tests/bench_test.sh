@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# brume bench and the quality options on tiny scenes: the frontier's error falls as effort rises, the CSV
+# parses, the plots are SVG, --scaling writes its curves, --quality and --error render.
+set -u
+brume=$1 samples=$2
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+"$samples" "$dir" --cloud-size 48 >/dev/null || { echo "FAIL: samples"; exit 1; }
+field() {  # field CSV METHOD SETTING COLUMN
+    awk -F, -v m="$2" -v s="$3" -v c="$4" '$1 == m && $2 == s { print $c }' "$1"
+}
+lt() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 < b + 0) }'; }
+svg_ok() {
+    head -1 "$1" | grep -q '^<?xml' && grep -q '<svg ' "$1" && tail -1 "$1" | grep -q '^</svg>$' &&
+        [ "$(grep -c '<polyline' "$1")" -ge "$2" ] || fail "$1 is not the expected SVG"
+    if command -v xmllint >/dev/null; then xmllint --noout "$1" || fail "$1 is not well-formed XML"; fi
+}
+
+# No lights: exact, march steps.
+"$brume" bench "$dir/cloud.vdb" --out "$dir/b1" --res 40x24 --sigma-a 4 --quiet || fail "bench exited $?"
+csv=$dir/b1/frontier.csv
+[ "$(head -1 "$csv")" = "method,setting,effort,seconds,rmse,max_abs,over_1_255,rmse_alpha,max_alpha" ] || fail "CSV header"
+awk -F, 'NR > 1 && NF != 9 { bad = 1 } END { exit bad }' "$csv" || fail "CSV rows do not have 9 fields"
+[ "$(wc -l <"$csv")" -ge 10 ] || fail "CSV has $(wc -l <"$csv") lines"
+coarse=$(field "$csv" "march trilinear" "step 4" 5) fine=$(field "$csv" "march trilinear" "step 0.125" 5)
+lt "$fine" "$coarse" || fail "march error does not fall with the step: step 4 $coarse, step 0.125 $fine"
+exact=$(field "$csv" "exact trilinear" "trilinear" 5)
+lt "$exact" 1e-6 || fail "exact trilinear is $exact from the reference"
+svg_ok "$dir/b1/frontier.svg" 3
+grep -q '| march trilinear | step 1 |' "$dir/b1/frontier.md" || fail "Markdown table"
+
+# Single scattering: marched shadows converge, the exact shadows are the reference's method.
+"$brume" bench "$dir/cloud.vdb" --out "$dir/b2" --res 24x16 --sigma-a 0.5 --sigma-s 9 --light -0.75,-0.35,-0.56,25,24,21 \
+    --quiet || fail "lit bench exited $?"
+coarse=$(field "$dir/b2/frontier.csv" "marched shadows" "shadow step 4" 5)
+fine=$(field "$dir/b2/frontier.csv" "marched shadows" "shadow step 0.125" 5)
+lt "$fine" "$coarse" || fail "marched shadows do not converge: $coarse -> $fine"
+field "$dir/b2/frontier.csv" "transmittance cache" "cache" 5 | grep -q . || fail "no cache row"
+
+# Random walks: error falls with spp; the reference states its own error.
+"$brume" bench "$dir/cloud.vdb" --out "$dir/b3" --res 16x10 --sigma-a 0.5 --sigma-s 9 --light -0.75,-0.35,-0.56,25,24,21 \
+    --bounces 2 --max-spp 16 --quiet || fail "walk bench exited $?"
+one=$(field "$dir/b3/frontier.csv" "random walk" "1 spp" 5) sixteen=$(field "$dir/b3/frontier.csv" "random walk" "16 spp" 5)
+lt "$sixteen" "$one" || fail "walk error does not fall with spp: $one -> $sixteen"
+grep -q "half the RMSE between its halves" "$dir/b3/frontier.md" || fail "reference's own error not stated"
+
+"$brume" bench "$dir/cloud.vdb" --out "$dir/s" --scaling --res 16x10 --quiet || fail "scaling exited $?"
+[ "$(grep -c '^image size,' "$dir/s/scaling.csv")" = 4 ] || fail "scaling: image sizes"
+[ "$(grep -c '^occupancy,' "$dir/s/scaling.csv")" = 4 ] || fail "scaling: occupancy"
+for f in image-size occupancy grid-size threads; do svg_ok "$dir/s/scaling-$f.svg" 1; done
+
+"$brume" render "$dir/cloud.vdb" -o "$dir/q.exr" --res 32x18 --quality draft --quiet || fail "--quality draft"
+"$brume" render "$dir/cloud.vdb" -o "$dir/q.exr" --res 32x18 --quality best 2>/dev/null; [ $? = 2 ] || fail "--quality best is not a usage error"
+"$brume" render "$dir/cloud.vdb" -o "$dir/e.exr" --res 64x36 --sigma-a 4 --error 1e-3 2>"$dir/err" || fail "--error"
+grep -q -- "--error 1e-3: " "$dir/err" || fail "--error did not say what it chose: $(cat "$dir/err")"
+[ -s "$dir/e.exr" ] || fail "--error wrote no image"
+"$brume" bench --help | grep -q -- "--scaling" || fail "bench --help"
+[ "$fails" = 0 ] && echo "bench tests passed"
+[ "$fails" = 0 ]
