@@ -49,6 +49,29 @@ add_library(brume_volume STATIC
   src/volume/vdb_layout.cpp)
 target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TBB::tbb)
 
+# The converter's readers: nifticlib (NIfTI), teem (NRRD), assimp (meshes), NanoVDB (header-only, with
+# zlib and blosc for its codecs). Only src/convert sees them.
+find_package(assimp REQUIRED)
+find_package(ZLIB REQUIRED)
+find_path(NIFTI_INCLUDE_DIR nifti/nifti2_io.h REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIBRARY teem PATHS /usr/lib REQUIRED)
+find_library(BLOSC_LIBRARY blosc REQUIRED)
+find_path(NANOVDB_INCLUDE_DIR nanovdb/NanoVDB.h REQUIRED)
+add_library(brume_convert STATIC
+  src/convert/convert.cpp
+  src/convert/read_nifti.cpp
+  src/convert/read_nrrd.cpp
+  src/convert/read_mrc.cpp
+  src/convert/read_raw.cpp
+  src/convert/read_mesh.cpp)
+target_include_directories(brume_convert PRIVATE src/volume ${NIFTI_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR}/nifti ${TEEM_INCLUDE_DIR}
+  ${NANOVDB_INCLUDE_DIR})
+target_link_libraries(brume_convert PUBLIC brume_core PRIVATE brume_volume OpenVDB::openvdb TBB::tbb assimp::assimp
+  ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} ${BLOSC_LIBRARY} ZLIB::ZLIB)
+
 add_library(brume_io STATIC
   src/io/image_write.cpp
   src/io/exr.cpp
@@ -68,8 +91,8 @@ add_library(brume_render STATIC
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(brume apps/brume/main.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
-  apps/brume/frontier.cpp apps/brume/svg_plot.cpp)
-target_link_libraries(brume PRIVATE brume_render)
+  apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp)
+target_link_libraries(brume PRIVATE brume_render brume_convert)
 
 add_executable(brume_samples samples/make_samples.cpp)
 target_link_libraries(brume_samples PRIVATE brume_volume TBB::tbb)

@@ -39,6 +39,17 @@ fine=$(field "$dir/b2/frontier.csv" "marched shadows" "shadow step 0.125" 5)
 lt "$fine" "$coarse" || fail "marched shadows do not converge: $coarse -> $fine"
 field "$dir/b2/frontier.csv" "transmittance cache" "cache" 5 | grep -q . || fail "no cache row"
 
+# A scene that asks for the cache: the exact-shadow row and the reference must still be exact.
+cat >"$dir/lit.json" <<JSON
+{"film": {"width": 24, "height": 16}, "volumes": [{"file": "cloud.vdb", "medium": {"sigma_a": 0.5, "sigma_s": 9}}],
+ "lights": [{"type": "directional", "direction": [-0.75, -0.35, -0.56], "intensity": 25}],
+ "integrator": {"shadow_cache": true, "shadow_step": 2}}
+JSON
+"$brume" bench "$dir/lit.json" --out "$dir/b4" --res 24x16 --quiet || fail "scene bench exited $?"
+exact=$(field "$dir/b4/frontier.csv" "exact shadows" "exact" 5) cache=$(field "$dir/b4/frontier.csv" "transmittance cache" "cache" 5)
+lt "$exact" 1e-6 || fail "exact shadows in a cache scene are $exact from the reference"
+lt 1e-6 "$cache" || fail "the cache row ($cache) equals the reference: the scene's settings leaked"
+
 # Random walks: error falls with spp; the reference states its own error.
 "$brume" bench "$dir/cloud.vdb" --out "$dir/b3" --res 16x10 --sigma-a 0.5 --sigma-s 9 --light -0.75,-0.35,-0.56,25,24,21 \
     --bounces 2 --max-spp 16 --quiet || fail "walk bench exited $?"

@@ -148,10 +148,11 @@ std::vector<Setting> frontierSettings(const SceneProbe& p, int maxSpp)
         return out;
     }
     if (p.scattering) {
+        // Every knob explicit: a scene file may ask for the cache or marched shadows itself.
         for (double s : steps)
-            out.push_back({"marched shadows", "shadow step " + num(s), 1 / s, {"--shadow-step", num(s)}});
-        out.push_back({"transmittance cache", "cache", 1, {"--shadow-cache"}});
-        out.push_back({"exact shadows", "exact", 1, {}});
+            out.push_back({"marched shadows", "shadow step " + num(s), 1 / s, {"--no-shadow-cache", "--shadow-step", num(s)}});
+        out.push_back({"transmittance cache", "cache", 1, {"--shadow-cache", "--shadow-step", "0"}});
+        out.push_back({"exact shadows", "exact", 1, {"--no-shadow-cache", "--shadow-step", "0"}});
         return out;
     }
     out.push_back({"exact nearest", "nearest", 1, {"--integrator", "exact", "--filter", "nearest"}});
@@ -166,8 +167,10 @@ Reference renderReference(const std::string& input, const std::vector<std::strin
 {
     Reference r;
     if (!p.multiple) {
-        r.seconds = renderTimed(input, passThrough, {"--integrator", "exact", "--filter", "trilinear", "--threshold", "0"}, res,
-                                dir + "/reference.exr");
+        r.seconds = renderTimed(input, passThrough,
+                                {"--integrator", "exact", "--filter", "trilinear", "--threshold", "0", "--no-shadow-cache",
+                                 "--shadow-step", "0"},
+                                res, dir + "/reference.exr");
         r.image = readExr(dir + "/reference.exr");
         r.how = std::string("exact trilinear integration") + (p.scattering ? " with exact shadow rays" : "") +
                 " and no early termination: the closed form in double stored as float";

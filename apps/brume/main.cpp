@@ -17,14 +17,16 @@ const char* kHelp =
     "  brume render FILE.vdb|SCENE.json -o OUT.exr|OUT.png [options]\n"
     "  brume info FILE.vdb\n"
     "  brume bench FILE.vdb|SCENE.json [--out DIR] [--peer] [--scaling] [render options]\n"
+    "  brume convert IN OUT.vdb|OUT.nvdb [options] [operations]\n"
     "  brume --help | --version\n"
     "\n"
     "Commands:\n"
     "  render   render a .vdb file (its first float grid, framed automatically) or a scene file\n"
     "  info     list the grids of a .vdb file\n"
     "  bench    measure error against time for every quality setting (or --scaling)\n"
+    "  convert  NIfTI, NRRD, MRC/CCP4, raw arrays, meshes, .vdb, .nvdb in; sparse .vdb or .nvdb out\n"
     "\n"
-    "Run 'brume render --help' for the render options, 'brume bench --help' for the bench. Exit status: 0 success, 1 run-time failure,\n"
+    "Run 'brume COMMAND --help' for a command's options. Exit status: 0 success, 1 run-time failure,\n"
     "2 usage error.\n";
 
 } // namespace
@@ -50,6 +52,7 @@ int main(int argc, char** argv)
         if (cmd == "render") return brume::renderCommand(rest);
         if (cmd == "info") return brume::infoCommand(rest);
         if (cmd == "bench") return brume::benchCommand(rest);
+        if (cmd == "convert") return brume::convertCommand(rest);
         throw brume::UsageError("unknown command '" + cmd + "' (try 'brume --help')");
     } catch (const brume::UsageError& e) {
         std::fprintf(stderr, "brume: %s\n", e.what());

@@ -60,6 +60,7 @@ const char* kRenderHelp =
     "  --error E                pick the cheapest setting whose RMSE on a quarter-size proxy render,\n"
     "                           against a proxy reference, is at most E; prints what it chose\n"
     "  --dry-run                load and plan as for a render, print --explain's lines, render nothing\n"
+    "  --no-shadow-cache        exact shadow rays even where the scene asks for the cache\n"
     "  --shadow-step S          march shadow rays at S voxels (jittered) instead of integrating them exactly\n"
     "                           (faster; interpolation error instead of exact shadow rays)\n"
     "  --threshold T            stop a ray once its transmittance is below T in every channel (default 1e-6)\n"
@@ -80,6 +81,7 @@ struct RenderArgs {
     bool quiet = false;
     bool explain = false;
     bool shadowCache = false;
+    bool noShadowCache = false;  // overrides a scene's shadow_cache: true
     bool strict = false;
     bool dryRun = false;  // load, plan and explain; render nothing
 };
@@ -113,6 +115,7 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
         if (a == "--explain") { ra.explain = true; continue; }
         if (a == "--dry-run") { ra.explain = ra.dryRun = true; continue; }
         if (a == "--shadow-cache") { ra.shadowCache = true; continue; }
+        if (a == "--no-shadow-cache") { ra.noShadowCache = true; continue; }
         if (a == "--strict") { ra.strict = true; continue; }
         if (a.size() > 1 && a[0] == '-') {
             std::string name = a, value;
@@ -227,7 +230,9 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
     if (has("--step")) s.integrator.step = parseNumber(get("--step"), "--step");
     if (has("--threshold")) s.integrator.threshold = parseNumber(get("--threshold"), "--threshold");
     if (has("--seed")) s.integrator.seed = uint64_t(parseInteger(get("--seed"), "--seed", 0, 9007199254740991L));
+    if (ra.shadowCache && ra.noShadowCache) throw UsageError("--shadow-cache and --no-shadow-cache contradict each other");
     if (ra.shadowCache) s.integrator.shadowCache = true;
+    if (ra.noShadowCache) s.integrator.shadowCache = false;
     if (has("--shadow-step")) s.integrator.shadowStep = parseNumber(get("--shadow-step"), "--shadow-step");
     if (has("--bounces")) s.integrator.bounces = int(parseInteger(get("--bounces"), "--bounces", 0, 1000));
     if (has("--spp")) s.integrator.spp = int(parseInteger(get("--spp"), "--spp", 1, 1 << 20));
@@ -293,22 +298,32 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
     try {
         SceneProbe p = probeScene(ra.input, rest, proxy, dir);
         Reference ref = renderReference(ra.input, rest, p, 256, proxy, dir);
-        double best = 1e300;
+        // Each setting's proxy time is the faster of two runs (proxy renders are short and timings noisy);
+        // among the settings within 10% of the fastest that meet the target, the most accurate wins.
+        struct Try { const Setting* s; double secs, err; };
+        std::vector<Try> fit;
+        std::vector<Setting> settings = frontierSettings(p, 256);
         int tried = 0;
-        for (const Setting& s : frontierSettings(p, 256)) {
+        for (const Setting& s : settings) {
             std::string path = dir + "/proxy.exr";
             double secs = renderTimed(ra.input, rest, s.args, proxy, path);
+            secs = std::min(secs, renderTimed(ra.input, rest, s.args, proxy, path));
             double err = compareImages(ref.image, readExr(path)).rmse;
             std::remove(path.c_str());
             ++tried;
-            if (err <= target && secs < best) {
-                best = secs;
-                chosen = s.args;
-                char line[256];
-                std::snprintf(line, sizeof line, "%s, %s (proxy %s: RMSE %.3g, %.3g s", s.method.c_str(), s.label.c_str(),
-                              proxy.c_str(), err, secs);
-                why = line;
-            }
+            if (err <= target) fit.push_back({&s, secs, err});
+        }
+        double fastest = 1e300;
+        for (const Try& t : fit) fastest = std::min(fastest, t.secs);
+        const Try* pick = nullptr;
+        for (const Try& t : fit)
+            if (t.secs <= 1.1 * fastest && (!pick || t.err < pick->err)) pick = &t;
+        if (pick) {
+            chosen = pick->s->args;
+            char line[256];
+            std::snprintf(line, sizeof line, "%s, %s (proxy %s: RMSE %.3g, %.3g s", pick->s->method.c_str(), pick->s->label.c_str(),
+                          proxy.c_str(), pick->err, pick->secs);
+            why = line;
         }
         why += "; " + std::to_string(tried) + " settings measured)";
         if (chosen.empty()) {

@@ -2,6 +2,7 @@
 #include "brume/volume/volume.h"
 #include "convert.h"
 #include "isolate.h"
+#include "read_grids.h"
 #include "vdb_layout.h"
 
 #include <openvdb/io/File.h>
@@ -130,6 +131,8 @@ openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
 } // namespace
 
 void setIsolatedLoading(const std::string& exe) { gIsolationExe = exe; }
+
+openvdb::GridPtrVecPtr readGridsChecked(const std::string& path) { return readAllGrids(path); }
 
 int checkFileMain(const std::string& path)
 {

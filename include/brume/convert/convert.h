@@ -1,0 +1,56 @@
+// brume convert: dense volumes (NIfTI, NRRD, MRC/CCP4, raw arrays) and triangle meshes in, sparse .vdb or
+// NanoVDB .nvdb out, with operations applied in the order given. Only src/convert sees OpenVDB,
+// nifticlib, teem and assimp.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace brume {
+
+struct ConvertOp {
+    enum class Kind { Threshold, Window, Clip, Resample, Prune, Stats } kind;
+    double v[6] = {};  // threshold: v[0]; window: lo, hi; clip: x0..z1 (world); resample: voxel size
+};
+
+struct ConvertOptions {
+    std::string from;  // format when the extension does not say: vdb, nvdb, nifti, nrrd, mrc, raw, mesh
+    std::string grid;  // .vdb/.nvdb input: the grid to convert (default: the first float grid)
+    // raw arrays
+    int dims[3] = {0, 0, 0};
+    std::string type;  // u8 u16 i16 u32 f32 f64
+    bool bigEndian = false;
+    double voxelSize = 0;  // raw and meshes (0: meshes pick a size from their bounds)
+    // meshes
+    double halfWidth = 3;  // narrow band half width, in voxels
+    bool fog = false;
+    // values
+    bool keepNaN = false;
+    std::vector<ConvertOp> ops;
+    // output
+    std::string compression = "blosc";  // .vdb: blosc zip none; .nvdb: blosc zip none
+    bool half = false;
+    std::string name;  // output grid name (default: density, or the input grid's)
+    bool quiet = false;
+};
+
+// What was converted, for the summary line and --stats.
+struct ConvertReport {
+    std::string inputFormat;
+    size_t inputVoxels = 0;       // dense voxels read (0 for meshes and .vdb)
+    size_t triangles = 0;         // meshes
+    size_t activeVoxels = 0, leaves = 0;
+    double valueMin = 0, valueMax = 0;
+    int bboxMin[3] = {}, bboxMax[3] = {};
+    double worldMin[3] = {}, worldMax[3] = {};
+    double voxelSize[3] = {};
+    std::vector<std::string> notes;  // warnings (open mesh, ...) and --stats lines
+};
+
+// Reads `in`, applies the operations, writes `out` (whole or absent). Throws IoError naming the file and
+// the problem, UsageError for options that do not fit the input.
+ConvertReport convertFile(const std::string& in, const std::string& out, const ConvertOptions& opts);
+
+// The input format by extension (or opts.from): "vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh".
+std::string inputFormat(const std::string& path, const std::string& from);
+
+} // namespace brume

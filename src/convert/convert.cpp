@@ -1,0 +1,328 @@
+#include "brume/convert/convert.h"
+#include "brume/core/error.h"
+#include "dense.h"
+#include "read_grids.h"
+
+#define NANOVDB_USE_ZIP
+#define NANOVDB_USE_BLOSC
+#include <nanovdb/util/IO.h>
+#include <nanovdb/util/NanoToOpenVDB.h>
+#include <nanovdb/util/OpenToNanoVDB.h>
+
+#include <openvdb/io/File.h>
+#include <openvdb/tools/Clip.h>
+#include <openvdb/tools/Dense.h>
+#include <openvdb/tools/GridTransformer.h>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/Prune.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace brume {
+namespace {
+
+using openvdb::FloatGrid;
+
+std::string lower(std::string s)
+{
+    for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+bool endsWith(const std::string& s, const std::string& t)
+{
+    return s.size() >= t.size() && s.compare(s.size() - t.size(), t.size(), t) == 0;
+}
+
+openvdb::math::Transform::Ptr transformFrom(const glm::dmat4& m, const std::string& path)
+{
+    // GLM columns are OpenVDB's rows (OpenVDB multiplies row vectors).
+    openvdb::Mat4d M;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) M(c, r) = m[c][r];
+    double det = M.getMat3().det();
+    if (!std::isfinite(det) || std::abs(det) < 1e-300)
+        throw IoError(path + ": the file's voxel-to-world matrix is singular or not finite");
+    try {
+        return openvdb::math::Transform::createLinearTransform(M);
+    } catch (const openvdb::Exception& e) {
+        throw IoError(path + ": the file's voxel-to-world matrix cannot be a VDB transform (" + std::string(e.what()) + ")");
+    }
+}
+
+// Every voxel that is not the background 0 becomes an active voxel (NaN kept only with --keep-nan).
+FloatGrid::Ptr gridFromDense(const DenseGrid& d, const std::string& path)
+{
+    auto grid = FloatGrid::create(0.f);
+    grid->setTransform(transformFrom(d.worldFromIndex, path));
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    auto acc = grid->getAccessor();
+    for (int64_t k = 0; k < d.n[2]; ++k)
+        for (int64_t j = 0; j < d.n[1]; ++j)
+            for (int64_t i = 0; i < d.n[0]; ++i) {
+                float v = d.at(i, j, k);
+                if (v != 0.f) acc.setValue(openvdb::Coord(int(i), int(j), int(k)), v);
+            }
+    return grid;
+}
+
+// Open meshes and edges shared by more than two triangles have no well-defined inside.
+size_t badEdges(const TriMesh& m)
+{
+    std::map<std::pair<uint32_t, uint32_t>, int> count;
+    for (const glm::uvec3& t : m.triangles)
+        for (int e = 0; e < 3; ++e) {
+            uint32_t a = t[e], b = t[(e + 1) % 3];
+            ++count[{std::min(a, b), std::max(a, b)}];
+        }
+    size_t bad = 0;
+    for (auto& [edge, n] : count) bad += n != 2;
+    return bad;
+}
+
+FloatGrid::Ptr gridFromMesh(const TriMesh& m, const ConvertOptions& o, ConvertReport& rep, const std::string& path)
+{
+    glm::vec3 lo(1e30f), hi(-1e30f);
+    for (const glm::vec3& p : m.points) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    double diag = glm::length(glm::dvec3(hi - lo));
+    double vs = o.voxelSize > 0 ? o.voxelSize : diag / 256.0;
+    if (!(vs > 0)) throw IoError(path + ": the mesh has no extent");
+    if (diag / vs > 1e5) throw UsageError("convert: --voxel-size " + std::to_string(vs) + " gives over 100000 voxels across the mesh");
+    if (size_t bad = badEdges(m))
+        rep.notes.push_back("warning: " + path + ": the mesh is open or non-manifold (" + std::to_string(bad) +
+                            " edges not shared by exactly two triangles); its inside may be wrong");
+    auto xf = openvdb::math::Transform::createLinearTransform(vs);
+    std::vector<openvdb::Vec3s> pts;
+    pts.reserve(m.points.size());
+    for (const glm::vec3& p : m.points) pts.emplace_back(p.x, p.y, p.z);  // world space: meshToLevelSet maps them
+    std::vector<openvdb::Vec3I> tris;
+    tris.reserve(m.triangles.size());
+    for (const glm::uvec3& t : m.triangles) tris.emplace_back(t.x, t.y, t.z);
+    rep.triangles = tris.size();
+    FloatGrid::Ptr grid = openvdb::tools::meshToLevelSet<FloatGrid>(*xf, pts, tris, float(o.halfWidth));
+    if (o.fog) openvdb::tools::sdfToFogVolume(*grid);  // interior 1, a linear ramp across the inner band
+    return grid;
+}
+
+FloatGrid::Ptr gridFromVdb(const std::string& path, const std::string& name)
+{
+    openvdb::GridPtrVecPtr grids = readGridsChecked(path);
+    std::string names;
+    for (const auto& g : *grids) {
+        names += (names.empty() ? "'" : ", '") + g->getName() + "' (" + g->valueType() + ")";
+        if (name.empty() ? g->isType<FloatGrid>() : g->getName() == name) {
+            auto f = openvdb::gridPtrCast<FloatGrid>(g);
+            if (!f) throw IoError(path + ": grid '" + name + "' holds " + g->valueType() + " values; brume converts float grids");
+            return f;
+        }
+    }
+    if (grids->empty()) throw IoError(path + ": holds no grids");
+    throw IoError(path + (name.empty() ? ": no float grid" : ": no grid named '" + name + "'") + "; the file holds " + names);
+}
+
+FloatGrid::Ptr gridFromNanoVdb(const std::string& path, const std::string& name)
+{
+    struct stat st{};
+    if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
+    nanovdb::GridHandle<> handle;
+    try {
+        handle = name.empty() ? nanovdb::io::readGrid(path) : nanovdb::io::readGrid(path, name);
+    } catch (const std::exception& e) {
+        throw IoError(path + ": cannot read as a NanoVDB file: " + std::string(e.what()));
+    }
+    if (!handle) throw IoError(path + (name.empty() ? ": holds no grid" : ": no grid named '" + name + "'"));
+    const nanovdb::NanoGrid<float>* g = handle.grid<float>();
+    if (!g) throw IoError(path + ": the NanoVDB grid is not a float grid");
+    auto base = nanovdb::nanoToOpenVDB(*g);
+    auto f = openvdb::gridPtrCast<FloatGrid>(base);
+    if (!f) throw IoError(path + ": the NanoVDB grid did not convert to a float grid");
+    return f;
+}
+
+void describe(const FloatGrid& g, ConvertReport& r)
+{
+    r.activeVoxels = size_t(g.activeVoxelCount());
+    r.leaves = g.tree().leafCount();
+    openvdb::CoordBBox box = g.evalActiveVoxelBoundingBox();
+    bool first = true;
+    for (auto it = g.cbeginValueOn(); it; ++it) {
+        double v = *it;
+        if (first || v < r.valueMin) r.valueMin = v;
+        if (first || v > r.valueMax) r.valueMax = v;
+        first = false;
+    }
+    openvdb::Vec3d vs = g.voxelSize();
+    for (int k = 0; k < 3; ++k) r.voxelSize[k] = vs[k];
+    if (box.empty()) return;
+    openvdb::BBoxd wb = g.transform().indexToWorld(openvdb::BBoxd(box.min().asVec3d() - 0.5, box.max().asVec3d() + 0.5));
+    for (int k = 0; k < 3; ++k) {
+        r.bboxMin[k] = box.min()[k];
+        r.bboxMax[k] = box.max()[k];
+        r.worldMin[k] = wb.min()[k];
+        r.worldMax[k] = wb.max()[k];
+    }
+}
+
+std::string statsLine(const FloatGrid& g)
+{
+    ConvertReport r;
+    describe(g, r);
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "stats: %zu active voxels in %zu leaves, index box [%d, %d, %d] .. [%d, %d, %d], world box [%g, %g, %g] .. "
+                  "[%g, %g, %g], voxel %g x %g x %g, values %g .. %g, %.1f MiB",
+                  r.activeVoxels, r.leaves, r.bboxMin[0], r.bboxMin[1], r.bboxMin[2], r.bboxMax[0], r.bboxMax[1], r.bboxMax[2],
+                  r.worldMin[0], r.worldMin[1], r.worldMin[2], r.worldMax[0], r.worldMax[1], r.worldMax[2], r.voxelSize[0],
+                  r.voxelSize[1], r.voxelSize[2], r.valueMin, r.valueMax, double(g.memUsage()) / 1048576.0);
+    return b;
+}
+
+FloatGrid::Ptr apply(FloatGrid::Ptr grid, const ConvertOp& op, ConvertReport& rep)
+{
+    using K = ConvertOp::Kind;
+    const float bg = grid->background();
+    switch (op.kind) {
+    case K::Threshold:
+        for (auto it = grid->beginValueOn(); it; ++it)
+            if (*it <= op.v[0]) {
+                it.setValue(bg);
+                it.setValueOff();
+            }
+        openvdb::tools::pruneInactive(grid->tree());
+        return grid;
+    case K::Window: {
+        const double lo = op.v[0], hi = op.v[1];
+        for (auto it = grid->beginValueOn(); it; ++it)
+            it.setValue(float(std::clamp((double(*it) - lo) / (hi - lo), 0.0, 1.0)));
+        return grid;
+    }
+    case K::Clip: {
+        openvdb::BBoxd box(openvdb::Vec3d(op.v[0], op.v[1], op.v[2]), openvdb::Vec3d(op.v[3], op.v[4], op.v[5]));
+        FloatGrid::Ptr out = openvdb::tools::clip(*grid, box, true);
+        out->setName(grid->getName());
+        return out;
+    }
+    case K::Resample: {
+        FloatGrid::Ptr out = FloatGrid::create(bg);
+        out->setTransform(openvdb::math::Transform::createLinearTransform(op.v[0]));
+        out->setGridClass(grid->getGridClass());
+        openvdb::tools::resampleToMatch<openvdb::tools::BoxSampler>(*grid, *out);
+        out->setName(grid->getName());
+        return out;
+    }
+    case K::Prune:
+        openvdb::tools::prune(grid->tree());
+        return grid;
+    case K::Stats:
+        rep.notes.push_back(statsLine(*grid));
+        return grid;
+    }
+    return grid;
+}
+
+void writeOutput(FloatGrid::Ptr grid, const std::string& out, const ConvertOptions& o)
+{
+    const std::string ext = lower(out.substr(out.rfind('.') + 1));
+    size_t slash = out.rfind('/');
+    std::string dir = slash == std::string::npos ? "." : out.substr(0, slash);
+    std::string tmp = dir + "/." + out.substr(slash == std::string::npos ? 0 : slash + 1) + ".tmp" + std::to_string(getpid());
+    try {
+        if (ext == "vdb") {
+            uint32_t c = o.compression == "none" ? openvdb::io::COMPRESS_NONE
+                         : o.compression == "zip" ? openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK
+                                                  : openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK;
+            grid->setSaveFloatAsHalf(o.half);
+            openvdb::io::File f(tmp);
+            f.setCompression(c);
+            f.write({grid});
+            f.close();
+        } else {
+            if (o.half) throw UsageError("convert: --half is for .vdb output");
+            nanovdb::io::Codec codec = o.compression == "none" ? nanovdb::io::Codec::NONE
+                                       : o.compression == "zip" ? nanovdb::io::Codec::ZIP
+                                                                : nanovdb::io::Codec::BLOSC;
+            auto handle = nanovdb::openToNanoVDB(*grid);
+            nanovdb::io::writeGrid(tmp, handle, codec);
+        }
+        struct stat st{};
+        if (stat(tmp.c_str(), &st) != 0 || st.st_size == 0) throw IoError(out + ": the write failed");
+        if (std::rename(tmp.c_str(), out.c_str()) != 0) throw IoError(out + ": cannot move the finished file into place");
+    } catch (const Error&) {
+        std::remove(tmp.c_str());
+        throw;
+    } catch (const std::exception& e) {
+        std::remove(tmp.c_str());
+        throw IoError(out + ": cannot write: " + std::string(e.what()));
+    }
+}
+
+} // namespace
+
+std::string inputFormat(const std::string& path, const std::string& from)
+{
+    if (!from.empty()) {
+        static const char* known[] = {"vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh"};
+        for (const char* k : known)
+            if (from == k) return from;
+        throw UsageError("convert: --from must be vdb, nvdb, nifti, nrrd, mrc, raw or mesh, got '" + from + "'");
+    }
+    const std::string p = lower(path);
+    if (endsWith(p, ".vdb")) return "vdb";
+    if (endsWith(p, ".nvdb")) return "nvdb";
+    if (endsWith(p, ".nii") || endsWith(p, ".nii.gz") || endsWith(p, ".hdr") || endsWith(p, ".img")) return "nifti";
+    if (endsWith(p, ".nrrd") || endsWith(p, ".nhdr")) return "nrrd";
+    if (endsWith(p, ".mrc") || endsWith(p, ".map") || endsWith(p, ".ccp4") || endsWith(p, ".mrcs")) return "mrc";
+    if (endsWith(p, ".raw") || endsWith(p, ".bin")) return "raw";
+    if (endsWith(p, ".obj") || endsWith(p, ".ply") || endsWith(p, ".off") || endsWith(p, ".stl")) return "mesh";
+    throw UsageError("convert: cannot tell the format of '" + path + "' from its extension (use --from)");
+}
+
+ConvertReport convertFile(const std::string& in, const std::string& out, const ConvertOptions& o)
+{
+    openvdb::initialize();
+    ConvertReport rep;
+    const std::string outExt = lower(out.substr(out.rfind('.') == std::string::npos ? out.size() : out.rfind('.') + 1));
+    if (outExt != "vdb" && outExt != "nvdb") throw UsageError("convert: the output must be .vdb or .nvdb, got '" + out + "'");
+    if (o.compression != "blosc" && o.compression != "zip" && o.compression != "none")
+        throw UsageError("convert: --compression must be blosc, zip or none");
+    rep.inputFormat = inputFormat(in, o.from);
+    const std::string& f = rep.inputFormat;
+    FloatGrid::Ptr grid;
+    std::string name = "density";
+    try {
+        if (f == "vdb" || f == "nvdb") {
+            grid = f == "vdb" ? gridFromVdb(in, o.grid) : gridFromNanoVdb(in, o.grid);
+            name = grid->getName();
+        } else if (f == "mesh") {
+            grid = gridFromMesh(readMesh(in), o, rep, in);
+            name = o.fog ? "density" : "surface";
+        } else {
+            DenseGrid d = f == "nifti" ? readNifti(in) : f == "nrrd" ? readNrrd(in) : f == "mrc" ? readMrc(in)
+                                                                                       : readRaw(in, o.dims, o.type, o.bigEndian, o.voxelSize);
+            rep.inputVoxels = d.values.size();
+            if ((d.nan || d.infinite) && !o.keepNaN)
+                throw IoError(in + ": " + std::to_string(d.nan) + " NaN and " + std::to_string(d.infinite) +
+                              " infinite values (--keep-nan keeps them)");
+            grid = gridFromDense(d, in);
+        }
+    } catch (const openvdb::Exception& e) {
+        throw IoError(in + ": " + std::string(e.what()));
+    }
+    grid->setName(o.name.empty() ? name : o.name);
+    for (const ConvertOp& op : o.ops) grid = apply(grid, op, rep);
+    describe(*grid, rep);
+    writeOutput(grid, out, o);
+    return rep;
+}
+
+} // namespace brume

@@ -1,0 +1,90 @@
+// NIfTI-1 and NIfTI-2 through nifticlib (Debian: libnifti2-dev), which handles both versions, .nii.gz
+// and header/image pairs, and computes the qform matrix from the quaternion.
+#include "brume/core/error.h"
+#include "dense.h"
+
+#include <nifti/nifti2_io.h>
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <sys/stat.h>
+
+namespace brume {
+namespace {
+
+template <class T> void copyAs(const void* src, size_t n, std::vector<float>& out)
+{
+    const T* p = static_cast<const T*>(src);
+    for (size_t i = 0; i < n; ++i) out[i] = float(p[i]);
+}
+
+} // namespace
+
+DenseGrid readNifti(const std::string& path)
+{
+    struct stat st{};
+    if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
+    nifti_set_debug_level(0);  // nifticlib prints its own messages otherwise
+    // Header first: its sizes are checked against the file before the data is read.
+    std::unique_ptr<nifti_image, void (*)(nifti_image*)> hdr(nifti_image_read(path.c_str(), 0), nifti_image_free);
+    if (!hdr) throw IoError(path + ": not a readable NIfTI-1 or NIfTI-2 file (bad or truncated header)");
+    nifti_image& h = *hdr;
+    if (h.nt > 1 || h.nu > 1 || h.nv > 1 || h.nw > 1)
+        throw IoError(path + ": holds " + std::to_string(h.ndim) + "-D data (" + std::to_string(h.nt) +
+                      " volumes); brume converts one 3-D volume");
+    if (h.nx < 1 || h.ny < 1 || h.nz < 1 || h.nx > (1 << 16) || h.ny > (1 << 16) || h.nz > (1 << 16))
+        throw IoError(path + ": dimensions " + std::to_string(h.nx) + " x " + std::to_string(h.ny) + " x " +
+                      std::to_string(h.nz) + " are out of range");
+    switch (h.datatype) {
+    case DT_UINT8: case DT_INT8: case DT_INT16: case DT_UINT16: case DT_INT32: case DT_UINT32:
+    case DT_FLOAT32: case DT_FLOAT64: case DT_INT64: case DT_UINT64: break;
+    default:
+        throw IoError(path + ": NIfTI data type " + std::to_string(h.datatype) + " (" + nifti_datatype_string(h.datatype) +
+                      ") is not a scalar brume converts");
+    }
+    std::unique_ptr<nifti_image, void (*)(nifti_image*)> img(nifti_image_read(path.c_str(), 1), nifti_image_free);
+    if (!img || !img->data) throw IoError(path + ": the voxel data is missing or shorter than the header says (truncated?)");
+    DenseGrid g;
+    g.n[0] = img->nx;
+    g.n[1] = img->ny;
+    g.n[2] = img->nz;
+    size_t n = size_t(img->nx * img->ny * img->nz);
+    g.values.resize(n);
+    switch (img->datatype) {
+    case DT_UINT8: copyAs<uint8_t>(img->data, n, g.values); break;
+    case DT_INT8: copyAs<int8_t>(img->data, n, g.values); break;
+    case DT_INT16: copyAs<int16_t>(img->data, n, g.values); break;
+    case DT_UINT16: copyAs<uint16_t>(img->data, n, g.values); break;
+    case DT_INT32: copyAs<int32_t>(img->data, n, g.values); break;
+    case DT_UINT32: copyAs<uint32_t>(img->data, n, g.values); break;
+    case DT_INT64: copyAs<int64_t>(img->data, n, g.values); break;
+    case DT_UINT64: copyAs<uint64_t>(img->data, n, g.values); break;
+    case DT_FLOAT32: copyAs<float>(img->data, n, g.values); break;
+    case DT_FLOAT64: copyAs<double>(img->data, n, g.values); break;
+    }
+    // scl_slope 0 means "no scaling" (NIfTI-1 section on scl_slope).
+    if (img->scl_slope != 0.0 && std::isfinite(img->scl_slope) && (img->scl_slope != 1.0 || img->scl_inter != 0.0))
+        for (float& v : g.values) v = float(double(v) * img->scl_slope + img->scl_inter);
+    // Placement: the sform where sform_code > 0, else the qform where qform_code > 0, else pixdim scaling
+    // (the three methods of nifti1.h).
+    const nifti_dmat44* m = img->sform_code > 0 ? &img->sto_xyz : img->qform_code > 0 ? &img->qto_xyz : nullptr;
+    if (m) {
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r) g.worldFromIndex[c][r] = m->m[r][c];
+    } else {
+        for (int k = 0; k < 3; ++k) g.worldFromIndex[k][k] = img->pixdim[k + 1] > 0 ? img->pixdim[k + 1] : 1.0;
+    }
+    countNonFinite(g);
+    return g;
+}
+
+void countNonFinite(DenseGrid& g)
+{
+    for (float v : g.values) {
+        if (std::isnan(v)) ++g.nan;
+        else if (std::isinf(v)) ++g.infinite;
+    }
+}
+
+} // namespace brume

@@ -1,0 +1,67 @@
+// NRRD through teem's nrrd library (Debian: libteem-dev), the format's reference implementation: attached
+// and detached (.nhdr) headers, raw, gzip and other encodings, space directions and origin.
+#include "brume/core/error.h"
+#include "dense.h"
+
+#include <teem/biff.h>
+#include <teem/nrrd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <sys/stat.h>
+
+namespace brume {
+namespace {
+
+std::string biffMessage()
+{
+    char* err = biffGetDone(NRRD);
+    std::string s = err ? err : "unknown error";
+    std::free(err);
+    for (char& c : s)
+        if (c == '\n') c = ' ';
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    // teem's messages nest "[nrrd] nrrdLoad: ..." lines; the last says what is wrong.
+    size_t at = s.rfind("[nrrd] ");
+    return at == std::string::npos ? s : s.substr(at + 7);
+}
+
+} // namespace
+
+DenseGrid readNrrd(const std::string& path)
+{
+    struct stat st{};
+    if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
+    std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nin(nrrdNew(), nrrdNuke);
+    if (nrrdLoad(nin.get(), path.c_str(), nullptr)) throw IoError(path + ": cannot read as NRRD: " + biffMessage());
+    Nrrd* n = nin.get();
+    if (n->dim != 3)
+        throw IoError(path + ": holds " + std::to_string(n->dim) + "-D data; brume converts 3-D volumes");
+    if (n->type == nrrdTypeBlock || n->type == nrrdTypeUnknown) throw IoError(path + ": NRRD type block is not a scalar");
+    std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nf(nrrdNew(), nrrdNuke);
+    if (nrrdConvert(nf.get(), n, nrrdTypeFloat)) throw IoError(path + ": cannot convert to float: " + biffMessage());
+    DenseGrid g;
+    for (int k = 0; k < 3; ++k) g.n[k] = int64_t(n->axis[k].size);
+    size_t count = size_t(g.n[0] * g.n[1] * g.n[2]);
+    const float* data = static_cast<const float*>(nf->data);
+    g.values.assign(data, data + count);
+    // Sample (i, j, k) lies at origin + i d0 + j d1 + k d2 in the file's space (the NRRD spec's "space
+    // directions"), or at i s0, j s1, k s2 from its per-axis spacings where it names no space.
+    if (n->spaceDim == 3) {
+        for (int k = 0; k < 3; ++k) {
+            for (int r = 0; r < 3; ++r) g.worldFromIndex[k][r] = n->axis[k].spaceDirection[r];
+            if (!std::isfinite(n->axis[k].spaceDirection[0]))
+                throw IoError(path + ": axis " + std::to_string(k) + " has no space direction");
+        }
+        for (int r = 0; r < 3; ++r) g.worldFromIndex[3][r] = std::isfinite(n->spaceOrigin[r]) ? n->spaceOrigin[r] : 0.0;
+    } else if (n->spaceDim == 0) {
+        for (int k = 0; k < 3; ++k) g.worldFromIndex[k][k] = std::isfinite(n->axis[k].spacing) && n->axis[k].spacing != 0 ? n->axis[k].spacing : 1.0;
+    } else {
+        throw IoError(path + ": a " + std::to_string(n->spaceDim) + "-D space; brume places volumes in 3-D space");
+    }
+    countNonFinite(g);
+    return g;
+}
+
+} // namespace brume
