@@ -96,3 +96,27 @@ if(BRUME_FUZZ_DIR)
 elseif("$ENV{CI}" STREQUAL "true")
   message(FATAL_ERROR "CI=true: configure with -DBRUME_FUZZ_DIR=<build-fuzz> (scripts/test does) so the fuzz run is part of the suite")
 endif()
+
+# The converter: placement against each format's specification, round trips, meshes (convert_tests), and
+# one ctest entry per bad input (convert_bad.sh on the files make_convert_files writes).
+find_package(ZLIB REQUIRED)
+add_executable(convert_tests convert/convert_test.cpp)
+target_include_directories(convert_tests PRIVATE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(convert_tests PRIVATE brume_convert OpenVDB::openvdb TBB::tbb ZLIB::ZLIB GTest::gtest_main)
+gtest_discover_tests(convert_tests PROPERTIES TIMEOUT 300)
+add_executable(make_convert_files tools/make_convert_files.cpp)
+target_include_directories(make_convert_files PRIVATE ${NIFTI_INCLUDE_DIR})
+set(CONVERT_BAD_DIR ${CMAKE_CURRENT_BINARY_DIR}/convert_bad)
+add_test(NAME convert_bad.make_files COMMAND ${CMAKE_COMMAND} -E env bash -c
+         "rm -rf '${CONVERT_BAD_DIR}' && mkdir -p '${CONVERT_BAD_DIR}' && '$<TARGET_FILE:make_convert_files>' '${CONVERT_BAD_DIR}'")
+set_tests_properties(convert_bad.make_files PROPERTIES FIXTURES_SETUP convert_files)
+foreach(c nifti-truncated nifti-header-cut nifti-unknown-type nifti-4d nifti-nan nrrd-truncated nrrd-sizes-disagree
+          nrrd-bad-header mrc-truncated mrc-header-cut mrc-complex-mode mrc-random-bytes raw-size-mismatch
+          mesh-no-triangles mesh-nan-vertex mesh-garbage mesh-empty nvdb-garbage unknown-extension missing-file
+          output-folder-missing)
+  add_test(NAME convert_bad.${c} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_bad.sh $<TARGET_FILE:brume> ${CONVERT_BAD_DIR} ${c})
+  set_tests_properties(convert_bad.${c} PROPERTIES FIXTURES_REQUIRED convert_files TIMEOUT 300)
+endforeach()
+add_test(NAME convert_real COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_real.sh $<TARGET_FILE:brume> $<TARGET_FILE:exr_diff>
+                                    ${CMAKE_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/realdata)
+set_tests_properties(convert_real PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)

@@ -177,13 +177,22 @@ Reference renderReference(const std::string& input, const std::vector<std::strin
         return r;
     }
     std::string half = std::to_string(2 * maxSpp);
-    r.seconds = renderTimed(input, passThrough, {"--spp", half, "--seed", "101", "--threshold", "0"}, res, dir + "/reference_a.exr") +
-                renderTimed(input, passThrough, {"--spp", half, "--seed", "202", "--threshold", "0"}, res, dir + "/reference_b.exr");
+    // Exact shadow rays for next-event estimation, whatever the scene asks for: the cache's bias is the
+    // settings' error, not the reference's.
+    const std::vector<std::string> exact{"--threshold", "0", "--no-shadow-cache", "--shadow-step", "0"};
+    auto half_ = [&](const char* seed) {
+        std::vector<std::string> a{"--spp", half, "--seed", seed};
+        a.insert(a.end(), exact.begin(), exact.end());
+        return a;
+    };
+    r.seconds = renderTimed(input, passThrough, half_("101"), res, dir + "/reference_a.exr") +
+                renderTimed(input, passThrough, half_("202"), res, dir + "/reference_b.exr");
     Image a = readExr(dir + "/reference_a.exr"), b = readExr(dir + "/reference_b.exr");
     r.selfError = 0.5 * compareImages(a, b).rmse;
     r.image = a;
     for (size_t i = 0; i < a.rgba.size(); ++i) r.image.rgba[i] = 0.5f * (a.rgba[i] + b.rgba[i]);
-    r.how = "random walks at " + std::to_string(4 * maxSpp) + " spp: two independent halves (seeds 101 and 202) averaged";
+    r.how = "random walks at " + std::to_string(4 * maxSpp) +
+            " spp with exact shadow rays: two independent halves (seeds 101 and 202) averaged";
     return r;
 }
 

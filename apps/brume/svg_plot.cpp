@@ -33,7 +33,7 @@ const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
 
 std::string logLogSvg(const PlotSpec& spec, const std::vector<PlotSeries>& series)
 {
-    const double W = 760, H = 480, L = 80, R = 220, T = 40, B = 60;
+    const double W = 840, H = 480, L = 80, R = 290, T = 40, B = 60;
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     for (const auto& s : series)
         for (auto [x, y] : s.points) {
@@ -65,7 +65,7 @@ std::string logLogSvg(const PlotSpec& spec, const std::vector<PlotSeries>& serie
         double y = py(std::pow(10.0, d));
         o += "<line x1=\"" + fmt("%g", L) + "\" y1=\"" + fmt("%.1f", y) + "\" x2=\"" + fmt("%g", W - R) + "\" y2=\"" + fmt("%.1f", y) +
              "\" stroke=\"#ddd\"/>\n<text x=\"" + fmt("%g", L - 6) + "\" y=\"" + fmt("%.1f", y + 4) +
-             "\" text-anchor=\"end\">1e" + fmt("%g", d) + "</text>\n";
+             "\" text-anchor=\"end\">" + (d == ly0 ? "&#8804;1e" : "1e") + fmt("%g", d) + "</text>\n";
     }
     o += "<rect x=\"" + fmt("%g", L) + "\" y=\"" + fmt("%g", T) + "\" width=\"" + fmt("%g", W - L - R) + "\" height=\"" +
          fmt("%g", H - T - B) + "\" fill=\"none\" stroke=\"black\"/>\n";

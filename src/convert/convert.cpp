@@ -283,7 +283,8 @@ std::string inputFormat(const std::string& path, const std::string& from)
     if (endsWith(p, ".nrrd") || endsWith(p, ".nhdr")) return "nrrd";
     if (endsWith(p, ".mrc") || endsWith(p, ".map") || endsWith(p, ".ccp4") || endsWith(p, ".mrcs")) return "mrc";
     if (endsWith(p, ".raw") || endsWith(p, ".bin")) return "raw";
-    if (endsWith(p, ".obj") || endsWith(p, ".ply") || endsWith(p, ".off") || endsWith(p, ".stl")) return "mesh";
+    for (const char* m : {".obj", ".ply", ".off", ".stl"})
+        if (endsWith(p, m) || endsWith(p, std::string(m) + ".gz")) return "mesh";
     throw UsageError("convert: cannot tell the format of '" + path + "' from its extension (use --from)");
 }
 

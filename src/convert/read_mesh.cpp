@@ -7,6 +7,9 @@
 #include <assimp/scene.h>
 
 #include <sys/stat.h>
+#include <zlib.h>
+
+#include <vector>
 
 namespace brume {
 
@@ -17,8 +20,30 @@ TriMesh readMesh(const std::string& path)
     if (st.st_size == 0) throw IoError(path + ": file is empty");
     Assimp::Importer importer;
     // Node transforms applied, polygons triangulated, shared vertices merged (so edges can be counted).
-    const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                                       aiProcess_PreTransformVertices | aiProcess_SortByPType);
+    const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices | aiProcess_SortByPType;
+    const aiScene* scene = nullptr;
+    if (path.size() > 3 && path.compare(path.size() - 3, 3, ".gz") == 0) {
+        // Gzipped meshes (the Stanford models ship so): inflated in memory, the inner extension as the hint.
+        gzFile gz = gzopen(path.c_str(), "rb");
+        if (!gz) throw IoError(path + ": cannot open");
+        std::vector<char> buf;
+        char chunk[1 << 16];
+        int n;
+        while ((n = gzread(gz, chunk, sizeof chunk)) > 0) {
+            buf.insert(buf.end(), chunk, chunk + n);
+            if (buf.size() > (size_t(1) << 32)) break;
+        }
+        int err = 0;
+        const char* msg = gzerror(gz, &err);
+        std::string why = err < 0 ? msg : "";
+        gzclose(gz);
+        if (n < 0 || !why.empty()) throw IoError(path + ": corrupt gzip data: " + why);
+        std::string inner = path.substr(0, path.size() - 3);
+        std::string hint = inner.substr(inner.rfind('.') + 1);
+        scene = importer.ReadFileFromMemory(buf.data(), buf.size(), flags, hint.c_str());
+    } else {
+        scene = importer.ReadFile(path, flags);
+    }
     if (!scene) {
         std::string e = importer.GetErrorString();
         for (char& c : e)

@@ -63,6 +63,22 @@ DenseGrid readNifti(const std::string& path)
     case DT_FLOAT32: copyAs<float>(img->data, n, g.values); break;
     case DT_FLOAT64: copyAs<double>(img->data, n, g.values); break;
     }
+    // nifticlib replaces NaN and infinite floats by 0 as it reads, silently; brume must see them (to
+    // refuse the file, or keep them with --keep-nan), so float data is read again from the file as stored.
+    if (img->datatype == DT_FLOAT32 || img->datatype == DT_FLOAT64) {
+        znzFile f = znzopen(img->iname, "rb", nifti_is_gzfile(img->iname));
+        if (znz_isnull(f)) throw IoError(path + ": cannot reopen " + img->iname);
+        std::vector<unsigned char> raw(n * size_t(img->nbyper));
+        bool ok = znzseek(f, znz_off_t(img->iname_offset), SEEK_SET) == 0 && znzread(raw.data(), 1, raw.size(), f) == raw.size();
+        znzclose(f);
+        if (!ok) throw IoError(path + ": the voxel data is shorter than the header says (truncated?)");
+        if (img->byteorder != nifti_short_order()) {
+            if (img->nbyper == 4) nifti_swap_4bytes(int64_t(n), raw.data());
+            else nifti_swap_8bytes(int64_t(n), raw.data());
+        }
+        if (img->datatype == DT_FLOAT32) copyAs<float>(raw.data(), n, g.values);
+        else copyAs<double>(raw.data(), n, g.values);
+    }
     // scl_slope 0 means "no scaling" (NIfTI-1 section on scl_slope).
     if (img->scl_slope != 0.0 && std::isfinite(img->scl_slope) && (img->scl_slope != 1.0 || img->scl_inter != 0.0))
         for (float& v : g.values) v = float(double(v) * img->scl_slope + img->scl_inter);

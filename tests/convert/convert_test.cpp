@@ -1,0 +1,298 @@
+// brume convert against the formats' specifications: small files written here with known, non-trivial
+// placements (rotation, anisotropic spacing, origin offset), converted, and each voxel looked up where the
+// specification puts it; round trips through .vdb, .nvdb and raw arrays; meshes to level sets and fog.
+#include "brume/convert/convert.h"
+#include "brume/core/error.h"
+#include "test_files.h"
+
+#include <gtest/gtest.h>
+#include <nifti/nifti1.h>
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <zlib.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+using namespace brume;
+using namespace brume::testfiles;
+
+namespace {
+
+struct TempDir {
+    std::string path;
+    TempDir()
+    {
+        char t[] = "/tmp/brume-convert-test-XXXXXX";
+        path = mkdtemp(t);
+    }
+    ~TempDir() { std::string c = "rm -rf '" + path + "'"; (void)!std::system(c.c_str()); }
+    std::string operator/(const std::string& f) const { return path + "/" + f; }
+};
+
+openvdb::FloatGrid::Ptr readGrid(const std::string& path)
+{
+    openvdb::initialize();
+    openvdb::io::File f(path);
+    f.open();
+    auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(f.readGrid(f.beginName().gridName()));
+    f.close();
+    return g;
+}
+
+// Every voxel of the pattern lies at worldFromIndex * (i, j, k, 1) and has its value (tolerance: the
+// matrices are computed in double from the same numbers the file holds; 1e-9 world units).
+void expectPlaced(const std::string& vdb, const glm::dmat4& worldFromIndex, float scale = 1.f, float offset = 0.f)
+{
+    auto g = readGrid(vdb);
+    ASSERT_TRUE(g);
+    EXPECT_EQ(g->activeVoxelCount(), openvdb::Index64(NX * NY * NZ));
+    auto acc = g->getConstAccessor();
+    for (int k = 0; k < NZ; ++k)
+        for (int j = 0; j < NY; ++j)
+            for (int i = 0; i < NX; ++i) {
+                glm::dvec4 w = worldFromIndex * glm::dvec4(i, j, k, 1.0);
+                openvdb::Vec3d got = g->transform().indexToWorld(openvdb::Vec3d(i, j, k));
+                for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], w[c], 1e-9) << i << " " << j << " " << k;
+                // And the other way: the world position finds the voxel.
+                openvdb::Coord ijk = g->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x, w.y, w.z));
+                EXPECT_EQ(acc.getValue(ijk), pattern(i, j, k) * scale + offset);
+            }
+}
+
+ConvertOptions quiet()
+{
+    ConvertOptions o;
+    o.quiet = true;
+    return o;
+}
+
+} // namespace
+
+TEST(Convert, NiftiSformPlacesEveryVoxel)
+{
+    TempDir d;
+    nifti_1_header h = niftiHeader(DT_FLOAT32, 32);
+    // sform: rotation by 30 degrees about z, anisotropic spacing, an origin offset; a different qform that
+    // must lose (the sform wins where sform_code > 0).
+    double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+    float rows[3][4] = {{float(0.7 * c), float(-1.3 * s), 0.f, 10.f}, {float(0.7 * s), float(1.3 * c), 0.f, -20.f}, {0.f, 0.f, 2.1f, 5.5f}};
+    std::memcpy(h.srow_x, rows[0], sizeof rows[0]);
+    std::memcpy(h.srow_y, rows[1], sizeof rows[1]);
+    std::memcpy(h.srow_z, rows[2], sizeof rows[2]);
+    h.sform_code = 1;
+    h.qform_code = 1;
+    h.qoffset_x = 99.f;
+    std::vector<float> data = patternData();
+    writeNifti(d / "a.nii", h, data.data(), data.size() * 4);
+    convertFile(d / "a.nii", d / "a.vdb", quiet());
+    glm::dmat4 m(1.0);
+    for (int r = 0; r < 3; ++r)
+        for (int col = 0; col < 4; ++col) m[col][r] = double(rows[r][col]);
+    expectPlaced(d / "a.vdb", m);
+}
+
+TEST(Convert, NiftiQformAndScaling)
+{
+    TempDir d;
+    nifti_1_header h = niftiHeader(DT_INT16, 16);
+    // qform only: quaternion (b, c, d) for 90 degrees about x, qfac -1 (pixdim[0]), offset.
+    h.qform_code = 1;
+    h.quatern_b = float(std::sqrt(0.5));
+    h.quatern_c = 0.f;
+    h.quatern_d = 0.f;
+    h.pixdim[0] = -1.f;
+    h.qoffset_x = 1.5f;
+    h.qoffset_y = -2.f;
+    h.qoffset_z = 3.f;
+    h.scl_slope = 0.5f;
+    h.scl_inter = 3.f;
+    std::vector<int16_t> data;
+    for (float v : patternData()) data.push_back(int16_t(v));
+    writeNifti(d / "q.nii", h, data.data(), data.size() * 2);
+    convertFile(d / "q.nii", d / "q.vdb", quiet());
+    // nifti1.h: R from the quaternion (a = sqrt(1 - b^2 - c^2 - d^2)), columns scaled by pixdim, the third
+    // by qfac; x = R * (i dx, j dy, qfac k dz) + offset.
+    double b = h.quatern_b, cq = h.quatern_c, dq = h.quatern_d, a = std::sqrt(std::max(0.0, 1.0 - b * b - cq * cq - dq * dq));
+    glm::dmat3 R(a * a + b * b - cq * cq - dq * dq, 2 * (b * cq + a * dq), 2 * (b * dq - a * cq),   // column 0
+                 2 * (b * cq - a * dq), a * a + cq * cq - b * b - dq * dq, 2 * (cq * dq + a * b),   // column 1
+                 2 * (b * dq + a * cq), 2 * (cq * dq - a * b), a * a + dq * dq - cq * cq - b * b);  // column 2
+    glm::dmat4 m(1.0);
+    double px[3] = {h.pixdim[1], h.pixdim[2], -1.0 * h.pixdim[3]};
+    for (int col = 0; col < 3; ++col) m[col] = glm::dvec4(R[col] * px[col], 0.0);
+    m[3] = glm::dvec4(h.qoffset_x, h.qoffset_y, h.qoffset_z, 1.0);
+    expectPlaced(d / "q.vdb", m, 0.5f, 3.f);
+}
+
+TEST(Convert, NrrdSpaceDirectionsAndOrigin)
+{
+    TempDir d;
+    std::vector<float> data = patternData();
+    const std::string header = "NRRD0004\ntype: float\ndimension: 3\nspace: left-posterior-superior\nsizes: 4 3 5\n"
+                               "space directions: (0.6,0.1,0) (0,1.2,0.3) (0.2,0,2)\nspace origin: (1,2,3)\n";
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(0.6, 0.1, 0, 0);
+    m[1] = glm::dvec4(0, 1.2, 0.3, 0);
+    m[2] = glm::dvec4(0.2, 0, 2, 0);
+    m[3] = glm::dvec4(1, 2, 3, 1);
+    {  // attached, raw
+        std::ofstream out(d / "a.nrrd", std::ios::binary);
+        out << header << "encoding: raw\nendian: little\n\n";
+        out.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size() * 4));
+    }
+    convertFile(d / "a.nrrd", d / "a.vdb", quiet());
+    expectPlaced(d / "a.vdb", m);
+    {  // detached header, gzip data
+        std::ofstream out(d / "b.nhdr");
+        out << header << "encoding: gzip\nendian: little\ndata file: b.raw.gz\n";
+        gzFile gz = gzopen((d / "b.raw.gz").c_str(), "wb");
+        gzwrite(gz, data.data(), unsigned(data.size() * 4));
+        gzclose(gz);
+    }
+    convertFile(d / "b.nhdr", d / "b.vdb", quiet());
+    expectPlaced(d / "b.vdb", m);
+}
+
+TEST(Convert, MrcOriginCellAndAxisOrder)
+{
+    TempDir d;
+    std::vector<float> data = patternData();
+    const int n[3] = {NX, NY, NZ}, zero[3] = {0, 0, 0}, xyz[3] = {1, 2, 3};
+    const float cell[6] = {2.4f, 3.0f, 5.5f, 90, 90, 90}, origin[3] = {10, 20, 30};
+    auto h = mrcHeader(2, n, zero, xyz, cell, origin);
+    h.insert(h.end(), reinterpret_cast<unsigned char*>(data.data()), reinterpret_cast<unsigned char*>(data.data() + data.size()));
+    writeBytes(d / "a.mrc", h.data(), h.size());
+    convertFile(d / "a.mrc", d / "a.vdb", quiet());
+    glm::dmat4 m(1.0);
+    m[0][0] = double(2.4f) / 4;
+    m[1][1] = double(3.0f) / 3;
+    m[2][2] = double(5.5f) / 5;
+    m[3] = glm::dvec4(10, 20, 30, 1);
+    expectPlaced(d / "a.vdb", m);
+
+    // CCP4 style: no origin, start indices, columns along z, rows along x, sections along y.
+    const int start[3] = {2, -1, 3}, zxy[3] = {3, 1, 2};
+    const float none[3] = {0, 0, 0};
+    auto h2 = mrcHeader(2, n, start, zxy, cell, none);
+    h2.insert(h2.end(), reinterpret_cast<unsigned char*>(data.data()), reinterpret_cast<unsigned char*>(data.data() + data.size()));
+    writeBytes(d / "b.ccp4", h2.data(), h2.size());
+    convertFile(d / "b.ccp4", d / "b.vdb", quiet());
+    // Intervals: x (rows) 3, y (sections) 5, z (columns) 4.
+    glm::dvec3 step(double(2.4f) / 3, double(3.0f) / 5, double(5.5f) / 4);
+    glm::dmat4 p(0.0);
+    p[0] = glm::dvec4(0, 0, step.z, 0);  // column index moves along z
+    p[1] = glm::dvec4(step.x, 0, 0, 0);  // row index along x
+    p[2] = glm::dvec4(0, step.y, 0, 0);  // section index along y
+    p[3] = glm::dvec4(-1 * step.x, 3 * step.y, 2 * step.z, 1);
+    expectPlaced(d / "b.vdb", p);
+}
+
+TEST(Convert, RawArrayRoundTrip)
+{
+    TempDir d;
+    std::vector<unsigned char> bytes;
+    for (float v : patternData()) {
+        uint16_t u = uint16_t(v);
+        bytes.push_back(uint8_t(u >> 8));  // big endian
+        bytes.push_back(uint8_t(u & 0xff));
+    }
+    writeBytes(d / "a.raw", bytes.data(), bytes.size());
+    ConvertOptions o = quiet();
+    o.dims[0] = NX;
+    o.dims[1] = NY;
+    o.dims[2] = NZ;
+    o.type = "u16";
+    o.bigEndian = true;
+    o.voxelSize = 0.25;
+    convertFile(d / "a.raw", d / "a.vdb", o);
+    expectPlaced(d / "a.vdb", glm::scale(glm::dmat4(1.0), glm::dvec3(0.25)));
+}
+
+TEST(Convert, VdbAndNanoVdbRoundTripsAreExact)
+{
+    TempDir d;
+    openvdb::initialize();
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setName("density");
+    g->setTransform(openvdb::math::Transform::createLinearTransform(0.3));
+    auto acc = g->getAccessor();
+    for (int i = -20; i < 30; ++i)
+        for (int j = 0; j < 17; ++j) acc.setValue({i, j, (i * j) % 7}, 0.1f * float(i + j) + 0.001f);
+    g->tree().addTile(1, {64, 64, 64}, 0.75f, true);
+    openvdb::io::File f(d / "in.vdb");
+    f.write({g});
+    f.close();
+    for (const char* c : {"blosc", "zip", "none"}) {
+        ConvertOptions o = quiet();
+        o.compression = c;
+        convertFile(d / "in.vdb", d / "mid.nvdb", o);
+        convertFile(d / "mid.nvdb", d / "out.vdb", o);
+        auto back = readGrid(d / "out.vdb");
+        ASSERT_TRUE(back);
+        EXPECT_EQ(back->activeVoxelCount(), g->activeVoxelCount()) << c;
+        auto b = back->getConstAccessor();
+        for (auto it = g->cbeginValueOn(); it; ++it)
+            if (it.isVoxelValue()) {
+                EXPECT_EQ(b.getValue(it.getCoord()), *it) << c;
+            }
+        EXPECT_EQ(b.getValue({70, 70, 70}), 0.75f) << c;  // inside the tile
+        EXPECT_NEAR(back->voxelSize()[0], 0.3, 1e-12);
+    }
+}
+
+TEST(Convert, CubeMeshBecomesALevelSetAndAFog)
+{
+    TempDir d;
+    {
+        std::ofstream obj(d / "cube.obj");
+        obj << "v 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nv 0 0 2\nv 2 0 2\nv 2 2 2\nv 0 2 2\n"
+               "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+    }
+    ConvertOptions o = quiet();
+    o.voxelSize = 0.1;
+    convertFile(d / "cube.obj", d / "ls.vdb", o);
+    auto ls = readGrid(d / "ls.vdb");
+    ASSERT_TRUE(ls);
+    EXPECT_EQ(ls->getGridClass(), openvdb::GRID_LEVEL_SET);
+    // Along x through the cube's middle, the distance changes sign within half a voxel of the faces.
+    auto acc = ls->getConstAccessor();
+    std::vector<double> crossings;
+    for (int i = -4; i < 25; ++i) {
+        double a = acc.getValue({i, 10, 10}), b = acc.getValue({i + 1, 10, 10});
+        if ((a < 0) != (b < 0)) crossings.push_back(0.1 * (i + a / (a - b)));
+    }
+    ASSERT_EQ(crossings.size(), 2u);
+    EXPECT_NEAR(crossings[0], 0.0, 0.05);
+    EXPECT_NEAR(crossings[1], 2.0, 0.05);
+    o.fog = true;
+    convertFile(d / "cube.obj", d / "fog.vdb", o);
+    auto fog = readGrid(d / "fog.vdb");
+    EXPECT_EQ(fog->getConstAccessor().getValue({10, 10, 10}), 1.0f);
+    EXPECT_EQ(fog->getConstAccessor().getValue({30, 10, 10}), 0.0f);
+}
+
+TEST(Convert, OperationsApplyInOrder)
+{
+    TempDir d;
+    std::vector<float> data = patternData();
+    nifti_1_header h = niftiHeader(DT_FLOAT32, 32);
+    writeNifti(d / "a.nii", h, data.data(), data.size() * 4);
+    ConvertOptions o = quiet();
+    // Threshold at 200 keeps k >= 2 (values 201..); the window maps 200..500 to 0..1.
+    o.ops.push_back({ConvertOp::Kind::Threshold, {200}});
+    o.ops.push_back({ConvertOp::Kind::Window, {200, 500}});
+    convertFile(d / "a.nii", d / "a.vdb", o);
+    auto g = readGrid(d / "a.vdb");
+    EXPECT_EQ(g->activeVoxelCount(), openvdb::Index64(NX * NY * 3));
+    EXPECT_FLOAT_EQ(g->getConstAccessor().getValue({1, 2, 3}), (pattern(1, 2, 3) - 200.f) / 300.f);
+    // The other order: the window first makes every value <= 1, so the threshold removes everything.
+    std::swap(o.ops[0], o.ops[1]);
+    convertFile(d / "a.nii", d / "b.vdb", o);
+    EXPECT_EQ(readGrid(d / "b.vdb")->activeVoxelCount(), 0u);
+}
