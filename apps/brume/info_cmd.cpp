@@ -1,3 +1,4 @@
+#include "brume/convert/convert.h"
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
 #include "commands.h"
@@ -7,24 +8,44 @@
 namespace brume {
 
 const char* kInfoHelp =
-    "Usage: brume info FILE.vdb\n"
+    "Usage: brume info FILE [--from FORMAT]\n"
     "\n"
-    "Lists each grid: name, value type, class, active voxel count, index and world bounding boxes of the\n"
-    "active voxels, value range (magnitude for vector grids), voxel size, leaf count and memory.\n";
+    "A .vdb file: each grid's name, value type, class, active voxel count, index and world bounding boxes\n"
+    "of the active voxels, value range (magnitude for vector grids), voxel size, leaf count and memory.\n"
+    "Any other input of brume convert (.nvdb, NIfTI, NRRD, MRC/CCP4, meshes): what the converter reads from\n"
+    "it, with the voxel-to-world placement. --from names the format where the extension does not.\n";
 
 int infoCommand(const std::vector<std::string>& args)
 {
-    std::string file;
-    for (const std::string& a : args) {
+    std::string file, from;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
         if (a == "--help" || a == "-h") {
             std::fputs(kInfoHelp, stdout);
             return 0;
+        }
+        if (a == "--from") {
+            if (i + 1 >= args.size()) throw UsageError("info: --from needs a value");
+            from = args[++i];
+            continue;
         }
         if (!a.empty() && a[0] == '-') throw UsageError("info: unknown option '" + a + "'");
         if (!file.empty()) throw UsageError("info: expected one file, got '" + file + "' and '" + a + "'");
         file = a;
     }
-    if (file.empty()) throw UsageError("info: missing FILE.vdb");
+    if (file.empty()) throw UsageError("info: missing FILE");
+    std::string format = "vdb";
+    try {
+        format = inputFormat(file, from);
+    } catch (const UsageError&) {
+        // no known extension: read it as a .vdb file, which says what it is not
+    }
+    if (format != "vdb") {
+        ConvertOptions o;
+        o.from = from;
+        for (const std::string& line : describeInput(file, o)) std::printf("%s\n", line.c_str());
+        return 0;
+    }
     std::vector<GridInfo> grids = inspectFile(file);
     std::printf("%s: %zu grid%s\n", file.c_str(), grids.size(), grids.size() == 1 ? "" : "s");
     for (const GridInfo& g : grids) {

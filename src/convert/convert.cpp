@@ -5,6 +5,7 @@
 
 #define NANOVDB_USE_ZIP
 #define NANOVDB_USE_BLOSC
+#include <nanovdb/util/GridValidator.h>
 #include <nanovdb/util/IO.h>
 #include <nanovdb/util/NanoToOpenVDB.h>
 #include <nanovdb/util/OpenToNanoVDB.h>
@@ -143,6 +144,8 @@ FloatGrid::Ptr gridFromNanoVdb(const std::string& path, const std::string& name)
     if (!handle) throw IoError(path + (name.empty() ? ": holds no grid" : ": no grid named '" + name + "'"));
     const nanovdb::NanoGrid<float>* g = handle.grid<float>();
     if (!g) throw IoError(path + ": the NanoVDB grid is not a float grid");
+    // NanoVDB grids are flat buffers of offsets: check them (and the checksum) before walking them.
+    if (!nanovdb::isValid(*g, /*detailed=*/true)) throw IoError(path + ": corrupt NanoVDB grid (it fails NanoVDB's own validation)");
     auto base = nanovdb::nanoToOpenVDB(*g);
     auto f = openvdb::gridPtrCast<FloatGrid>(base);
     if (!f) throw IoError(path + ": the NanoVDB grid did not convert to a float grid");
@@ -251,7 +254,8 @@ void writeOutput(FloatGrid::Ptr grid, const std::string& out, const ConvertOptio
             nanovdb::io::Codec codec = o.compression == "none" ? nanovdb::io::Codec::NONE
                                        : o.compression == "zip" ? nanovdb::io::Codec::ZIP
                                                                 : nanovdb::io::Codec::BLOSC;
-            auto handle = nanovdb::openToNanoVDB(*grid);
+            // A full checksum, so that a reader (brume's included) can tell any corrupted byte.
+            auto handle = nanovdb::openToNanoVDB(*grid, nanovdb::StatsMode::Default, nanovdb::ChecksumMode::Full);
             nanovdb::io::writeGrid(tmp, handle, codec);
         }
         struct stat st{};
@@ -286,6 +290,61 @@ std::string inputFormat(const std::string& path, const std::string& from)
     for (const char* m : {".obj", ".ply", ".off", ".stl"})
         if (endsWith(p, m) || endsWith(p, std::string(m) + ".gz")) return "mesh";
     throw UsageError("convert: cannot tell the format of '" + path + "' from its extension (use --from)");
+}
+
+std::vector<std::string> describeInput(const std::string& in, const ConvertOptions& o)
+{
+    openvdb::initialize();
+    const std::string f = inputFormat(in, o.from);
+    std::vector<std::string> lines;
+    char b[512];
+    if (f == "vdb") throw UsageError("info: .vdb files are described by brume info itself");
+    if (f == "nvdb") {
+        FloatGrid::Ptr g = gridFromNanoVdb(in, o.grid);
+        lines.push_back(in + ": NanoVDB float grid '" + g->getName() + "'");
+        lines.push_back("  " + statsLine(*g).substr(7));
+        return lines;
+    }
+    if (f == "mesh") {
+        TriMesh m = readMesh(in);
+        glm::vec3 lo(1e30f), hi(-1e30f);
+        for (const glm::vec3& p : m.points) {
+            lo = glm::min(lo, p);
+            hi = glm::max(hi, p);
+        }
+        std::snprintf(b, sizeof b, "%s: mesh, %zu vertices, %zu triangles, bounds [%g, %g, %g] .. [%g, %g, %g], %zu open or non-manifold edges",
+                      in.c_str(), m.points.size(), m.triangles.size(), lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, badEdges(m));
+        lines.push_back(b);
+        return lines;
+    }
+    DenseGrid d = f == "nifti" ? readNifti(in) : f == "nrrd" ? readNrrd(in) : f == "mrc" ? readMrc(in)
+                                                                                 : readRaw(in, o.dims, o.type, o.bigEndian, o.voxelSize);
+    double lo = 1e300, hi = -1e300;
+    size_t zeros = 0;
+    for (float v : d.values) {
+        if (!std::isfinite(v)) continue;
+        lo = std::min(lo, double(v));
+        hi = std::max(hi, double(v));
+        zeros += v == 0.f;
+    }
+    std::snprintf(b, sizeof b, "%s: %s, %lld x %lld x %lld voxels, values %g .. %g, %zu zero, %zu NaN, %zu infinite", in.c_str(),
+                  f.c_str(), (long long)d.n[0], (long long)d.n[1], (long long)d.n[2], lo, hi, zeros, d.nan, d.infinite);
+    lines.push_back(b);
+    const glm::dmat4& m = d.worldFromIndex;
+    for (int r = 0; r < 3; ++r) {
+        std::snprintf(b, sizeof b, "  world %c = %.9g i %+.9g j %+.9g k %+.9g", "xyz"[r], m[0][r], m[1][r], m[2][r], m[3][r]);
+        lines.push_back(b);
+    }
+    glm::dvec3 wlo(1e300), whi(-1e300);
+    for (int c = 0; c < 8; ++c) {
+        glm::dvec4 p = m * glm::dvec4((c & 1) ? double(d.n[0] - 1) : 0.0, (c & 2) ? double(d.n[1] - 1) : 0.0, (c & 4) ? double(d.n[2] - 1) : 0.0, 1.0);
+        wlo = glm::min(wlo, glm::dvec3(p));
+        whi = glm::max(whi, glm::dvec3(p));
+    }
+    std::snprintf(b, sizeof b, "  voxel centres span [%g, %g, %g] .. [%g, %g, %g]; voxel edges %g, %g, %g", wlo.x, wlo.y, wlo.z, whi.x, whi.y,
+                  whi.z, glm::length(glm::dvec3(m[0])), glm::length(glm::dvec3(m[1])), glm::length(glm::dvec3(m[2])));
+    lines.push_back(b);
+    return lines;
 }
 
 ConvertReport convertFile(const std::string& in, const std::string& out, const ConvertOptions& o)

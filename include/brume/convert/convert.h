@@ -50,6 +50,11 @@ struct ConvertReport {
 // the problem, UsageError for options that do not fit the input.
 ConvertReport convertFile(const std::string& in, const std::string& out, const ConvertOptions& opts);
 
+// What a converter input holds, as lines for `brume info`: for dense formats the dimensions, the
+// voxel-to-world matrix, the world box of the voxel centres, the value range and non-finite values; for
+// meshes the vertices, triangles, bounds and open edges; for .nvdb the grid. Throws IoError as convertFile.
+std::vector<std::string> describeInput(const std::string& path, const ConvertOptions& opts);
+
 // The input format by extension (or opts.from): "vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh".
 std::string inputFormat(const std::string& path, const std::string& from);
 
