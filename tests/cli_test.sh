@@ -30,6 +30,16 @@ for opt in -o --grid --res --camera --eye --look-at --up --fov --ortho-width --s
            --density-scale --background --integrator --filter --step --threads --seed --quiet --threshold; do
     grep -q -- "$opt" "$dir/out" || { echo "FAIL: render --help lacks $opt"; fails=$((fails + 1)); }
 done
+check convert-help 0 "$brume" convert --help
+for opt in --from --grid --dims --type --endian --voxel-size --half-width --fog --keep-nan --compression --half \
+           --name --threshold --window --clip --resample --prune --stats; do
+    grep -q -- "$opt" "$dir/out" || { echo "FAIL: convert --help lacks $opt"; fails=$((fails + 1)); }
+done
+check bench-help 0 "$brume" bench --help
+for opt in --out --res --max-spp --peer --scaling --quiet; do
+    grep -q -- "$opt" "$dir/out" || { echo "FAIL: bench --help lacks $opt"; fails=$((fails + 1)); }
+done
+"$brume" --help | grep -q "brume convert" || { echo "FAIL: --help lacks convert"; fails=$((fails + 1)); }
 check version 0 "$brume" --version
 check info 0 "$brume" info "$dir/cloud.vdb"
 grep -q "active voxels" "$dir/out" || { echo "FAIL: info output"; fails=$((fails + 1)); }

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 #include <nifti/nifti1.h>
+#include <nifti/nifti2.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <zlib.h>
@@ -295,4 +296,134 @@ TEST(Convert, OperationsApplyInOrder)
     std::swap(o.ops[0], o.ops[1]);
     convertFile(d / "a.nii", d / "b.vdb", o);
     EXPECT_EQ(readGrid(d / "b.vdb")->activeVoxelCount(), 0u);
+}
+
+TEST(Convert, Nifti2SformInDouble)
+{
+    TempDir d;
+    nifti_2_header h;
+    std::memset(&h, 0, sizeof h);
+    h.sizeof_hdr = 540;
+    std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);  // the NIfTI-2 signature
+    h.datatype = DT_FLOAT32;
+    h.bitpix = 32;
+    h.dim[0] = 3;
+    h.dim[1] = NX;
+    h.dim[2] = NY;
+    h.dim[3] = NZ;
+    for (int k = 4; k < 8; ++k) h.dim[k] = 1;
+    h.pixdim[0] = 1;
+    h.pixdim[1] = h.pixdim[2] = h.pixdim[3] = 1;
+    h.vox_offset = 544;
+    h.sform_code = 2;
+    // Doubles: a placement no float could hold (a 1e-7 offset 1e6 away).
+    double rows[3][4] = {{0.3, 0.1, 0, 1e6 + 1e-7}, {0, 0.4, 0.05, -2.5}, {0.02, 0, 0.9, 7.25}};
+    std::memcpy(h.srow_x, rows[0], sizeof rows[0]);
+    std::memcpy(h.srow_y, rows[1], sizeof rows[1]);
+    std::memcpy(h.srow_z, rows[2], sizeof rows[2]);
+    std::vector<float> data = patternData();
+    {
+        std::ofstream out(d / "a.nii", std::ios::binary);
+        out.write(reinterpret_cast<const char*>(&h), sizeof h);
+        char ext[4] = {0, 0, 0, 0};
+        out.write(ext, 4);
+        out.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size() * 4));
+    }
+    convertFile(d / "a.nii", d / "a.vdb", quiet());
+    glm::dmat4 m(1.0);
+    for (int r = 0; r < 3; ++r)
+        for (int col = 0; col < 4; ++col) m[col][r] = rows[r][col];
+    expectPlaced(d / "a.vdb", m);
+}
+
+TEST(Convert, CubeAsStlOffAndBinaryPly)
+{
+    TempDir d;
+    const float v[8][3] = {{0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0, 2, 0}, {0, 0, 2}, {2, 0, 2}, {2, 2, 2}, {0, 2, 2}};
+    const int t[12][3] = {{0, 3, 2}, {0, 2, 1}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
+                          {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+    {
+        std::ofstream stl(d / "cube.stl");
+        stl << "solid cube\n";
+        for (auto& f : t) {
+            stl << " facet normal 0 0 0\n  outer loop\n";
+            for (int k = 0; k < 3; ++k) stl << "   vertex " << v[f[k]][0] << " " << v[f[k]][1] << " " << v[f[k]][2] << "\n";
+            stl << "  endloop\n endfacet\n";
+        }
+        stl << "endsolid cube\n";
+        std::ofstream off(d / "cube.off");
+        off << "OFF\n8 12 0\n";
+        for (auto& p : v) off << p[0] << " " << p[1] << " " << p[2] << "\n";
+        for (auto& f : t) off << "3 " << f[0] << " " << f[1] << " " << f[2] << "\n";
+        std::ofstream ply(d / "cube.ply", std::ios::binary);
+        ply << "ply\nformat binary_little_endian 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+               "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
+        ply.write(reinterpret_cast<const char*>(v), sizeof v);
+        for (auto& f : t) {
+            unsigned char n = 3;
+            ply.write(reinterpret_cast<const char*>(&n), 1);
+            ply.write(reinterpret_cast<const char*>(f), 12);
+        }
+    }
+    for (const char* name : {"cube.stl", "cube.off", "cube.ply"}) {
+        ConvertOptions o = quiet();
+        o.voxelSize = 0.1;
+        o.fog = true;
+        ConvertReport r = convertFile(d / name, d / "fog.vdb", o);
+        EXPECT_EQ(r.triangles, 12u) << name;
+        EXPECT_TRUE(r.notes.empty()) << name << ": " << (r.notes.empty() ? "" : r.notes[0]);  // closed: no warning
+        auto fog = readGrid(d / "fog.vdb");
+        auto acc = fog->getConstAccessor();
+        EXPECT_EQ(acc.getValue({10, 10, 10}), 1.0f) << name;
+        EXPECT_EQ(acc.getValue({10, 10, 25}), 0.0f) << name;
+        EXPECT_EQ(fog->evalActiveVoxelBoundingBox(), openvdb::CoordBBox({0, 0, 0}, {20, 20, 20})) << name;
+    }
+}
+
+TEST(Convert, ClipResamplePruneHalfAndName)
+{
+    TempDir d;
+    openvdb::initialize();
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setTransform(openvdb::math::Transform::createLinearTransform(0.5));
+    g->tree().fill(openvdb::CoordBBox({0, 0, 0}, {31, 31, 31}), 2.0f, true);
+    g->tree().voxelizeActiveTiles();  // leaves, so that --prune has something to collapse
+    g->setName("density");
+    openvdb::io::File f(d / "in.vdb");
+    f.write({g});
+    f.close();
+    // Clip to the world box x in [0, 5]: voxel centres 0 .. 10 (x = 0.5 i).
+    ConvertOptions o = quiet();
+    ConvertOp clip{ConvertOp::Kind::Clip, {0, -100, -100, 5, 100, 100}};
+    o.ops = {clip};
+    convertFile(d / "in.vdb", d / "clip.vdb", o);
+    auto c = readGrid(d / "clip.vdb");
+    EXPECT_EQ(c->evalActiveVoxelBoundingBox(), openvdb::CoordBBox({0, 0, 0}, {10, 31, 31}));
+    // Resample to voxel 1: the constant stays 2 inside, the grid keeps its world extent.
+    o.ops = {{ConvertOp::Kind::Resample, {1.0}}};
+    convertFile(d / "in.vdb", d / "res.vdb", o);
+    auto r = readGrid(d / "res.vdb");
+    EXPECT_DOUBLE_EQ(r->voxelSize()[0], 1.0);
+    EXPECT_FLOAT_EQ(r->getConstAccessor().getValue({8, 8, 8}), 2.0f);
+    openvdb::CoordBBox rb = r->evalActiveVoxelBoundingBox();
+    EXPECT_NEAR(rb.max().x(), 15.5, 1.0);  // world 15.5 = the last voxel centre, within a voxel
+    // Prune: 64 constant leaves become tiles.
+    o.ops = {{ConvertOp::Kind::Prune, {}}};
+    ConvertReport pr = convertFile(d / "in.vdb", d / "prune.vdb", o);
+    EXPECT_EQ(g->tree().leafCount(), 64u);
+    EXPECT_EQ(pr.leaves, 0u);
+    EXPECT_EQ(pr.activeVoxels, 32u * 32u * 32u);
+    // --half and --name: 16-bit storage (2.0 is exact in half), the grid's new name.
+    o.ops.clear();
+    o.half = true;
+    o.name = "smoke";
+    o.compression = "zip";
+    convertFile(d / "in.vdb", d / "half.vdb", o);
+    openvdb::io::File h(d / "half.vdb");
+    h.open();
+    EXPECT_TRUE(h.hasGrid("smoke"));
+    auto hg = openvdb::gridPtrCast<openvdb::FloatGrid>(h.readGrid("smoke"));
+    h.close();
+    EXPECT_TRUE(hg->saveFloatAsHalf());
+    EXPECT_EQ(hg->getConstAccessor().getValue({3, 4, 5}), 2.0f);
 }

@@ -252,6 +252,7 @@ void makeCases()
     ints->tree().setValue({1, 2, 3}, 7);
     writeGrid("wrong-grid-type", ints, openvdb::io::COMPRESS_ZIP);
     // Not .vdb files at all.
+    writeBytes("empty", Bytes());
     writeBytes("zero-filled", Bytes(4096, 0));
     std::mt19937 rng(11);
     Bytes noise(4096);
