@@ -68,7 +68,8 @@ int runProgram(const std::vector<std::string>& argv, std::string& log)
 }
 
 double renderTimed(const std::string& input, const std::vector<std::string>& passThrough,
-                   const std::vector<std::string>& args, const std::string& res, const std::string& path)
+                   const std::vector<std::string>& args, const std::string& res, const std::string& path,
+                   double* fixedSeconds)
 {
     std::vector<std::string> argv{selfExe(), "render", input, "-o", path, "--res", res};
     argv.insert(argv.end(), passThrough.begin(), passThrough.end());
@@ -83,6 +84,11 @@ double renderTimed(const std::string& input, const std::vector<std::string>& pas
         std::string line = log.substr(0, log.find('\n'));
         throw IoError("render with" + [&] { std::string s; for (auto& a : args) s += " " + a; return s; }() +
                       " failed: " + (line.empty() ? "status " + std::to_string(status) : line));
+    }
+    if (fixedSeconds) {
+        // "... building the transmittance cache in S s)"
+        size_t c = log.rfind("building the transmittance cache in ");
+        *fixedSeconds = c == std::string::npos ? 0.0 : std::min(seconds, std::atof(log.c_str() + c + 36));
     }
     return seconds;
 }

@@ -56,9 +56,11 @@ struct Reference {
 Reference renderReference(const std::string& input, const std::vector<std::string>& passThrough, const SceneProbe& p,
                           int maxSpp, const std::string& res, const std::string& dir);
 
-// Renders input with `args` into path at resolution res; returns the seconds brume reports. Throws IoError
-// with the child's message on failure.
+// Renders input with `args` into path at resolution res; returns the seconds brume reports, and in
+// fixedSeconds (when given) the part that does not grow with the pixel count (building transmittance
+// caches). Throws IoError with the child's message on failure.
 double renderTimed(const std::string& input, const std::vector<std::string>& passThrough,
-                   const std::vector<std::string>& args, const std::string& res, const std::string& path);
+                   const std::vector<std::string>& args, const std::string& res, const std::string& path,
+                   double* fixedSeconds = nullptr);
 
 } // namespace brume

@@ -298,20 +298,31 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
     try {
         SceneProbe p = probeScene(ra.input, rest, proxy, dir);
         Reference ref = renderReference(ra.input, rest, p, 256, proxy, dir);
-        // Each setting's proxy time is the faster of two runs (proxy renders are short and timings noisy);
-        // among the settings within 10% of the fastest that meet the target, the most accurate wins.
+        // Each setting's time on the frame is predicted from its proxy: what grows with the pixel count
+        // scaled by the ratio of pixel counts, plus what does not (a transmittance cache's build). The
+        // proxy is timed twice and the faster run kept (proxy renders are short and timings noisy);
+        // among the settings within 10% of the fastest prediction that meet the target, the most
+        // accurate wins.
         struct Try { const Setting* s; double secs, err; };
         std::vector<Try> fit;
         std::vector<Setting> settings = frontierSettings(p, 256);
+        int pw = std::max(16, w / 4), ph = std::max(16, h / 4);
+        const double scale = double(w) * double(h) / (double(pw) * double(ph));
         int tried = 0;
         for (const Setting& s : settings) {
             std::string path = dir + "/proxy.exr";
-            double secs = renderTimed(ra.input, rest, s.args, proxy, path);
-            secs = std::min(secs, renderTimed(ra.input, rest, s.args, proxy, path));
+            double fixed = 0, fixed2 = 0;
+            double secs = renderTimed(ra.input, rest, s.args, proxy, path, &fixed);
+            double again = renderTimed(ra.input, rest, s.args, proxy, path, &fixed2);
+            if (again < secs) {
+                secs = again;
+                fixed = fixed2;
+            }
+            double predicted = fixed + (secs - fixed) * scale;
             double err = compareImages(ref.image, readExr(path)).rmse;
             std::remove(path.c_str());
             ++tried;
-            if (err <= target) fit.push_back({&s, secs, err});
+            if (err <= target) fit.push_back({&s, predicted, err});
         }
         double fastest = 1e300;
         for (const Try& t : fit) fastest = std::min(fastest, t.secs);
@@ -321,8 +332,8 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
         if (pick) {
             chosen = pick->s->args;
             char line[256];
-            std::snprintf(line, sizeof line, "%s, %s (proxy %s: RMSE %.3g, %.3g s", pick->s->method.c_str(), pick->s->label.c_str(),
-                          proxy.c_str(), pick->err, pick->secs);
+            std::snprintf(line, sizeof line, "%s, %s (proxy %s: RMSE %.3g; predicted %.3g s for the frame", pick->s->method.c_str(),
+                          pick->s->label.c_str(), proxy.c_str(), pick->err, pick->secs);
             why = line;
         }
         why += "; " + std::to_string(tried) + " settings measured)";
