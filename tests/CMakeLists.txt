@@ -111,7 +111,7 @@ add_test(NAME convert_bad.make_files COMMAND ${CMAKE_COMMAND} -E env bash -c
          "rm -rf '${CONVERT_BAD_DIR}' && mkdir -p '${CONVERT_BAD_DIR}' && '$<TARGET_FILE:make_convert_files>' '${CONVERT_BAD_DIR}'")
 set_tests_properties(convert_bad.make_files PROPERTIES FIXTURES_SETUP convert_files)
 foreach(c nifti-truncated nifti-header-cut nifti-unknown-type nifti-4d nifti-nan nrrd-truncated nrrd-sizes-disagree
-          nrrd-bad-header mrc-truncated mrc-header-cut mrc-complex-mode mrc-random-bytes raw-size-mismatch
+          nrrd-bad-header nrrd-declares-too-much mrc-truncated mrc-header-cut mrc-complex-mode mrc-random-bytes raw-size-mismatch
           mesh-no-triangles mesh-nan-vertex mesh-garbage mesh-empty nvdb-garbage nvdb-flipped unknown-extension missing-file
           output-folder-missing)
   add_test(NAME convert_bad.${c} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_bad.sh $<TARGET_FILE:brume> ${CONVERT_BAD_DIR} ${c})

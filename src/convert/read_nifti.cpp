@@ -43,6 +43,17 @@ DenseGrid readNifti(const std::string& path)
         throw IoError(path + ": NIfTI data type " + std::to_string(h.datatype) + " (" + nifti_datatype_string(h.datatype) +
                       ") is not a scalar brume converts");
     }
+    // nifticlib allocates what the header declares before reading: refuse a header that declares more
+    // than its image file could hold (deflate inflates at most about 1032:1).
+    {
+        struct stat ds{};
+        double have = h.iname && stat(h.iname, &ds) == 0 ? double(ds.st_size) : 0.0;
+        bool gz = h.iname && nifti_is_gzfile(h.iname);
+        double declared = double(h.nvox) * double(h.nbyper), most = gz ? 1100.0 * have : have - double(h.iname_offset);
+        if (declared > most)
+            throw IoError(path + ": the header declares " + std::to_string(size_t(declared)) + " bytes of voxel data, more than " +
+                          (h.iname ? std::string(h.iname) : path) + " can hold (truncated?)");
+    }
     std::unique_ptr<nifti_image, void (*)(nifti_image*)> img(nifti_image_read(path.c_str(), 1), nifti_image_free);
     if (!img || !img->data) throw IoError(path + ": the voxel data is missing or shorter than the header says (truncated?)");
     DenseGrid g;

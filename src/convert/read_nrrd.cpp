@@ -33,6 +33,35 @@ DenseGrid readNrrd(const std::string& path)
 {
     struct stat st{};
     if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
+    // The header alone first: teem allocates what the header declares before reading, so a header that
+    // declares more than its data could hold (a raw file shorter than it, a gzip stream that cannot
+    // inflate that far) is refused here, before gigabytes are allocated.
+    {
+        std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> hdr(nrrdNew(), nrrdNuke);
+        std::unique_ptr<NrrdIoState, NrrdIoState* (*)(NrrdIoState*)> nio(nrrdIoStateNew(), nrrdIoStateNix);
+        nio->skipData = 1;
+        if (nrrdLoad(hdr.get(), path.c_str(), nio.get())) throw IoError(path + ": cannot read as NRRD: " + biffMessage());
+        double declared = double(nrrdElementNumber(hdr.get())) * double(nrrdElementSize(hdr.get()));
+        double available = 0;
+        unsigned files = nio->dataFNArr ? nio->dataFNArr->len : 0;
+        bool known = true;  // a data file that cannot be found is left to nrrdLoad to report
+        for (unsigned i = 0; i < files; ++i) {
+            std::string fn = nio->dataFN[i] ? nio->dataFN[i] : "";
+            if (!fn.empty() && fn[0] != '/' && nio->path && *nio->path) fn = std::string(nio->path) + "/" + fn;  // header-relative
+            struct stat ds{};
+            if (stat(fn.c_str(), &ds) == 0) available += double(ds.st_size);
+            else known = false;
+        }
+        if (files == 0) available = double(st.st_size);
+        const std::string enc = nio->encoding ? nio->encoding->name : "raw";
+        // Deflate and bzip2 inflate at most about 1032:1 and 45899:1 (their formats' limits); text at
+        // least one byte per value.
+        double most = enc == "raw" ? available : enc == "gzip" ? 1100.0 * available : enc == "bzip2" ? 46000.0 * available
+                                                                                    : 8.0 * available;
+        if (known && declared > most)
+            throw IoError(path + ": the header declares " + std::to_string(size_t(declared)) + " bytes of " + enc +
+                          " data, more than its " + std::to_string(size_t(available)) + " bytes of data can hold (truncated?)");
+    }
     std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nin(nrrdNew(), nrrdNuke);
     if (nrrdLoad(nin.get(), path.c_str(), nullptr)) throw IoError(path + ": cannot read as NRRD: " + biffMessage());
     Nrrd* n = nin.get();

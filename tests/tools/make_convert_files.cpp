@@ -67,6 +67,12 @@ int main(int argc, char** argv)
         text("nrrd-sizes-disagree.nrrd", f);
     }
     text("nrrd-bad-header.nrrd", "NRRD0004\ntype: quaternion\ndimension: 3\nsizes: 4 3 5\n\n");
+    {  // 10.8 GB declared over 1000 bytes of "gzip" data: refused before anything is allocated
+        std::mt19937 r(5);
+        std::string f = "NRRD0004\ntype: float\ndimension: 3\nsizes: 3000 3000 300\nencoding: gzip\nendian: little\n\n";
+        for (int i = 0; i < 1000; ++i) f += char(r());
+        text("nrrd-declares-too-much.nrrd", f);
+    }
 
     const int n[3] = {NX, NY, NZ}, zero[3] = {0, 0, 0}, xyz[3] = {1, 2, 3};
     const float cell[6] = {2.4f, 3.0f, 5.5f, 90, 90, 90}, origin[3] = {0, 0, 0};
