@@ -59,12 +59,15 @@ DenseGrid readMrc(const std::string& path)
     if (!perm) throw IoError(path + ": MAPC/MAPR/MAPS are not a permutation of 1, 2, 3");
     const int64_t m[3] = {i32(8), i32(9), i32(10)};
     const double cell[3] = {f32(11), f32(12), f32(13)};
-    const double deg = M_PI / 180.0, al = f32(14) * deg, be = f32(15) * deg, ga = f32(16) * deg;
+    // Right angles exactly (cos(pi / 2) is 6e-17 in double): an orthogonal cell gives a scale and
+    // translation, not an affine map with rounding-level skew.
+    auto cosDeg = [](double d) { return d == 90.0 ? 0.0 : std::cos(d * M_PI / 180.0); };
+    auto sinDeg = [](double d) { return d == 90.0 ? 1.0 : std::sin(d * M_PI / 180.0); };
     for (int k = 0; k < 3; ++k)
         if (m[k] <= 0 || !(cell[k] > 0) || !std::isfinite(cell[k]))
             throw IoError(path + ": cell size " + std::to_string(cell[k]) + " over " + std::to_string(m[k]) + " intervals is no voxel size");
     // The cell's axes a, b, c in Cartesian Angstrom (a along x, b in the xy plane), divided into voxels.
-    double ca = std::cos(al), cb = std::cos(be), cg = std::cos(ga), sg = std::sin(ga);
+    double ca = cosDeg(f32(14)), cb = cosDeg(f32(15)), cg = cosDeg(f32(16)), sg = sinDeg(f32(16));
     if (!(sg > 1e-6)) throw IoError(path + ": cell angle gamma " + std::to_string(f32(16)) + " is degenerate");
     double cy = (ca - cb * cg) / sg, cz2 = 1.0 - cb * cb - cy * cy;
     if (!(cz2 > 1e-12)) throw IoError(path + ": the cell angles are degenerate");

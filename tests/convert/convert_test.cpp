@@ -427,3 +427,23 @@ TEST(Convert, ClipResamplePruneHalfAndName)
     EXPECT_TRUE(hg->saveFloatAsHalf());
     EXPECT_EQ(hg->getConstAccessor().getValue({3, 4, 5}), 2.0f);
 }
+
+TEST(Convert, MrcNonOrthogonalCell)
+{
+    TempDir d;
+    std::vector<float> data = patternData();
+    const int n[3] = {NX, NY, NZ}, zero[3] = {0, 0, 0}, xyz[3] = {1, 2, 3};
+    // A hexagonal cell: gamma 120 degrees puts b in the xy plane at 120 degrees from a.
+    const float cell[6] = {2.4f, 3.0f, 5.5f, 90, 90, 120}, origin[3] = {1, 2, 3};
+    auto h = mrcHeader(2, n, zero, xyz, cell, origin);
+    h.insert(h.end(), reinterpret_cast<unsigned char*>(data.data()), reinterpret_cast<unsigned char*>(data.data() + data.size()));
+    writeBytes(d / "hex.mrc", h.data(), h.size());
+    convertFile(d / "hex.mrc", d / "hex.vdb", quiet());
+    const double c120 = std::cos(120.0 * M_PI / 180.0), s120 = std::sin(120.0 * M_PI / 180.0);
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(double(2.4f) / NX, 0, 0, 0);
+    m[1] = glm::dvec4(double(3.0f) / NY * c120, double(3.0f) / NY * s120, 0, 0);
+    m[2] = glm::dvec4(0, 0, double(5.5f) / NZ, 0);
+    m[3] = glm::dvec4(1, 2, 3, 1);
+    expectPlaced(d / "hex.vdb", m);
+}
