@@ -17,10 +17,14 @@ ShadowCache::ShadowCache(const RayContext& ctx, const glm::dvec3& direction, Wal
     const glm::dvec3 toLight = -glm::normalize(direction);
     const double inf = std::numeric_limits<double>::infinity();
     tbb::enumerable_thread_specific<WalkCounters> local;
+    // The cache holds exact density integrals whatever the frame's shadow rays do (--shadow-step marches
+    // only the rays that do not read the cache).
+    RayContext exact = ctx;
+    exact.shadowStep = 0.0;
     auto fromVoxel = [&](const Coord& ijk, WalkCounters& c) {
         glm::dvec3 w = glm::dvec3(ctx.vol->worldFromIndex * glm::dvec4(ijk.x, ijk.y, ijk.z, 1.0));
         ++c.shadowRays;
-        return float(shadowDensityIntegral(ctx, w, toLight, inf, c));
+        return float(shadowDensityIntegral(exact, w, toLight, inf, c));
     };
     // Each leaf's own voxels first, then the apron: copied from the neighbour leaf where there is one.
     tbb::parallel_for(size_t(0), tree.leaves.size(), [&](size_t i) {

@@ -245,4 +245,9 @@ TEST(SingleScattering, TransmittanceCacheMatchesExactShadows)
         // 1e-6: the cache stores float density integrals (6e-8 relative).
         EXPECT_NEAR(k, e, 1e-6 * e) << c;
     }
+    // Marched shadow rays do not leak into the cache's build: the cached image is unchanged.
+    integ.shadowStep = 4.0;
+    RenderStats marchedStats;
+    Image cachedMarched = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, marchedStats);
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(cachedMarched.pixel(1, 1)[c], cached.pixel(1, 1)[c]) << c;
 }
