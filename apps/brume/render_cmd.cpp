@@ -286,16 +286,27 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
         w = sd.film.width;
         h = sd.film.height;
     }
-    std::string proxy = std::to_string(std::max(16, w / 4)) + "x" + std::to_string(std::max(16, h / 4));
-    const char* tmp = std::getenv("TMPDIR");
-    std::string dirTemplate = std::string(tmp && *tmp ? tmp : "/tmp") + "/brume-error-XXXXXX";
-    std::vector<char> dirName(dirTemplate.begin(), dirTemplate.end());
-    dirName.push_back('\0');
-    if (!mkdtemp(dirName.data())) throw IoError("--error: cannot make a temporary folder");
-    const std::string dir(dirName.data());
+    const int pw = std::max(16, w / 4), ph = std::max(16, h / 4);
+    const std::string proxy = std::to_string(pw) + "x" + std::to_string(ph);
+    // The proxy renders' folder, removed however this ends.
+    struct Folder {
+        std::string path;
+        ~Folder()
+        {
+            std::error_code ec;
+            std::filesystem::remove_all(path, ec);
+        }
+    } folder;
+    {
+        const char* tmp = std::getenv("TMPDIR");
+        std::string t = std::string(tmp && *tmp ? tmp : "/tmp") + "/brume-error-XXXXXX";
+        if (!mkdtemp(t.data())) throw IoError("--error: cannot make a temporary folder");
+        folder.path = t;
+    }
+    const std::string& dir = folder.path;
     std::vector<std::string> chosen;
     std::string why;
-    try {
+    {
         SceneProbe p = probeScene(ra.input, rest, proxy, dir);
         Reference ref = renderReference(ra.input, rest, p, 256, proxy, dir);
         // Each setting's time on the frame is predicted from its proxy: what grows with the pixel count
@@ -306,9 +317,7 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
         struct Try { const Setting* s; double secs, err; };
         std::vector<Try> fit;
         std::vector<Setting> settings = frontierSettings(p, 256);
-        int pw = std::max(16, w / 4), ph = std::max(16, h / 4);
         const double scale = double(w) * double(h) / (double(pw) * double(ph));
-        int tried = 0;
         for (const Setting& s : settings) {
             std::string path = dir + "/proxy.exr";
             double fixed = 0, fixed2 = 0;
@@ -321,7 +330,6 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
             double predicted = fixed + (secs - fixed) * scale;
             double err = compareImages(ref.image, readExr(path)).rmse;
             std::remove(path.c_str());
-            ++tried;
             if (err <= target) fit.push_back({&s, predicted, err});
         }
         double fastest = 1e300;
@@ -336,18 +344,12 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
                           pick->s->label.c_str(), proxy.c_str(), pick->err, pick->secs);
             why = line;
         }
-        why += "; " + std::to_string(tried) + " settings measured)";
+        why += "; " + std::to_string(settings.size()) + " settings measured)";
         if (chosen.empty()) {
             chosen = {"--quality", "reference"};
             why = "the reference's settings: no setting reached RMSE " + ra.values.at("--error") + " on the proxy " + proxy;
         }
-    } catch (...) {
-        std::error_code ec;
-        std::filesystem::remove_all(dir, ec);
-        throw;
     }
-    std::error_code ec;
-    std::filesystem::remove_all(dir, ec);
     if (!ra.quiet) std::fprintf(stderr, "brume: --error %s: %s\n", ra.values.at("--error").c_str(), why.c_str());
     std::vector<std::string> again;
     for (size_t i = 0; i < args.size(); ++i) {
