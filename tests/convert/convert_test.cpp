@@ -322,13 +322,7 @@ TEST(Convert, Nifti2SformInDouble)
     std::memcpy(h.srow_y, rows[1], sizeof rows[1]);
     std::memcpy(h.srow_z, rows[2], sizeof rows[2]);
     std::vector<float> data = patternData();
-    {
-        std::ofstream out(d / "a.nii", std::ios::binary);
-        out.write(reinterpret_cast<const char*>(&h), sizeof h);
-        char ext[4] = {0, 0, 0, 0};
-        out.write(ext, 4);
-        out.write(reinterpret_cast<const char*>(data.data()), std::streamsize(data.size() * 4));
-    }
+    writeNifti(d / "a.nii", h, data.data(), data.size() * 4);
     convertFile(d / "a.nii", d / "a.vdb", quiet());
     glm::dmat4 m(1.0);
     for (int r = 0; r < 3; ++r)

@@ -51,7 +51,8 @@ inline nifti_1_header niftiHeader(short datatype, short bitpix)
     return h;
 }
 
-inline void writeNifti(const std::string& path, const nifti_1_header& h, const void* data, size_t bytes)
+// A single-file .nii: the header (nifti_1_header or nifti_2_header), an empty extension flag, the data.
+template <class Header> void writeNifti(const std::string& path, const Header& h, const void* data, size_t bytes)
 {
     std::ofstream out(path, std::ios::binary);
     out.write(reinterpret_cast<const char*>(&h), sizeof h);
