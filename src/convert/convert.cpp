@@ -22,7 +22,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <map>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -77,14 +76,22 @@ FloatGrid::Ptr gridFromDense(const DenseGrid& d, const std::string& path)
 // Open meshes and edges shared by more than two triangles have no well-defined inside.
 size_t badEdges(const TriMesh& m)
 {
-    std::map<std::pair<uint32_t, uint32_t>, int> count;
+    // Each edge as one sorted 64-bit key; a closed manifold mesh has every key exactly twice.
+    std::vector<uint64_t> keys;
+    keys.reserve(m.triangles.size() * 3);
     for (const glm::uvec3& t : m.triangles)
         for (int e = 0; e < 3; ++e) {
             uint32_t a = t[e], b = t[(e + 1) % 3];
-            ++count[{std::min(a, b), std::max(a, b)}];
+            keys.push_back(uint64_t(std::min(a, b)) << 32 | std::max(a, b));
         }
+    std::sort(keys.begin(), keys.end());
     size_t bad = 0;
-    for (auto& [edge, n] : count) bad += n != 2;
+    for (size_t i = 0; i < keys.size();) {
+        size_t j = i;
+        while (j < keys.size() && keys[j] == keys[i]) ++j;
+        bad += j - i != 2;
+        i = j;
+    }
     return bad;
 }
 
