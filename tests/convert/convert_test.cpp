@@ -441,3 +441,18 @@ TEST(Convert, MrcNonOrthogonalCell)
     m[3] = glm::dvec4(1, 2, 3, 1);
     expectPlaced(d / "hex.vdb", m);
 }
+
+TEST(Convert, OpenMeshIsWarnedAbout)
+{
+    TempDir d;
+    {  // the cube without its top face: four open edges
+        std::ofstream obj(d / "open.obj");
+        obj << "v 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nv 0 0 2\nv 2 0 2\nv 2 2 2\nv 0 2 2\n"
+               "f 1 4 3 2\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+    }
+    ConvertOptions o = quiet();
+    o.voxelSize = 0.1;
+    ConvertReport r = convertFile(d / "open.obj", d / "open.vdb", o);
+    ASSERT_EQ(r.notes.size(), 1u);
+    EXPECT_NE(r.notes[0].find("open or non-manifold (4 edges"), std::string::npos) << r.notes[0];
+}
