@@ -7,6 +7,8 @@
 #include <teem/nrrd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <vector>
 #include <cstdlib>
 #include <memory>
 #include <sys/stat.h>
@@ -27,6 +29,50 @@ std::string biffMessage()
     return at == std::string::npos ? s : s.substr(at + 7);
 }
 
+// A data file pattern must hold exactly one integer conversion (%d or %i with flags and a width); any
+// other conversion would make the formatting read arguments that are not there.
+bool onePatternNumber(const char* f)
+{
+    int numbers = 0;
+    for (const char* p = f; *p; ++p) {
+        if (*p != '%') continue;
+        if (p[1] == '%') { ++p; continue; }
+        ++p;
+        while (*p == '0' || *p == '-' || *p == '+' || *p == ' ' || *p == '#') ++p;
+        while (*p >= '0' && *p <= '9') ++p;
+        if (*p != 'd' && *p != 'i') return false;
+        ++numbers;
+    }
+    return numbers == 1;
+}
+
+// Every data file a detached header names, header-relative names resolved: "data file: NAME", a
+// printf-style pattern with a range ("data file: slice.%03d 1 93 1", teem keeps it as dataFNFormat), or
+// "data file: LIST" followed by one name per line (teem's dataFN array). Empty for attached data.
+std::vector<std::string> dataFiles(const NrrdIoState& nio, const std::string& path)
+{
+    std::vector<std::string> names;
+    if (nio.dataFNFormat) {
+        if (!onePatternNumber(nio.dataFNFormat))
+            throw IoError(path + ": the data file pattern '" + std::string(nio.dataFNFormat) +
+                          "' must hold one %d (with an optional width) and no other conversion");
+        const int step = nio.dataFNStep;
+        if (step == 0) return names;
+        for (int i = nio.dataFNMin; step > 0 ? i <= nio.dataFNMax : i >= nio.dataFNMax; i += step) {
+            char buf[4096];
+            std::snprintf(buf, sizeof buf, nio.dataFNFormat, i);
+            names.push_back(buf);
+            if (names.size() > (1u << 24)) break;  // far more files than any volume has
+        }
+    } else {
+        const unsigned n = nio.dataFNArr ? nio.dataFNArr->len : 0;
+        for (unsigned i = 0; i < n; ++i) names.push_back(nio.dataFN[i] ? nio.dataFN[i] : "");
+    }
+    for (std::string& fn : names)
+        if (!fn.empty() && fn[0] != '/' && nio.path && *nio.path) fn = std::string(nio.path) + "/" + fn;
+    return names;
+}
+
 } // namespace
 
 DenseGrid readNrrd(const std::string& path)
@@ -43,16 +89,14 @@ DenseGrid readNrrd(const std::string& path)
         if (nrrdLoad(hdr.get(), path.c_str(), nio.get())) throw IoError(path + ": cannot read as NRRD: " + biffMessage());
         double declared = double(nrrdElementNumber(hdr.get())) * double(nrrdElementSize(hdr.get()));
         double available = 0;
-        unsigned files = nio->dataFNArr ? nio->dataFNArr->len : 0;
         bool known = true;  // a data file that cannot be found is left to nrrdLoad to report
-        for (unsigned i = 0; i < files; ++i) {
-            std::string fn = nio->dataFN[i] ? nio->dataFN[i] : "";
-            if (!fn.empty() && fn[0] != '/' && nio->path && *nio->path) fn = std::string(nio->path) + "/" + fn;  // header-relative
+        std::vector<std::string> files = dataFiles(*nio, path);
+        for (const std::string& fn : files) {
             struct stat ds{};
             if (stat(fn.c_str(), &ds) == 0) available += double(ds.st_size);
             else known = false;
         }
-        if (files == 0) available = double(st.st_size);
+        if (files.empty()) available = double(st.st_size);  // attached data
         const std::string enc = nio->encoding ? nio->encoding->name : "raw";
         // Deflate and bzip2 inflate at most about 1032:1 and 45899:1 (their formats' limits); text at
         // least one byte per value.

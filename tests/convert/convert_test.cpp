@@ -160,6 +160,76 @@ TEST(Convert, NrrdSpaceDirectionsAndOrigin)
     expectPlaced(d / "b.vdb", m);
 }
 
+// NRRD data split over several detached files: a numbered pattern (one z slice per file, or two-slice
+// files through a sub-dimension) and a LIST, raw and gzip; the pieces must be counted together against
+// what the header declares (a guard that counted the header file alone refused all of these).
+TEST(Convert, NrrdDataSplitOverFiles)
+{
+    TempDir d;
+    std::vector<float> data = patternData();
+    const size_t slice = size_t(NX * NY);
+    const std::string head = "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 3 5\nspacings: 0.5 1.5 2\nendian: little\n";
+    glm::dmat4 m = glm::scale(glm::dmat4(1.0), glm::dvec3(0.5, 1.5, 2.0));
+    auto writePiece = [&](const std::string& name, size_t first, size_t count, bool gzip) {
+        if (gzip) {
+            gzFile gz = gzopen((d / name).c_str(), "wb");
+            gzwrite(gz, data.data() + first, unsigned(count * 4));
+            gzclose(gz);
+        } else {
+            writeBytes(d / name, data.data() + first, count * 4);
+        }
+    };
+    for (bool gzip : {false, true}) {
+        const std::string enc = gzip ? "encoding: gzip\n" : "encoding: raw\n", ext = gzip ? ".raw.gz" : ".raw";
+        {  // one slice per file, numbered 1..5
+            char name[64];
+            for (int k = 0; k < NZ; ++k) {
+                std::snprintf(name, sizeof name, "s%s.%03d%s", gzip ? "g" : "r", k + 1, ext.c_str());
+                writePiece(name, size_t(k) * slice, slice, gzip);
+            }
+            std::ofstream h(d / "pattern.nhdr");
+            h << head << enc << "data file: s" << (gzip ? "g" : "r") << ".%03d" << ext << " 1 5 1\n";
+        }
+        convertFile(d / "pattern.nhdr", d / "pattern.vdb", quiet());
+        expectPlaced(d / "pattern.vdb", m);
+        {  // a LIST of files, one slice each, in an order their names do not give
+            std::ofstream h(d / "list.nhdr");
+            h << head << enc << "data file: LIST\n";
+            for (int k = 0; k < NZ; ++k) {
+                std::string name = "list" + std::to_string((k * 3) % NZ) + ext;
+                writePiece(name, size_t(k) * slice, slice, gzip);
+                h << name << "\n";
+            }
+        }
+        convertFile(d / "list.nhdr", d / "list.vdb", quiet());
+        expectPlaced(d / "list.vdb", m);
+        {  // five slices by a pattern with a sub-dimension of 2 (one 2-D slice per file), counting down
+            char name[64];
+            for (int k = 0; k < NZ; ++k) {
+                std::snprintf(name, sizeof name, "d%s%d%s", gzip ? "g" : "r", 10 - 2 * k, ext.c_str());
+                writePiece(name, size_t(k) * slice, slice, gzip);
+            }
+            std::ofstream h(d / "down.nhdr");
+            h << head << enc << "data file: d" << (gzip ? "g" : "r") << "%d" << ext << " 10 2 -2 2\n";
+        }
+        convertFile(d / "down.nhdr", d / "down.vdb", quiet());
+        expectPlaced(d / "down.vdb", m);
+    }
+    // Still refused: a header whose pieces together hold less than it declares (here 5 slices of 4 x 3
+    // declared as 4 x 3 x 50, ten slices per file through the sub-dimension 3).
+    {
+        std::ofstream h(d / "short.nhdr");
+        h << "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 3 50\nendian: little\nencoding: raw\n"
+             "data file: sr.%03d.raw 1 5 1 3\n";
+    }
+    try {
+        convertFile(d / "short.nhdr", d / "short.vdb", quiet());
+        FAIL() << "a split NRRD declaring more than its files hold was accepted";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("more than its 240 bytes of data can hold"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Convert, MrcOriginCellAndAxisOrder)
 {
     TempDir d;
