@@ -32,6 +32,8 @@ const char* kConvertHelp =
     "  --voxel-size S         raw: voxel size (default 1); meshes: voxel size (default: diagonal / 256)\n"
     "  --half-width W         meshes: narrow band half width in voxels (default 3)\n"
     "  --fog                  meshes: a fog volume (density 1 inside, a ramp across the band)\n"
+    "  --no-volume-check      meshes: write the result even when it does not enclose the closed mesh's\n"
+    "                         volume (by default such a conversion fails and writes nothing)\n"
     "  --keep-nan             keep NaN and infinite values (default: refuse the file)\n"
     "  --compression C        blosc, zip or none (default blosc), for .vdb and .nvdb\n"
     "  --half                 .vdb: store 16-bit floats\n"
@@ -96,6 +98,7 @@ int convertCommand(const std::vector<std::string>& args)
             o.halfWidth = parseNumber(value(), "--half-width");
             if (!(o.halfWidth >= 1 && o.halfWidth <= 100)) throw UsageError("convert: --half-width must be in [1, 100] voxels");
         } else if (a == "--fog") o.fog = true;
+        else if (a == "--no-volume-check") o.checkVolume = false;
         else if (a == "--keep-nan") o.keepNaN = true;
         else if (a == "--compression") o.compression = value();
         else if (a == "--half") o.half = true;
@@ -137,6 +140,9 @@ int convertCommand(const std::vector<std::string>& args)
         if (n.rfind("stats: ", 0) == 0) std::printf("%s\n", n.c_str());
         else if (!o.quiet) std::fprintf(stderr, "brume: %s\n", n.c_str());
     }
+    if (!o.quiet && r.volumeBound > 0)
+        std::fprintf(stderr, "brume: the conversion encloses a volume of %.6g, the mesh %.6g (they may differ by %.3g at this voxel size)\n",
+                     r.gridVolume, r.meshVolume, r.volumeBound);
     if (!o.quiet) {
         struct stat si{}, so{};
         stat(in.c_str(), &si);

@@ -95,6 +95,64 @@ size_t badEdges(const TriMesh& m)
     return bad;
 }
 
+// What a conversion may allocate: the memory the kernel says is available (MemAvailable), or half the
+// physical memory where /proc does not say.
+double availableMemory()
+{
+    if (FILE* f = std::fopen("/proc/meminfo", "r")) {
+        char line[256];
+        while (std::fgets(line, sizeof line, f)) {
+            unsigned long long kb = 0;
+            if (std::sscanf(line, "MemAvailable: %llu kB", &kb) == 1) {
+                std::fclose(f);
+                return double(kb) * 1024.0;
+            }
+        }
+        std::fclose(f);
+    }
+    return 0.5 * double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+}
+
+// Refuses, before anything is allocated, a grid of about `voxels` active voxels that would not fit in
+// memory, naming the voxel size that would (the count scales as voxelSize^-power).
+void checkFits(double voxels, double bytesPerVoxel, double voxelSize, double power, const std::string& what)
+{
+    const double need = voxels * bytesPerVoxel, have = availableMemory();
+    if (need <= have) return;
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "convert: %s at voxel size %g would make about %.3g voxels (%.1f GB), more than the %.1f GB of memory "
+                  "available; voxel size %.3g fits",
+                  what.c_str(), voxelSize, voxels, need / 1e9, have / 1e9, voxelSize * std::pow(1.25 * need / have, 1.0 / power));
+    throw UsageError(b);
+}
+
+// The volume a closed, consistently oriented mesh encloses (the sum of signed tetrahedra from the origin,
+// in double) and its surface area.
+void enclosedVolume(const TriMesh& m, double& volume, double& area)
+{
+    volume = area = 0.0;
+    for (const glm::uvec3& t : m.triangles) {
+        glm::dvec3 a(m.points[t.x]), b(m.points[t.y]), c(m.points[t.z]);
+        volume += glm::dot(a, glm::cross(b, c)) / 6.0;
+        area += 0.5 * glm::length(glm::cross(b - a, c - a));
+    }
+    volume = std::abs(volume);  // an inside-out mesh encloses the same volume
+}
+
+// The volume inside a level set (distances in world units, voxel size h): each voxel counts the fraction
+// clamp(1/2 - phi / h, 0, 1) of itself, which is 0 or 1 for every voxel whose cube the surface misses.
+double insideVolume(const FloatGrid& g)
+{
+    const double h = g.voxelSize()[0];
+    double count = 0.0;
+    for (auto it = g.tree().cbeginValueAll(); it; ++it) {
+        double f = std::clamp(0.5 - double(*it) / h, 0.0, 1.0);
+        if (f > 0.0) count += f * double(it.getVoxelCount());
+    }
+    return count * h * h * h;
+}
+
 FloatGrid::Ptr gridFromMesh(const TriMesh& m, const ConvertOptions& o, ConvertReport& rep, const std::string& path)
 {
     glm::vec3 lo(1e30f), hi(-1e30f);
@@ -106,9 +164,18 @@ FloatGrid::Ptr gridFromMesh(const TriMesh& m, const ConvertOptions& o, ConvertRe
     double vs = o.voxelSize > 0 ? o.voxelSize : diag / 256.0;
     if (!(vs > 0)) throw IoError(path + ": the mesh has no extent");
     if (diag / vs > 1e5) throw UsageError("convert: --voxel-size " + std::to_string(vs) + " gives over 100000 voxels across the mesh");
-    if (size_t bad = badEdges(m))
+    double volume = 0, area = 0;
+    enclosedVolume(m, volume, area);
+    // The narrow band is 2 x half-width voxels thick over the surface (the estimate matched the Stanford
+    // bunny's 9.2M band voxels at voxel size 0.0025); the conversion peaks at about 40 bytes per band voxel
+    // (distances, closest-triangle indices, partly filled leaves: 1.45 GB for 36.9M), so 48 are counted.
+    checkFits(area / (vs * vs) * 2.0 * o.halfWidth, 48.0, vs, 2.0, "the mesh's narrow band");
+    const size_t bad = badEdges(m);
+    if (bad)
         rep.notes.push_back("warning: " + path + ": the mesh is open or non-manifold (" + std::to_string(bad) +
-                            " edges not shared by exactly two triangles); its inside may be wrong");
+                            " edges not shared by exactly two triangles); its inside may be wrong and cannot be checked");
+    if (m.degenerate)
+        rep.notes.push_back("note: " + path + ": " + std::to_string(m.degenerate) + " triangles with a repeated corner dropped");
     auto xf = openvdb::math::Transform::createLinearTransform(vs);
     std::vector<openvdb::Vec3s> pts;
     pts.reserve(m.points.size());
@@ -118,6 +185,24 @@ FloatGrid::Ptr gridFromMesh(const TriMesh& m, const ConvertOptions& o, ConvertRe
     for (const glm::uvec3& t : m.triangles) tris.emplace_back(t.x, t.y, t.z);
     rep.triangles = tris.size();
     FloatGrid::Ptr grid = openvdb::tools::meshToLevelSet<FloatGrid>(*xf, pts, tris, float(o.halfWidth));
+    if (!bad) {
+        // A closed mesh's level set must enclose the mesh's own volume. Only voxels whose cube the surface
+        // crosses can disagree, and they lie within sqrt(3) h of it: at most 2 sqrt(3) h A of volume, taken
+        // as 4 h A to cover the curvature terms of Steiner's tube formula.
+        rep.meshVolume = volume;
+        rep.gridVolume = insideVolume(*grid);
+        rep.volumeBound = 4.0 * vs * area;
+        if (std::abs(rep.gridVolume - volume) > rep.volumeBound && o.checkVolume) {
+            char b[768];
+            std::snprintf(b, sizeof b,
+                          "%s: the conversion encloses %.6g but the mesh encloses %.6g (cubic world units); at voxel size %g "
+                          "they may differ by %.3g at most, so the result is wrong and nothing was written. The mesh may "
+                          "intersect itself or have pieces facing opposite ways: repair it, or try another --voxel-size "
+                          "(--no-volume-check writes it anyway)",
+                          path.c_str(), rep.gridVolume, volume, vs, rep.volumeBound);
+            throw IoError(b);
+        }
+    }
     if (o.fog) openvdb::tools::sdfToFogVolume(*grid);  // interior 1, a linear ramp across the inner band
     return grid;
 }
@@ -223,6 +308,9 @@ FloatGrid::Ptr apply(FloatGrid::Ptr grid, const ConvertOp& op, ConvertReport& re
         return out;
     }
     case K::Resample: {
+        const double from = grid->voxelSize()[0] * grid->voxelSize()[1] * grid->voxelSize()[2];
+        // A float per active voxel in leaves about half full, and the source grid kept meanwhile.
+        checkFits(double(grid->activeVoxelCount()) * from / std::pow(op.v[0], 3.0), 8.0, op.v[0], 3.0, "--resample");
         FloatGrid::Ptr out = FloatGrid::create(bg);
         out->setTransform(openvdb::math::Transform::createLinearTransform(op.v[0]));
         out->setGridClass(grid->getGridClass());
@@ -319,9 +407,16 @@ std::vector<std::string> describeInput(const std::string& in, const ConvertOptio
             lo = glm::min(lo, p);
             hi = glm::max(hi, p);
         }
-        std::snprintf(b, sizeof b, "%s: mesh, %zu vertices, %zu triangles, bounds [%g, %g, %g] .. [%g, %g, %g], %zu open or non-manifold edges",
-                      in.c_str(), m.points.size(), m.triangles.size(), lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, badEdges(m));
+        const size_t bad = badEdges(m);
+        double volume = 0, area = 0;
+        enclosedVolume(m, volume, area);
+        std::snprintf(b, sizeof b, "%s: mesh, %zu vertices (welded), %zu triangles, bounds [%g, %g, %g] .. [%g, %g, %g], %zu open or non-manifold edges",
+                      in.c_str(), m.points.size(), m.triangles.size(), lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, bad);
         lines.push_back(b);
+        if (bad) std::snprintf(b, sizeof b, "  surface area %.6g; open, so it encloses no definite volume", area);
+        else std::snprintf(b, sizeof b, "  surface area %.6g; closed, enclosing a volume of %.6g", area, volume);
+        lines.push_back(b);
+        if (m.degenerate) lines.push_back("  " + std::to_string(m.degenerate) + " triangles with a repeated corner dropped");
         return lines;
     }
     DenseGrid d = f == "nifti" ? readNifti(in) : f == "nrrd" ? readNrrd(in) : f == "mrc" ? readMrc(in)

@@ -16,9 +16,11 @@ struct DenseGrid {
     float at(int64_t i, int64_t j, int64_t k) const { return values[size_t((k * n[1] + j) * n[0] + i)]; }
 };
 
+// Vertices welded by position: triangles that meet share vertex indices.
 struct TriMesh {
     std::vector<glm::vec3> points;
     std::vector<glm::uvec3> triangles;
+    size_t degenerate = 0;  // triangles dropped because welding left them with a repeated corner
 };
 
 // Each throws IoError naming the file and the problem.

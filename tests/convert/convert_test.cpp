@@ -525,4 +525,108 @@ TEST(Convert, OpenMeshIsWarnedAbout)
     ConvertReport r = convertFile(d / "open.obj", d / "open.vdb", o);
     ASSERT_EQ(r.notes.size(), 1u);
     EXPECT_NE(r.notes[0].find("open or non-manifold (4 edges"), std::string::npos) << r.notes[0];
+    EXPECT_NE(r.notes[0].find("cannot be checked"), std::string::npos) << r.notes[0];
+    // Written, as documented: an open mesh has no volume to check its conversion against.
+    EXPECT_EQ(r.volumeBound, 0.0);
+    EXPECT_EQ(access((d / "open.vdb").c_str(), F_OK), 0);
+}
+
+// The volume a closed mesh encloses, by signed tetrahedra (double).
+double meshVolume(const Mesh& m)
+{
+    double v = 0;
+    for (const auto& f : m.t) {
+        const auto &a = m.v[size_t(f[0])], &b = m.v[size_t(f[1])], &c = m.v[size_t(f[2])];
+        v += (double(a[0]) * (double(b[1]) * c[2] - double(b[2]) * c[1]) - double(a[1]) * (double(b[0]) * c[2] - double(b[2]) * c[0]) +
+              double(a[2]) * (double(b[0]) * c[1] - double(b[1]) * c[0])) / 6.0;
+    }
+    return v;
+}
+
+// STL stores every triangle's corners anew with the face normal: welded by position, a closed cube and
+// sphere are closed (no open-mesh warning), and every conversion encloses the mesh's volume within the
+// bound the converter states (checked by the converter itself and again here from the written fog).
+TEST(Convert, StlMeshesAreWeldedAndTheirConversionsEncloseTheirVolume)
+{
+    TempDir d;
+    struct Case { std::string name; Mesh mesh; };
+    std::vector<Case> cases = {{"cube", cubeMesh(-0.7f, 1.9f)}, {"sphere", icosphere(3, 1.1f, {0.3f, -0.2f, 0.1f})}};
+    for (const Case& c : cases)
+        for (bool binary : {false, true}) {
+            const std::string stl = d / (c.name + (binary ? "-bin.stl" : "-ascii.stl"));
+            writeStl(stl, c.mesh, binary);
+            for (double vs : {0.2, 0.07, 0.03}) {
+                ConvertOptions o = quiet();
+                o.voxelSize = vs;
+                o.fog = true;
+                ConvertReport r = convertFile(stl, d / "fog.vdb", o);
+                const std::string what = stl + " at " + std::to_string(vs);
+                EXPECT_EQ(r.triangles, c.mesh.t.size()) << what;
+                EXPECT_TRUE(r.notes.empty()) << what << ": " << (r.notes.empty() ? "" : r.notes[0]);
+                // The mesh's volume in float vertices, to float rounding of its coordinates (1e-6 relative).
+                EXPECT_NEAR(r.meshVolume, meshVolume(c.mesh), 1e-6 * meshVolume(c.mesh)) << what;
+                ASSERT_GT(r.volumeBound, 0.0) << what;
+                EXPECT_LE(std::abs(r.gridVolume - r.meshVolume), r.volumeBound) << what;
+                // The fog written holds the same inside: voxels with density > 0 are those with a negative
+                // distance, so their count is within the bound of the volume too.
+                auto fog = readGrid(d / "fog.vdb");
+                double inside = 0;
+                for (auto it = fog->cbeginValueOn(); it; ++it)
+                    if (*it > 0.f) inside += double(it.getVoxelCount());
+                inside *= vs * vs * vs;
+                EXPECT_LE(std::abs(inside - r.meshVolume), r.volumeBound) << what;
+                EXPECT_GT(inside, 0.5 * r.meshVolume) << what;  // not nearly empty
+            }
+        }
+}
+
+// A closed mesh whose pieces face opposite ways encloses, by its own orientation, nothing (the second
+// cube cancels the first); its level set encloses both cubes. The check refuses it and writes nothing;
+// --no-volume-check writes it.
+TEST(Convert, MeshConversionThatMissesTheMeshVolumeFails)
+{
+    TempDir d;
+    Mesh m = cubeMesh(0.f, 1.f), other = cubeMesh(2.f, 1.f);
+    for (auto& f : other.t) {
+        std::swap(f[1], f[2]);  // inside out
+        for (int& i : f) i += int(m.v.size());
+    }
+    m.v.insert(m.v.end(), other.v.begin(), other.v.end());
+    m.t.insert(m.t.end(), other.t.begin(), other.t.end());
+    writeStl(d / "two.stl", m, true);
+    ConvertOptions o = quiet();
+    o.voxelSize = 0.02;  // the bound, 4 h A = 0.96, is then below the 2 by which the volumes differ
+    try {
+        convertFile(d / "two.stl", d / "two.vdb", o);
+        FAIL() << "a conversion that does not enclose the mesh's volume was written";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("nothing was written"), std::string::npos) << e.what();
+    }
+    EXPECT_NE(access((d / "two.vdb").c_str(), F_OK), 0);
+    o.checkVolume = false;
+    ConvertReport r = convertFile(d / "two.stl", d / "two.vdb", o);
+    EXPECT_NEAR(r.gridVolume, 2.0, r.volumeBound);
+    EXPECT_EQ(access((d / "two.vdb").c_str(), F_OK), 0);
+}
+
+// A voxel size whose narrow band cannot fit in memory is refused before anything is allocated, naming the
+// voxel count and a voxel size that fits (which is itself accepted by the same estimate).
+TEST(Convert, MeshTooFineForMemoryIsRefusedBeforeAllocating)
+{
+    TempDir d;
+    writeStl(d / "s.stl", icosphere(2, 1.f), true);
+    ConvertOptions o = quiet();
+    o.voxelSize = 1e-4;  // about 7.5e9 band voxels, 360 GB
+    try {
+        convertFile(d / "s.stl", d / "s.vdb", o);
+        FAIL() << "accepted";
+    } catch (const UsageError& e) {
+        std::string msg = e.what();
+        EXPECT_NE(msg.find("voxels ("), std::string::npos) << msg;
+        size_t at = msg.find("voxel size ", msg.find("available"));
+        ASSERT_NE(at, std::string::npos) << msg;
+        double fits = std::stod(msg.substr(at + 11));
+        EXPECT_GT(fits, o.voxelSize) << msg;
+    }
+    EXPECT_NE(access((d / "s.vdb").c_str(), F_OK), 0);
 }

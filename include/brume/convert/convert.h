@@ -23,6 +23,7 @@ struct ConvertOptions {
     // meshes
     double halfWidth = 3;  // narrow band half width, in voxels
     bool fog = false;
+    bool checkVolume = true;  // a closed mesh's conversion must enclose the mesh's volume (--no-volume-check)
     // values
     bool keepNaN = false;
     std::vector<ConvertOp> ops;
@@ -43,6 +44,7 @@ struct ConvertReport {
     int bboxMin[3] = {}, bboxMax[3] = {};
     double worldMin[3] = {}, worldMax[3] = {};
     double voxelSize[3] = {};
+    double meshVolume = 0, gridVolume = 0, volumeBound = 0;  // closed meshes: the enclosed volume check
     std::vector<std::string> notes;  // warnings (open mesh, ...) and --stats lines
 };
 
