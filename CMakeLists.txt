@@ -35,7 +35,8 @@ endif()
 # Only src/volume and src/io see OpenVDB or OpenEXR; the rest builds against our own headers.
 add_library(brume_core STATIC
   src/core/progress.cpp
-  src/core/parse.cpp)
+  src/core/parse.cpp
+  src/core/sniff.cpp)
 target_include_directories(brume_core PUBLIC include)
 target_link_libraries(brume_core PUBLIC glm::glm)
 target_compile_definitions(brume_core PUBLIC BRUME_VERSION="${PROJECT_VERSION}")
@@ -46,8 +47,11 @@ add_library(brume_volume STATIC
   src/volume/builder.cpp
   src/volume/convert.cpp
   src/volume/isolate.cpp
-  src/volume/vdb_layout.cpp)
-target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TBB::tbb)
+  src/volume/vdb_layout.cpp
+  src/volume/vdb_log.cpp)
+# log4cplus: OpenVDB logs through it; brume replaces its console appender (src/volume/vdb_log.cpp).
+find_library(LOG4CPLUS_LIBRARY NAMES log4cplus REQUIRED)
+target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TBB::tbb ${LOG4CPLUS_LIBRARY})
 
 # The converter's readers: nifticlib (NIfTI), teem (NRRD), assimp (meshes), NanoVDB (header-only, with
 # zlib and blosc for its codecs). Only src/convert sees them.

@@ -3,6 +3,7 @@ set(BRUME_TEST_SOURCES
   core/parse_test.cpp
   volume/tree_test.cpp
   volume/real_files_test.cpp
+  volume/vdb_log_test.cpp
   traverse/hdda_test.cpp
   render/integrator_test.cpp
   render/renderer_test.cpp
@@ -15,7 +16,8 @@ set(BRUME_TEST_SOURCES
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})
-target_link_libraries(brume_tests PRIVATE brume_render GTest::gtest_main)
+target_link_libraries(brume_tests PRIVATE brume_render GTest::gtest_main ${LOG4CPLUS_LIBRARY})
+target_include_directories(brume_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/volume)
 target_compile_definitions(brume_tests PRIVATE
   BRUME_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   BRUME_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data/vdb"
@@ -56,7 +58,7 @@ set(BAD_VDB_CASES_PER_KIND
 set(BAD_VDB_CASES_COMPRESSED
   size-leaf-chunk-2e31 size-leaf-chunk-2e47 size-leaf-chunk-negative-2e31 size-leaf-chunk-negative-2e47
   size-leaf-chunk-negative-1)
-set(BAD_CASES empty zero-grids singular-transform non-affine-transform nan-background wrong-grid-type zero-filled
+set(BAD_CASES empty version-future zero-grids singular-transform non-affine-transform nan-background wrong-grid-type zero-filled
   random-bytes not-vdb flips output-missing-folder output-is-folder output-read-only-folder output-full-disk
   output-full-disk-png)
 foreach(kind none zip blosc)

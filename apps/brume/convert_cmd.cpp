@@ -2,6 +2,7 @@
 #include "brume/convert/convert.h"
 #include "brume/core/error.h"
 #include "brume/core/parse.h"
+#include "brume/volume/volume.h"
 #include "commands.h"
 
 #include <chrono>
@@ -124,6 +125,7 @@ int convertCommand(const std::vector<std::string>& args)
         else if (a.size() > 1 && a[0] == '-') throw UsageError("convert: unknown option '" + a + "' (try 'brume convert --help')");
         else files.push_back(a);
     }
+    setLibraryWarnings(!o.quiet);
     if (files.size() != 2) throw UsageError("convert: expected IN and OUT (try 'brume convert --help')");
     const std::string &in = files[0], &out = files[1];
     {

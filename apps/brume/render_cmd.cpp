@@ -374,6 +374,7 @@ int renderCommand(const std::vector<std::string>& args)
         std::fputs(kRenderHelp, stdout);
         return 0;
     }
+    setLibraryWarnings(!ra.quiet);
     if (ra.values.count("--error")) return renderToErrorTarget(args, ra);
     SceneDesc scene;
     if (endsWith(ra.input, ".json")) {

@@ -2,6 +2,7 @@
 #include "brume/core/error.h"
 #include "dense.h"
 #include "read_grids.h"
+#include "vdb_log.h"
 
 #define NANOVDB_USE_ZIP
 #define NANOVDB_USE_BLOSC
@@ -389,7 +390,7 @@ std::string inputFormat(const std::string& path, const std::string& from)
 
 std::vector<std::string> describeInput(const std::string& in, const ConvertOptions& o)
 {
-    openvdb::initialize();
+    initOpenVdb();
     const std::string f = inputFormat(in, o.from);
     std::vector<std::string> lines;
     char b[512];
@@ -451,7 +452,7 @@ std::vector<std::string> describeInput(const std::string& in, const ConvertOptio
 
 ConvertReport convertFile(const std::string& in, const std::string& out, const ConvertOptions& o)
 {
-    openvdb::initialize();
+    initOpenVdb();
     ConvertReport rep;
     const std::string outExt = lower(out.substr(out.rfind('.') == std::string::npos ? out.size() : out.rfind('.') + 1));
     if (outExt != "vdb" && outExt != "nvdb") throw UsageError("convert: the output must be .vdb or .nvdb, got '" + out + "'");

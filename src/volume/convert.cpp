@@ -80,12 +80,6 @@ void copyTree(const FloatTree& src, DensityTree& tree, SanitizeReport& rep, floa
 
 } // namespace
 
-void initOpenVdb()
-{
-    static std::once_flag once;
-    std::call_once(once, [] { openvdb::initialize(); });
-}
-
 Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file)
 {
     Volume vol;

@@ -1,12 +1,12 @@
 // Private to src/volume: from an OpenVDB float grid to brume's Volume.
 #pragma once
 #include "brume/volume/volume.h"
+#include "vdb_log.h"
 
 #include <openvdb/openvdb.h>
 
 namespace brume {
 
-void initOpenVdb();
 
 // Copies the grid's tree into the linear tree, replacing NaN, infinite and negative values by zero (counted
 // in the report), and takes its transform. A level set is first turned into a fog volume. Throws IoError

@@ -98,6 +98,7 @@ std::string gIsolationExe;  // set by the program: read untrusted files in a chi
 openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
 {
     initOpenVdb();
+    ReadingFile reading(path);
     checkReadable(path);
     checkVdbLayout(path);
     if (!gIsolationExe.empty()) checkInChildProcess(gIsolationExe, path);

@@ -1,5 +1,8 @@
 #include "vdb_layout.h"
 #include "brume/core/error.h"
+#include "brume/core/sniff.h"
+
+#include <openvdb/version.h>
 
 #include <cstdint>
 #include <cstring>
@@ -93,8 +96,14 @@ void checkVdbLayout(const std::string& path)
     const uint64_t size = uint64_t(in.tellg());
     Reader r(in, path, size);
     r.seek(0, size, "the header");
-    if (r.read<int64_t>("the magic number") != kMagic) r.fail("not a .vdb file (no VDB magic number)");
+    if (size < 8 || r.read<int64_t>("the magic number") != kMagic) throw IoError(notVdbMessage(path));
     uint32_t version = r.read<uint32_t>("the format version");
+    // OpenVDB reads a file from a newer format with a warning and its own, older, parser, which may
+    // misread it without noticing: such files are refused.
+    if (version > openvdb::OPENVDB_FILE_VERSION)
+        throw IoError(path + ": .vdb file format version " + std::to_string(version) + " is newer than this OpenVDB " +
+                      OPENVDB_LIBRARY_VERSION_STRING + " reads (up to " + std::to_string(openvdb::OPENVDB_FILE_VERSION) +
+                      "); brume refuses it rather than risk misreading it");
     r.read<uint32_t>("the library version");
     r.read<uint32_t>("the library version");
     if (version < kFirstCheckedVersion) return;  // older layouts: left to OpenVDB

@@ -251,6 +251,11 @@ void makeCases()
     ints->setName("labels");
     ints->tree().setValue({1, 2, 3}, 7);
     writeGrid("wrong-grid-type", ints, openvdb::io::COMPRESS_ZIP);
+    // A file from a format newer than this OpenVDB reads (OpenVDB would warn and read it anyway).
+    {
+        Bytes f = writeGrid("version-future", makeGrid(), openvdb::io::COMPRESS_ZIP);
+        writeBytes("version-future", with<uint32_t>(f, 8, 65535u));
+    }
     // Not .vdb files at all.
     writeBytes("empty", Bytes());
     writeBytes("zero-filled", Bytes(4096, 0));

@@ -46,6 +46,9 @@ void setIsolatedLoading(const std::string& exe);
 // The child's side: reads and checks the file; prints the error and returns 1, or returns 0.
 int checkFileMain(const std::string& path);
 
+// Whether OpenVDB's own warnings are printed (as `brume: warning: FILE: ...`); off under --quiet.
+void setLibraryWarnings(bool show);
+
 // One line of `brume info`: a description of each grid in a .vdb file.
 struct GridInfo {
     std::string name, type, gridClass;
