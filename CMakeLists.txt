@@ -48,7 +48,8 @@ add_library(brume_volume STATIC
   src/volume/convert.cpp
   src/volume/isolate.cpp
   src/volume/vdb_layout.cpp
-  src/volume/vdb_log.cpp)
+  src/volume/vdb_log.cpp
+  src/volume/density_grid.cpp)
 # log4cplus: OpenVDB logs through it; brume replaces its console appender (src/volume/vdb_log.cpp).
 find_library(LOG4CPLUS_LIBRARY NAMES log4cplus REQUIRED)
 target_link_libraries(brume_volume PUBLIC brume_core PRIVATE OpenVDB::openvdb TBB::tbb ${LOG4CPLUS_LIBRARY})

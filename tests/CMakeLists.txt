@@ -102,9 +102,9 @@ endif()
 # The converter: placement against each format's specification, round trips, meshes (convert_tests), and
 # one ctest entry per bad input (convert_bad.sh on the files make_convert_files writes).
 find_package(ZLIB REQUIRED)
-add_executable(convert_tests convert/convert_test.cpp)
+add_executable(convert_tests convert/convert_test.cpp volume/grid_types_test.cpp)
 target_include_directories(convert_tests PRIVATE ${NIFTI_INCLUDE_DIR})
-target_link_libraries(convert_tests PRIVATE brume_convert OpenVDB::openvdb TBB::tbb ZLIB::ZLIB GTest::gtest_main)
+target_link_libraries(convert_tests PRIVATE brume_convert brume_volume OpenVDB::openvdb TBB::tbb ZLIB::ZLIB GTest::gtest_main)
 gtest_discover_tests(convert_tests PROPERTIES TIMEOUT 300)
 add_executable(make_convert_files tools/make_convert_files.cpp)
 target_include_directories(make_convert_files PRIVATE ${NIFTI_INCLUDE_DIR})

@@ -50,6 +50,12 @@ int infoCommand(const std::vector<std::string>& args)
     std::printf("%s: %zu grid%s\n", file.c_str(), grids.size(), grids.size() == 1 ? "" : "s");
     for (const GridInfo& g : grids) {
         std::printf("  '%s'  %s  %s\n", g.name.c_str(), g.type.c_str(), g.gridClass.c_str());
+        if (g.isPoints) {
+            std::printf("    points         %llu\n", g.pointCount);
+            std::string attrs;
+            for (const std::string& a : g.pointAttributes) attrs += (attrs.empty() ? "" : ", ") + a;
+            std::printf("    attributes     %s\n", attrs.empty() ? "(none)" : attrs.c_str());
+        }
         std::printf("    active voxels  %llu\n", g.activeVoxels);
         if (g.emptyBounds) {
             std::printf("    index bbox     (empty)\n    world bbox     (empty)\n");

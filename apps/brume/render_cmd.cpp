@@ -423,6 +423,7 @@ int renderCommand(const std::vector<std::string>& args)
         vol = load(0, scene.volumes[0].grid);
         medium = scene.volumes[0].medium;
         if (!ra.quiet) {
+            for (const std::string& n : vol->notes) std::fprintf(stderr, "brume: note: %s: %s\n", vol->file.c_str(), n.c_str());
             if (!vol->tree.hasDensity())
                 std::fprintf(stderr, "brume: note: %s: grid '%s' holds no density; the image is the background\n",
                              vol->file.c_str(), vol->gridName.c_str());

@@ -208,20 +208,17 @@ FloatGrid::Ptr gridFromMesh(const TriMesh& m, const ConvertOptions& o, ConvertRe
     return grid;
 }
 
-FloatGrid::Ptr gridFromVdb(const std::string& path, const std::string& name)
+FloatGrid::Ptr gridFromVdb(const std::string& path, const ConvertOptions& o, ConvertReport& rep)
 {
     openvdb::GridPtrVecPtr grids = readGridsChecked(path);
-    std::string names;
-    for (const auto& g : *grids) {
-        names += (names.empty() ? "'" : ", '") + g->getName() + "' (" + g->valueType() + ")";
-        if (name.empty() ? g->isType<FloatGrid>() : g->getName() == name) {
-            auto f = openvdb::gridPtrCast<FloatGrid>(g);
-            if (!f) throw IoError(path + ": grid '" + name + "' holds " + g->valueType() + " values; brume converts float grids");
-            return f;
-        }
-    }
-    if (grids->empty()) throw IoError(path + ": holds no grids");
-    throw IoError(path + (name.empty() ? ": no float grid" : ": no grid named '" + name + "'") + "; the file holds " + names);
+    GridReadOptions ro;
+    ro.voxelSize = o.voxelSize;
+    ro.pointRadius = o.pointRadius;
+    ro.pointDensity = o.pointDensity;
+    std::vector<std::string> notes;
+    FloatGrid::Ptr g = asDensityGrid(chooseDensityGrid(*grids, o.grid, path), path, ro, notes);
+    for (const std::string& n : notes) rep.notes.push_back("note: " + path + ": " + n);
+    return g;
 }
 
 FloatGrid::Ptr gridFromNanoVdb(const std::string& path, const std::string& name)
@@ -464,7 +461,7 @@ ConvertReport convertFile(const std::string& in, const std::string& out, const C
     std::string name = "density";
     try {
         if (f == "vdb" || f == "nvdb") {
-            grid = f == "vdb" ? gridFromVdb(in, o.grid) : gridFromNanoVdb(in, o.grid);
+            grid = f == "vdb" ? gridFromVdb(in, o, rep) : gridFromNanoVdb(in, o.grid);
             name = grid->getName();
         } else if (f == "mesh") {
             grid = gridFromMesh(readMesh(in), o, rep, in);

@@ -146,26 +146,16 @@ int checkFileMain(const std::string& path)
     return 0;
 }
 
-Volume loadVolume(const std::string& path, const std::string& gridName)
+Volume loadVolume(const std::string& path, const std::string& gridName, const GridReadOptions& options)
 {
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
     if (!grids || grids->empty()) throw IoError(path + ": holds no grids (empty or truncated file)");
-    openvdb::GridBase::Ptr chosen;
-    std::string names;
-    for (const auto& g : *grids) {
-        names += (names.empty() ? "" : ", ") + ("'" + g->getName() + "' (" + g->valueType() + ")");
-        if (gridName.empty() ? (!chosen && g->isType<openvdb::FloatGrid>()) : g->getName() == gridName)
-            if (!chosen) chosen = g;
-    }
-    if (!chosen) {
-        if (gridName.empty()) throw IoError(path + ": no float grid; the file holds " + names);
-        throw IoError(path + ": no grid named '" + gridName + "'; the file holds " + names);
-    }
-    auto floatGrid = openvdb::gridPtrCast<openvdb::FloatGrid>(chosen);
-    if (!floatGrid)
-        throw IoError(path + ": grid '" + chosen->getName() + "' holds " + chosen->valueType() +
-                      " values; brume renders float grids");
-    return volumeFromGrid(*floatGrid, path);
+    openvdb::GridBase::Ptr chosen = chooseDensityGrid(*grids, gridName, path);
+    std::vector<std::string> notes;
+    openvdb::FloatGrid::Ptr density = asDensityGrid(chosen, path, options, notes);
+    Volume vol = volumeFromGrid(*density, path);
+    vol.notes.insert(vol.notes.begin(), notes.begin(), notes.end());
+    return vol;
 }
 
 std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName)
@@ -249,6 +239,10 @@ std::vector<GridInfo> inspectFile(const std::string& path)
         for (int k = 0; k < 3; ++k) info.voxelSize[k] = vs[k];
         info.memoryBytes = g->memUsage();
         info.leafCount = g->baseTree().leafCount();
+        PointGridInfo points = describePoints(g);
+        info.isPoints = points.isPoints;
+        info.pointCount = points.count;
+        info.pointAttributes = points.attributes;
         activeRange<openvdb::FloatGrid>(g, info, "") || activeRange<openvdb::DoubleGrid>(g, info, "") ||
             activeRange<openvdb::Int32Grid>(g, info, "") || activeRange<openvdb::Int64Grid>(g, info, "") ||
             activeRange<openvdb::Vec3SGrid>(g, info, "magnitude") ||

@@ -247,10 +247,10 @@ void makeCases()
     auto nanbg = makeGrid();
     nanbg->tree().root().setBackground(std::numeric_limits<float>::quiet_NaN(), /*updateChildNodes=*/true);
     writeGrid("nan-background", nanbg, openvdb::io::COMPRESS_ZIP);
-    auto ints = openvdb::Int32Grid::create(0);
-    ints->setName("labels");
-    ints->tree().setValue({1, 2, 3}, 7);
-    writeGrid("wrong-grid-type", ints, openvdb::io::COMPRESS_ZIP);
+    auto vectors = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));  // no scalar to read as density
+    vectors->setName("velocity");
+    vectors->tree().setValue({1, 2, 3}, openvdb::Vec3s(7.f, 0.f, 1.f));
+    writeGrid("wrong-grid-type", vectors, openvdb::io::COMPRESS_ZIP);
     // A file from a format newer than this OpenVDB reads (OpenVDB would warn and read it anyway).
     {
         Bytes f = writeGrid("version-future", makeGrid(), openvdb::io::COMPRESS_ZIP);

@@ -19,7 +19,8 @@ struct ConvertOptions {
     int dims[3] = {0, 0, 0};
     std::string type;  // u8 u16 i16 u32 f32 f64
     bool bigEndian = false;
-    double voxelSize = 0;  // raw and meshes (0: meshes pick a size from their bounds)
+    double voxelSize = 0;  // raw, meshes (0: from their bounds) and point grids (0: their own)
+    double pointRadius = 0, pointDensity = 1;  // point grids without 'pscale' / 'density' attributes
     // meshes
     double halfWidth = 3;  // narrow band half width, in voxels
     bool fog = false;

@@ -25,15 +25,24 @@ struct Volume {
     bool levelSetConverted = false;  // a level set was turned into a fog volume (interior density 1)
     float background = 0.f;          // the file's background value (the tree outside its nodes is 0)
     SanitizeReport sanitized;
+    std::vector<std::string> notes;  // what reading did that a user should know (conversions, rasterising)
 
     // World-space axis-aligned box around the voxels that carry density (voxel extents, plus the trilinear
     // filter's reach when `trilinear`); empty volumes give a unit box at the origin.
     void densityBoundsWorld(bool trilinear, glm::dvec3& lo, glm::dvec3& hi) const;
 };
 
-// Reads the float grid `gridName` of a .vdb file (the first float grid when empty), loading every leaf
-// eagerly. Throws IoError naming the file for unreadable files, missing grids and wrong grid types.
-Volume loadVolume(const std::string& path, const std::string& gridName);
+// How grids that are not float grids become density.
+struct GridReadOptions {
+    double voxelSize = 0;    // point grids: rasterise at this voxel size (0: the point grid's own)
+    double pointRadius = 0;  // point grids without 'pscale': each point a sphere of this world radius (0: none)
+    double pointDensity = 1; // point grids without 'density': each point's density
+};
+
+// Reads grid `gridName` of a .vdb file as density (when empty: the first float grid, else the first other
+// scalar grid, else the first point grid; see GridReadOptions), loading every leaf eagerly. Throws
+// IoError naming the file for unreadable files, missing grids and grids that hold no scalar values.
+Volume loadVolume(const std::string& path, const std::string& gridName, const GridReadOptions& options = {});
 
 // The three components of the vec3 grid `gridName` as float volumes (active values and tiles), for colour.
 // Throws IoError naming the file when the grid is missing or not a vec3 grid.
@@ -62,6 +71,9 @@ struct GridInfo {
     double voxelSize[3] = {0, 0, 0};
     unsigned long long leafCount = 0;
     unsigned long long memoryBytes = 0;
+    bool isPoints = false;  // an OpenVDB point data grid
+    unsigned long long pointCount = 0;
+    std::vector<std::string> pointAttributes;  // "name (type)"
 };
 std::vector<GridInfo> inspectFile(const std::string& path);
 
