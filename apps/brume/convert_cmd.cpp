@@ -17,7 +17,9 @@ const char* kConvertHelp =
     "Usage: brume convert IN OUT.vdb|OUT.nvdb [options] [operations]\n"
     "\n"
     "Inputs, by extension (or --from FORMAT):\n"
-    "  .vdb, .nvdb                    OpenVDB and NanoVDB float grids (rewritten with the options below)\n"
+    "  .vdb                           OpenVDB grids: float; double, int32, int64, bool (read as float); point\n"
+    "                                 grids (rasterised as density)\n"
+    "  .nvdb                          NanoVDB float grids\n"
     "  .nii, .nii.gz, .hdr/.img       NIfTI-1 and NIfTI-2: data type, scl_slope/scl_inter, sform (else qform)\n"
     "  .nrrd, .nhdr                   NRRD, attached or detached, raw or gzip: space directions and origin\n"
     "  .mrc, .map, .ccp4              MRC/CCP4 maps: modes 0, 1, 2, 6, 12, cell size and angles, origin\n"
@@ -30,7 +32,11 @@ const char* kConvertHelp =
     "  --dims X,Y,Z           raw: the array's size\n"
     "  --type T               raw: u8, u16, i16, u32, f32 or f64\n"
     "  --endian little|big    raw: byte order (default little)\n"
-    "  --voxel-size S         raw: voxel size (default 1); meshes: voxel size (default: diagonal / 256)\n"
+    "  --voxel-size S         raw: voxel size (default 1); meshes: voxel size (default: diagonal / 256);\n"
+    "                         point grids: the voxel size they are rasterised at (default: their own)\n"
+    "  --point-radius R       point grids without a 'pscale' attribute: each point a sphere of world radius R\n"
+    "                         (default: each point goes into the voxel that holds it)\n"
+    "  --point-density D      point grids without a 'density' attribute: each point's density (default 1)\n"
     "  --half-width W         meshes: narrow band half width in voxels (default 3)\n"
     "  --fog                  meshes: a fog volume (density 1 inside, a ramp across the band)\n"
     "  --no-volume-check      meshes: write the result even when it does not enclose the closed mesh's\n"
@@ -95,6 +101,12 @@ int convertCommand(const std::vector<std::string>& args)
         } else if (a == "--voxel-size") {
             o.voxelSize = parseNumber(value(), "--voxel-size");
             if (!(o.voxelSize > 0)) throw UsageError("convert: --voxel-size must be positive");
+        } else if (a == "--point-radius") {
+            o.pointRadius = parseNumber(value(), "--point-radius");
+            if (!(o.pointRadius > 0)) throw UsageError("convert: --point-radius must be positive");
+        } else if (a == "--point-density") {
+            o.pointDensity = parseNumber(value(), "--point-density");
+            if (!(o.pointDensity > 0)) throw UsageError("convert: --point-density must be positive");
         } else if (a == "--half-width") {
             o.halfWidth = parseNumber(value(), "--half-width");
             if (!(o.halfWidth >= 1 && o.halfWidth <= 100)) throw UsageError("convert: --half-width must be in [1, 100] voxels");
