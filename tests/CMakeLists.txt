@@ -58,7 +58,7 @@ set(BAD_VDB_CASES_PER_KIND
 set(BAD_VDB_CASES_COMPRESSED
   size-leaf-chunk-2e31 size-leaf-chunk-2e47 size-leaf-chunk-negative-2e31 size-leaf-chunk-negative-2e47
   size-leaf-chunk-negative-1)
-set(BAD_CASES empty version-future zero-grids singular-transform non-affine-transform nan-background wrong-grid-type zero-filled
+set(BAD_CASES empty version-future zero-grids singular-transform non-affine-transform nan-background nonzero-background wrong-grid-type zero-filled
   random-bytes not-vdb flips output-missing-folder output-is-folder output-read-only-folder output-full-disk
   output-full-disk-png)
 foreach(kind none zip blosc)

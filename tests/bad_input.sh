@@ -80,11 +80,20 @@ elif [ -e "$dir/$case.json" ]; then
 else
     f=$dir/$case.vdb
     [ -e "$f" ] || { echo "FAIL $case: $f was not made"; exit 1; }
-    expect_error "$f" "$brume" render "$f" -o "$work/out.exr" --res 16x16 --quiet
+    case $case in
+        type-mismatched-*)
+            # A float grid's bytes under an int32 type name make a well-formed int32 grid, which is read
+            # as density like any int32 grid: it renders (finite), or is refused as any bad file is.
+            timeout 300 "$brume" render "$f" -o "$work/out.exr" --res 16x16 --quiet 2>"$work/err"
+            rc=$?
+            if [ "$rc" = 0 ]; then "$exrdiff" --finite "$work/out.exr" || fail "NaN in the image"; rm -f "$work/out.exr"
+            else [ "$rc" = 1 ] && [ "$(wc -l <"$work/err")" = 1 ] || fail "exit $rc: $(cat "$work/err")"; fi ;;
+        *) expect_error "$f" "$brume" render "$f" -o "$work/out.exr" --res 16x16 --quiet ;;
+    esac
     check_clean
     case $case in
         # Well-formed files that hold nothing brume can render: `info` describes them.
-        zero-grids | non-affine-transform | wrong-grid-type | type-mismatched-*)
+        zero-grids | non-affine-transform | wrong-grid-type | nonzero-background | type-mismatched-*)
             "$brume" info "$f" >"$work/out" 2>"$work/err" || fail "info failed on a well-formed file: $(cat "$work/err")" ;;
         *) expect_error "$f" "$brume" info "$f" ;;
     esac

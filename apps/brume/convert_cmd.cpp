@@ -53,6 +53,8 @@ const char* kConvertHelp =
     "  --clip X0,Y0,Z0,X1,Y1,Z1  keep the voxels inside this world box\n"
     "  --resample S           resample (trilinear) to voxel size S, world axes\n"
     "  --prune                collapse constant regions into tiles\n"
+    "  --set-background V     make V the background: the value outside the tree and of inactive voxels that\n"
+    "                         held the old one (brume renders grids whose background is 0)\n"
     "  --stats                print what the grid holds at this point\n";
 
 namespace {
@@ -133,6 +135,7 @@ int convertCommand(const std::vector<std::string>& args)
             if (!(s > 0)) throw UsageError("convert: --resample must be a positive voxel size");
             o.ops.push_back({K::Resample, {s}});
         } else if (a == "--prune") o.ops.push_back({K::Prune, {}});
+        else if (a == "--set-background") o.ops.push_back({K::SetBackground, {parseNumber(value(), "--set-background")}});
         else if (a == "--stats") o.ops.push_back({K::Stats, {}});
         else if (a.size() > 1 && a[0] == '-') throw UsageError("convert: unknown option '" + a + "' (try 'brume convert --help')");
         else files.push_back(a);

@@ -70,6 +70,7 @@ int infoCommand(const std::vector<std::string>& args)
                         g.rangeNote.empty() ? "" : ("(" + g.rangeNote + ")").c_str());
         else
             std::printf("    value range    n/a\n");
+        if (g.hasBackground) std::printf("    background     %.6g\n", g.background);
         std::printf("    voxel size     %.6g %.6g %.6g\n", g.voxelSize[0], g.voxelSize[1], g.voxelSize[2]);
         std::printf("    leaves         %llu\n", g.leafCount);
         std::printf("    memory         %.3f MiB\n", double(g.memoryBytes) / (1024.0 * 1024.0));

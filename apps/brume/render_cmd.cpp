@@ -430,9 +430,6 @@ int renderCommand(const std::vector<std::string>& args)
             if (vol->levelSetConverted)
                 std::fprintf(stderr, "brume: note: %s: grid '%s' is a level set; rendering its interior as density 1\n",
                              vol->file.c_str(), vol->gridName.c_str());
-            else if (vol->background != 0.f)
-                std::fprintf(stderr, "brume: warning: %s: grid '%s' has background %g; brume takes space outside the tree as empty\n",
-                             vol->file.c_str(), vol->gridName.c_str(), double(vol->background));
         }
     }
 

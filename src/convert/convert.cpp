@@ -12,6 +12,7 @@
 #include <nanovdb/util/OpenToNanoVDB.h>
 
 #include <openvdb/io/File.h>
+#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Clip.h>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/GridTransformer.h>
@@ -318,6 +319,9 @@ FloatGrid::Ptr apply(FloatGrid::Ptr grid, const ConvertOp& op, ConvertReport& re
     }
     case K::Prune:
         openvdb::tools::prune(grid->tree());
+        return grid;
+    case K::SetBackground:
+        openvdb::tools::changeBackground(grid->tree(), float(op.v[0]));  // inactive values equal to the old one too
         return grid;
     case K::Stats:
         rep.notes.push_back(statsLine(*grid));

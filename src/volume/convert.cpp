@@ -45,7 +45,7 @@ void copyLower(const Lower& src, DensityTree& tree, LowerNode& dst, SanitizeRepo
     }
 }
 
-void copyTree(const FloatTree& src, DensityTree& tree, SanitizeReport& rep, float background)
+void copyTree(const FloatTree& src, DensityTree& tree, SanitizeReport& rep)
 {
     const Root& root = src.root();
     for (auto it = root.cbeginChildAll(); it; ++it) {
@@ -54,8 +54,6 @@ void copyTree(const FloatTree& src, DensityTree& tree, SanitizeReport& rep, floa
         RootEntry e;
         e.origin = toCoord(it.getCoord());
         if (!upper) {
-            // Inactive root tiles holding the background are the background, which brume takes as empty.
-            if (!it.isValueOn() && v == background) continue;
             e.tile = sanitize(v, rep);
             if (e.tile == 0.f) continue;
             tree.root.push_back(e);
@@ -105,8 +103,14 @@ Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file)
         openvdb::tools::sdfToFogVolume(grid);
         vol.levelSetConverted = true;
     }
-    vol.background = grid.background();
-    copyTree(grid.tree(), vol.tree, vol.sanitized, vol.background);
+    // Outside its tree a grid holds its background everywhere, out to infinity. brume's medium is empty
+    // there; a grid whose background is not 0 would need a medium filling all space, so it is refused
+    // rather than rendered as if its outside were empty.
+    if (grid.background() != 0.f)
+        throw IoError(file + ": grid '" + vol.gridName + "' has background " + std::to_string(grid.background()) +
+                      ", which would fill all space outside its tree; brume renders grids whose outside is empty (if " +
+                      "the background means empty, make it 0: brume convert IN OUT.vdb --set-background 0)");
+    copyTree(grid.tree(), vol.tree, vol.sanitized);
     return vol;
 }
 

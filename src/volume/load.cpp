@@ -239,6 +239,10 @@ std::vector<GridInfo> inspectFile(const std::string& path)
         for (int k = 0; k < 3; ++k) info.voxelSize[k] = vs[k];
         info.memoryBytes = g->memUsage();
         info.leafCount = g->baseTree().leafCount();
+        if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(g)) info.background = f->background(), info.hasBackground = true;
+        else if (auto d = openvdb::gridPtrCast<openvdb::DoubleGrid>(g)) info.background = d->background(), info.hasBackground = true;
+        else if (auto i = openvdb::gridPtrCast<openvdb::Int32Grid>(g)) info.background = i->background(), info.hasBackground = true;
+        else if (auto l = openvdb::gridPtrCast<openvdb::Int64Grid>(g)) info.background = double(l->background()), info.hasBackground = true;
         PointGridInfo points = describePoints(g);
         info.isPoints = points.isPoints;
         info.pointCount = points.count;

@@ -247,6 +247,9 @@ void makeCases()
     auto nanbg = makeGrid();
     nanbg->tree().root().setBackground(std::numeric_limits<float>::quiet_NaN(), /*updateChildNodes=*/true);
     writeGrid("nan-background", nanbg, openvdb::io::COMPRESS_ZIP);
+    auto fogbg = makeGrid();  // a background that would fill all space with density 0.5
+    fogbg->tree().root().setBackground(0.5f, /*updateChildNodes=*/true);
+    writeGrid("nonzero-background", fogbg, openvdb::io::COMPRESS_ZIP);
     auto vectors = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));  // no scalar to read as density
     vectors->setName("velocity");
     vectors->tree().setValue({1, 2, 3}, openvdb::Vec3s(7.f, 0.f, 1.f));

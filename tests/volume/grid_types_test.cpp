@@ -1,5 +1,7 @@
 // Grids that are not float grids, read as density: OpenVDB point data grids rasterised by OpenVDB's own
 // point tools, and double and integer grids converted. Files are written here with known content.
+#include "brume/convert/convert.h"
+#include "brume/core/error.h"
 #include "brume/volume/volume.h"
 
 #include <gtest/gtest.h>
@@ -174,4 +176,29 @@ TEST(GridTypes, DoubleAndIntegerGridsReadAsFloat)
     Volume w = loadVolume(d / "int.vdb", "");
     EXPECT_EQ(w.tree.valueAt({6, 5, 3}), 30.f);
     EXPECT_EQ(w.gridName, "labels");
+}
+
+// A grid whose background is not 0 would fill all space outside its tree: refused with one line that says
+// how to make it 0; converted with --set-background 0, it renders with the same voxels.
+TEST(GridTypes, NonZeroBackgroundIsRefusedAndCanBeMadeZero)
+{
+    openvdb::initialize();
+    TempDir d;
+    auto g = openvdb::FloatGrid::create(0.25f);
+    g->setName("density");
+    for (int i = 0; i < 10; ++i) g->tree().setValue({i, 2 * i, 3}, 1.f + float(i));
+    write(d / "bg.vdb", g);
+    try {
+        loadVolume(d / "bg.vdb", "");
+        FAIL() << "a grid with background 0.25 was read as if its outside were empty";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("--set-background 0"), std::string::npos) << e.what();
+    }
+    ConvertOptions o;
+    o.quiet = true;
+    o.ops.push_back({ConvertOp::Kind::SetBackground, {0.0}});
+    convertFile(d / "bg.vdb", d / "zero.vdb", o);
+    Volume v = loadVolume(d / "zero.vdb", "");
+    EXPECT_EQ(v.tree.valueAt({4, 8, 3}), 5.f);
+    EXPECT_EQ(v.tree.valueAt({4, 9, 3}), 0.f);  // an inactive voxel that held the old background
 }

@@ -8,8 +8,8 @@
 namespace brume {
 
 struct ConvertOp {
-    enum class Kind { Threshold, Window, Clip, Resample, Prune, Stats } kind;
-    double v[6] = {};  // threshold: v[0]; window: lo, hi; clip: x0..z1 (world); resample: voxel size
+    enum class Kind { Threshold, Window, Clip, Resample, Prune, SetBackground, Stats } kind;
+    double v[6] = {};  // threshold: v[0]; window: lo, hi; clip: x0..z1 (world); resample: voxel size; background: v[0]
 };
 
 struct ConvertOptions {

@@ -23,7 +23,6 @@ struct Volume {
     glm::dmat4 indexFromWorld{1.0};
     glm::dvec3 voxelSize{1.0};       // lengths of the index axes in world units
     bool levelSetConverted = false;  // a level set was turned into a fog volume (interior density 1)
-    float background = 0.f;          // the file's background value (the tree outside its nodes is 0)
     SanitizeReport sanitized;
     std::vector<std::string> notes;  // what reading did that a user should know (conversions, rasterising)
 
@@ -71,6 +70,8 @@ struct GridInfo {
     double voxelSize[3] = {0, 0, 0};
     unsigned long long leafCount = 0;
     unsigned long long memoryBytes = 0;
+    bool hasBackground = false;  // scalar grids: the value outside the tree
+    double background = 0;
     bool isPoints = false;  // an OpenVDB point data grid
     unsigned long long pointCount = 0;
     std::vector<std::string> pointAttributes;  // "name (type)"
