@@ -95,7 +95,7 @@ add_library(brume_render STATIC
   src/render/multi.cpp)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
-add_executable(brume apps/brume/main.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
+add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
   apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp)
 target_link_libraries(brume PRIVATE brume_render brume_convert)
 

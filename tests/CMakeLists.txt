@@ -119,6 +119,9 @@ foreach(c nifti-truncated nifti-header-cut nifti-unknown-type nifti-4d nifti-nan
   add_test(NAME convert_bad.${c} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_bad.sh $<TARGET_FILE:brume> ${CONVERT_BAD_DIR} ${c})
   set_tests_properties(convert_bad.${c} PROPERTIES FIXTURES_REQUIRED convert_files TIMEOUT 300)
 endforeach()
+add_test(NAME render_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_inputs.sh $<TARGET_FILE:brume> $<TARGET_FILE:exr_diff>
+                                     ${CONVERT_BAD_DIR})
+set_tests_properties(render_inputs PROPERTIES FIXTURES_REQUIRED convert_files TIMEOUT 300)
 add_test(NAME convert_real COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_real.sh $<TARGET_FILE:brume> $<TARGET_FILE:exr_diff>
                                     ${CMAKE_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/realdata)
 set_tests_properties(convert_real PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)

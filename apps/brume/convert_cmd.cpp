@@ -4,6 +4,7 @@
 #include "brume/core/parse.h"
 #include "brume/volume/volume.h"
 #include "commands.h"
+#include "input_options.h"
 
 #include <chrono>
 #include <cmath>
@@ -26,22 +27,9 @@ const char* kConvertHelp =
     "  .raw (with --dims and --type)  a raw array, x fastest\n"
     "  .obj, .ply, .off, .stl         triangle meshes: a narrow-band level set (or --fog, a fog volume)\n"
     "\n"
+    "%INPUT%\n"
     "Options:\n"
-    "  --from FORMAT          vdb, nvdb, nifti, nrrd, mrc, raw or mesh, where the extension does not say\n"
     "  --grid NAME            the .vdb/.nvdb grid to convert (default: the first float grid)\n"
-    "  --dims X,Y,Z           raw: the array's size\n"
-    "  --type T               raw: u8, u16, i16, u32, f32 or f64\n"
-    "  --endian little|big    raw: byte order (default little)\n"
-    "  --voxel-size S         raw: voxel size (default 1); meshes: voxel size (default: diagonal / 256);\n"
-    "                         point grids: the voxel size they are rasterised at (default: their own)\n"
-    "  --point-radius R       point grids without a 'pscale' attribute: each point a sphere of world radius R\n"
-    "                         (default: each point goes into the voxel that holds it)\n"
-    "  --point-density D      point grids without a 'density' attribute: each point's density (default 1)\n"
-    "  --half-width W         meshes: narrow band half width in voxels (default 3)\n"
-    "  --fog                  meshes: a fog volume (density 1 inside, a ramp across the band)\n"
-    "  --no-volume-check      meshes: write the result even when it does not enclose the closed mesh's\n"
-    "                         volume (by default such a conversion fails and writes nothing)\n"
-    "  --keep-nan             keep NaN and infinite values (default: refuse the file)\n"
     "  --compression C        blosc, zip or none (default blosc), for .vdb and .nvdb\n"
     "  --half                 .vdb: store 16-bit floats\n"
     "  --name NAME            the output grid's name (default density; surface for level sets)\n"
@@ -83,38 +71,16 @@ int convertCommand(const std::vector<std::string>& args)
         };
         using K = ConvertOp::Kind;
         if (a == "-h" || a == "--help") {
-            std::fputs(kConvertHelp, stdout);
+            std::string help = kConvertHelp;
+            help.replace(help.find("%INPUT%\n"), 8, kInputOptionsHelp);
+            std::fputs(help.c_str(), stdout);
             return 0;
         }
-        if (a == "--from") o.from = value();
-        else if (a == "--grid") o.grid = value();
-        else if (a == "--dims") {
-            auto d = numbers(value(), 3, "--dims");
-            for (int k = 0; k < 3; ++k) {
-                if (!(d[size_t(k)] >= 1 && d[size_t(k)] <= 65536 && d[size_t(k)] == std::floor(d[size_t(k)])))
-                    throw UsageError("convert: --dims must be whole numbers in [1, 65536]");
-                o.dims[k] = int(d[size_t(k)]);
-            }
-        } else if (a == "--type") o.type = value();
-        else if (a == "--endian") {
-            std::string e = value();
-            if (e != "little" && e != "big") throw UsageError("convert: --endian must be little or big");
-            o.bigEndian = e == "big";
-        } else if (a == "--voxel-size") {
-            o.voxelSize = parseNumber(value(), "--voxel-size");
-            if (!(o.voxelSize > 0)) throw UsageError("convert: --voxel-size must be positive");
-        } else if (a == "--point-radius") {
-            o.pointRadius = parseNumber(value(), "--point-radius");
-            if (!(o.pointRadius > 0)) throw UsageError("convert: --point-radius must be positive");
-        } else if (a == "--point-density") {
-            o.pointDensity = parseNumber(value(), "--point-density");
-            if (!(o.pointDensity > 0)) throw UsageError("convert: --point-density must be positive");
-        } else if (a == "--half-width") {
-            o.halfWidth = parseNumber(value(), "--half-width");
-            if (!(o.halfWidth >= 1 && o.halfWidth <= 100)) throw UsageError("convert: --half-width must be in [1, 100] voxels");
-        } else if (a == "--fog") o.fog = true;
-        else if (a == "--no-volume-check") o.checkVolume = false;
-        else if (a == "--keep-nan") o.keepNaN = true;
+        if (parseInputOption(args, i, o.input)) {
+            --i;  // the loop steps past the option
+            continue;
+        }
+        if (a == "--grid") o.grid = value();
         else if (a == "--compression") o.compression = value();
         else if (a == "--half") o.half = true;
         else if (a == "--name") o.name = value();

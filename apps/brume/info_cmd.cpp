@@ -2,47 +2,44 @@
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
 #include "commands.h"
+#include "input_options.h"
 
 #include <cstdio>
 
 namespace brume {
 
 const char* kInfoHelp =
-    "Usage: brume info FILE [--from FORMAT]\n"
+    "Usage: brume info FILE [options]\n"
     "\n"
     "A .vdb file: each grid's name, value type, class, active voxel count, index and world bounding boxes\n"
     "of the active voxels, value range (magnitude for vector grids), voxel size, leaf count and memory.\n"
     "Any other input of brume convert (.nvdb, NIfTI, NRRD, MRC/CCP4, meshes): what the converter reads from\n"
-    "it, with the voxel-to-world placement. --from names the format where the extension does not.\n";
+    "it, with the voxel-to-world placement. The options below say how to read it.\n";
 
 int infoCommand(const std::vector<std::string>& args)
 {
-    std::string file, from;
-    for (size_t i = 0; i < args.size(); ++i) {
+    std::string file;
+    ConvertOptions o;
+    for (size_t i = 0; i < args.size();) {
         const std::string& a = args[i];
         if (a == "--help" || a == "-h") {
-            std::fputs(kInfoHelp, stdout);
+            std::printf("%s\n%s", kInfoHelp, kInputOptionsHelp);
             return 0;
         }
-        if (a == "--from") {
-            if (i + 1 >= args.size()) throw UsageError("info: --from needs a value");
-            from = args[++i];
-            continue;
-        }
+        if (parseInputOption(args, i, o.input)) continue;
         if (!a.empty() && a[0] == '-') throw UsageError("info: unknown option '" + a + "'");
         if (!file.empty()) throw UsageError("info: expected one file, got '" + file + "' and '" + a + "'");
         file = a;
+        ++i;
     }
     if (file.empty()) throw UsageError("info: missing FILE");
     std::string format = "vdb";
     try {
-        format = inputFormat(file, from);
+        format = inputFormat(file, o.input.from);
     } catch (const UsageError&) {
-        // no known extension: read it as a .vdb file, which says what it is not
+        // neither the extension nor the content says: read it as a .vdb file, which says what it is not
     }
     if (format != "vdb") {
-        ConvertOptions o;
-        o.from = from;
         for (const std::string& line : describeInput(file, o)) std::printf("%s\n", line.c_str());
         return 0;
     }

@@ -5,7 +5,9 @@
 #include "brume/render/renderer.h"
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
+#include "brume/convert/convert.h"
 #include "commands.h"
+#include "input_options.h"
 #include "frontier.h"
 
 #include <cstdio>
@@ -19,11 +21,13 @@
 namespace brume {
 
 const char* kRenderHelp =
-    "Usage: brume render FILE.vdb|SCENE.json -o OUT.exr|OUT.png [options]\n"
+    "Usage: brume render FILE|SCENE.json -o OUT.exr|OUT.png [options]\n"
     "\n"
-    "Renders the first float grid of FILE.vdb (or --grid NAME) with a camera that frames it, or the scene\n"
-    "described by SCENE.json; options given here override the scene file. .exr is linear RGBA float\n"
-    "(premultiplied alpha), .png is 8-bit sRGB with straight alpha.\n"
+    "Renders FILE with a camera that frames it, or the scene described by SCENE.json; options given here\n"
+    "override the scene file. FILE is a .vdb file (its first float grid, or --grid NAME; other scalar\n"
+    "grids and point grids are read as density) or anything brume convert reads (NanoVDB, NIfTI, NRRD,\n"
+    "MRC/CCP4, raw arrays, meshes), converted in memory with the placement convert gives it. .exr is\n"
+    "linear RGBA float (premultiplied alpha), .png is 8-bit sRGB with straight alpha.\n"
     "\n"
     "Output and volume:\n"
     "  -o, --output FILE        image to write (.exr or .png); required unless the scene names one\n"
@@ -65,6 +69,7 @@ const char* kRenderHelp =
     "                           (faster; interpolation error instead of exact shadow rays)\n"
     "  --threshold T            stop a ray once its transmittance is below T in every channel (default 1e-6)\n"
     "  --seed N                 seed of the march's jitter (default 0)\n"
+    "%INPUT%"
     "Running:\n"
     "  --threads N              worker threads (default: all cores); the image is the same for any N\n"
     "  --strict                 refuse a grid with NaN, infinite or negative voxels (default: render them as 0)\n"
@@ -76,6 +81,8 @@ namespace {
 
 struct RenderArgs {
     std::string input;
+    InputOptions read;       // how FILE (or every volume of a scene, when given) is read
+    bool readGiven = false;
     std::map<std::string, std::string> values;  // option name -> text, as given
     std::vector<std::string> lights;             // every --light, in order
     bool quiet = false;
@@ -111,6 +118,11 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
     for (size_t i = 0; i < args.size(); ++i) {
         std::string a = args[i];
         if (a == "-h" || a == "--help") { help = true; return ra; }
+        if (parseInputOption(args, i, ra.read)) {
+            ra.readGiven = true;
+            --i;  // the loop steps past the option
+            continue;
+        }
         if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
         if (a == "--explain") { ra.explain = true; continue; }
         if (a == "--dry-run") { ra.explain = ra.dryRun = true; continue; }
@@ -184,6 +196,7 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
                               has("--sigma-s") || has("--g")))
         throw UsageError("render: the scene has no volume for the medium options");
     for (VolumeDesc& v : s.volumes) {
+        if (ra.readGiven) v.read = ra.read;
         if (has("--grid")) v.grid = get("--grid");
         if (has("--sigma-a")) v.medium.sigmaA = toVec(parseColor(get("--sigma-a"), "--sigma-a"));
         if (has("--emission")) v.medium.emission = toVec(parseColor(get("--emission"), "--emission"));
@@ -371,7 +384,9 @@ int renderCommand(const std::vector<std::string>& args)
     bool help = false;
     RenderArgs ra = parseArgs(args, help);
     if (help) {
-        std::fputs(kRenderHelp, stdout);
+        std::string text = kRenderHelp;
+        text.replace(text.find("%INPUT%"), 7, kInputOptionsHelp);
+        std::fputs(text.c_str(), stdout);
         return 0;
     }
     setLibraryWarnings(!ra.quiet);
@@ -411,7 +426,7 @@ int renderCommand(const std::vector<std::string>& args)
     };
     auto load = [&](size_t i, const std::string& grid) {
         try {
-            return screen(loadVolume(scene.volumes[i].file, grid));
+            return screen(readVolume(scene.volumes[i].file, grid, scene.volumes[i].read));
         } catch (const IoError& e) {
             if (!fromScene) throw;
             throw IoError(ra.input + ": volumes[" + std::to_string(i) + "]: " + e.what());
@@ -423,7 +438,7 @@ int renderCommand(const std::vector<std::string>& args)
         vol = load(0, scene.volumes[0].grid);
         medium = scene.volumes[0].medium;
         if (!ra.quiet) {
-            for (const std::string& n : vol->notes) std::fprintf(stderr, "brume: note: %s: %s\n", vol->file.c_str(), n.c_str());
+            for (const std::string& n : vol->notes) std::fprintf(stderr, "brume: %s\n", n.c_str());
             if (!vol->tree.hasDensity())
                 std::fprintf(stderr, "brume: note: %s: grid '%s' holds no density; the image is the background\n",
                              vol->file.c_str(), vol->gridName.c_str());
@@ -477,6 +492,10 @@ int renderCommand(const std::vector<std::string>& args)
     // Emission grids live in the density's file; each keeps its own tree and transform.
     std::deque<Volume> emitters;
     ColorGrid colorGrid;
+    if (vol && (!medium.emissionGrid.empty() || !medium.temperatureGrid.empty() || !medium.colorGrid.empty()) &&
+        inputFormat(scene.volumes[0].file, scene.volumes[0].read.from) != "vdb")
+        throw UsageError("emission, temperature and colour grids are further grids of a .vdb file; " + scene.volumes[0].file +
+                         " is not one");
     if (vol) {
         glm::dvec3 colour = glm::any(glm::greaterThan(medium.emission, glm::dvec3(0.0))) ? medium.emission : glm::dvec3(1.0);
         auto addGrid = [&](const std::string& name, bool temperature) {

@@ -1,6 +1,8 @@
 #include "brume/convert/convert.h"
 #include "brume/core/error.h"
+#include "brume/core/sniff.h"
 #include "dense.h"
+#include "convert.h"
 #include "read_grids.h"
 #include "vdb_log.h"
 
@@ -155,7 +157,7 @@ double insideVolume(const FloatGrid& g)
     return count * h * h * h;
 }
 
-FloatGrid::Ptr gridFromMesh(const TriMesh& m, const ConvertOptions& o, ConvertReport& rep, const std::string& path)
+FloatGrid::Ptr gridFromMesh(const TriMesh& m, const InputOptions& o, ConvertReport& rep, const std::string& path)
 {
     glm::vec3 lo(1e30f), hi(-1e30f);
     for (const glm::vec3& p : m.points) {
@@ -209,15 +211,11 @@ FloatGrid::Ptr gridFromMesh(const TriMesh& m, const ConvertOptions& o, ConvertRe
     return grid;
 }
 
-FloatGrid::Ptr gridFromVdb(const std::string& path, const ConvertOptions& o, ConvertReport& rep)
+FloatGrid::Ptr gridFromVdb(const std::string& path, const std::string& gridName, const InputOptions& o, ConvertReport& rep)
 {
     openvdb::GridPtrVecPtr grids = readGridsChecked(path);
-    GridReadOptions ro;
-    ro.voxelSize = o.voxelSize;
-    ro.pointRadius = o.pointRadius;
-    ro.pointDensity = o.pointDensity;
     std::vector<std::string> notes;
-    FloatGrid::Ptr g = asDensityGrid(chooseDensityGrid(*grids, o.grid, path), path, ro, notes);
+    FloatGrid::Ptr g = asDensityGrid(chooseDensityGrid(*grids, gridName, path), path, o, notes);
     for (const std::string& n : notes) rep.notes.push_back("note: " + path + ": " + n);
     return g;
 }
@@ -241,6 +239,40 @@ FloatGrid::Ptr gridFromNanoVdb(const std::string& path, const std::string& name)
     auto f = openvdb::gridPtrCast<FloatGrid>(base);
     if (!f) throw IoError(path + ": the NanoVDB grid did not convert to a float grid");
     return f;
+}
+
+DenseGrid readDense(const std::string& in, const std::string& format, const InputOptions& o)
+{
+    if (format == "nifti") return readNifti(in);
+    if (format == "nrrd") return readNrrd(in);
+    if (format == "mrc") return readMrc(in);
+    return readRaw(in, o.dims, o.type, o.bigEndian, o.voxelSize);
+}
+
+// Any input as a float grid named for what it is, with its placement; notes in `rep`.
+FloatGrid::Ptr readInput(const std::string& in, const std::string& gridName, const InputOptions& o, ConvertReport& rep)
+{
+    rep.inputFormat = inputFormat(in, o.from);
+    const std::string& f = rep.inputFormat;
+    FloatGrid::Ptr grid;
+    try {
+        if (f == "vdb" || f == "nvdb") return f == "vdb" ? gridFromVdb(in, gridName, o, rep) : gridFromNanoVdb(in, gridName);
+        if (f == "mesh") {
+            grid = gridFromMesh(readMesh(in), o, rep, in);
+            grid->setName(o.fog ? "density" : "surface");
+            return grid;
+        }
+        DenseGrid d = readDense(in, f, o);
+        rep.inputVoxels = d.values.size();
+        if ((d.nan || d.infinite) && !o.keepNaN)
+            throw IoError(in + ": " + std::to_string(d.nan) + " NaN and " + std::to_string(d.infinite) +
+                          " infinite values (--keep-nan keeps them)");
+        grid = gridFromDense(d, in);
+        grid->setName("density");
+        return grid;
+    } catch (const openvdb::Exception& e) {
+        throw IoError(in + ": " + std::string(e.what()));
+    }
 }
 
 void describe(const FloatGrid& g, ConvertReport& r)
@@ -375,7 +407,7 @@ std::string inputFormat(const std::string& path, const std::string& from)
         static const char* known[] = {"vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh"};
         for (const char* k : known)
             if (from == k) return from;
-        throw UsageError("convert: --from must be vdb, nvdb, nifti, nrrd, mrc, raw or mesh, got '" + from + "'");
+        throw UsageError("--from must be vdb, nvdb, nifti, nrrd, mrc, raw or mesh, got '" + from + "'");
     }
     const std::string p = lower(path);
     if (endsWith(p, ".vdb")) return "vdb";
@@ -386,13 +418,17 @@ std::string inputFormat(const std::string& path, const std::string& from)
     if (endsWith(p, ".raw") || endsWith(p, ".bin")) return "raw";
     for (const char* m : {".obj", ".ply", ".off", ".stl"})
         if (endsWith(p, m) || endsWith(p, std::string(m) + ".gz")) return "mesh";
-    throw UsageError("convert: cannot tell the format of '" + path + "' from its extension (use --from)");
+    FileKind kind = sniffFile(path);
+    if (!kind.format.empty()) return kind.format;
+    throw UsageError("cannot tell the format of '" + path + "' from its extension or its content" +
+                     (kind.what.empty() ? std::string() : " (it is " + kind.what + ", which brume does not read)") +
+                     " (use --from)");
 }
 
 std::vector<std::string> describeInput(const std::string& in, const ConvertOptions& o)
 {
     initOpenVdb();
-    const std::string f = inputFormat(in, o.from);
+    const std::string f = inputFormat(in, o.input.from);
     std::vector<std::string> lines;
     char b[512];
     if (f == "vdb") throw UsageError("info: .vdb files are described by brume info itself");
@@ -421,8 +457,7 @@ std::vector<std::string> describeInput(const std::string& in, const ConvertOptio
         if (m.degenerate) lines.push_back("  " + std::to_string(m.degenerate) + " triangles with a repeated corner dropped");
         return lines;
     }
-    DenseGrid d = f == "nifti" ? readNifti(in) : f == "nrrd" ? readNrrd(in) : f == "mrc" ? readMrc(in)
-                                                                                 : readRaw(in, o.dims, o.type, o.bigEndian, o.voxelSize);
+    DenseGrid d = readDense(in, f, o.input);
     double lo = 1e300, hi = -1e300;
     size_t zeros = 0;
     for (float v : d.values) {
@@ -459,34 +494,27 @@ ConvertReport convertFile(const std::string& in, const std::string& out, const C
     if (outExt != "vdb" && outExt != "nvdb") throw UsageError("convert: the output must be .vdb or .nvdb, got '" + out + "'");
     if (o.compression != "blosc" && o.compression != "zip" && o.compression != "none")
         throw UsageError("convert: --compression must be blosc, zip or none");
-    rep.inputFormat = inputFormat(in, o.from);
-    const std::string& f = rep.inputFormat;
-    FloatGrid::Ptr grid;
-    std::string name = "density";
-    try {
-        if (f == "vdb" || f == "nvdb") {
-            grid = f == "vdb" ? gridFromVdb(in, o, rep) : gridFromNanoVdb(in, o.grid);
-            name = grid->getName();
-        } else if (f == "mesh") {
-            grid = gridFromMesh(readMesh(in), o, rep, in);
-            name = o.fog ? "density" : "surface";
-        } else {
-            DenseGrid d = f == "nifti" ? readNifti(in) : f == "nrrd" ? readNrrd(in) : f == "mrc" ? readMrc(in)
-                                                                                       : readRaw(in, o.dims, o.type, o.bigEndian, o.voxelSize);
-            rep.inputVoxels = d.values.size();
-            if ((d.nan || d.infinite) && !o.keepNaN)
-                throw IoError(in + ": " + std::to_string(d.nan) + " NaN and " + std::to_string(d.infinite) +
-                              " infinite values (--keep-nan keeps them)");
-            grid = gridFromDense(d, in);
-        }
-    } catch (const openvdb::Exception& e) {
-        throw IoError(in + ": " + std::string(e.what()));
-    }
-    grid->setName(o.name.empty() ? name : o.name);
+    FloatGrid::Ptr grid = readInput(in, o.grid, o.input, rep);
+    if (!o.name.empty()) grid->setName(o.name);
     for (const ConvertOp& op : o.ops) grid = apply(grid, op, rep);
     describe(*grid, rep);
     writeOutput(grid, out, o);
     return rep;
+}
+
+} // namespace brume
+
+namespace brume {
+
+Volume readVolume(const std::string& path, const std::string& gridName, const InputOptions& how)
+{
+    initOpenVdb();
+    if (inputFormat(path, how.from) == "vdb") return loadVolume(path, gridName, how);
+    ConvertReport rep;
+    FloatGrid::Ptr grid = readInput(path, gridName, how, rep);
+    Volume vol = volumeFromGrid(*grid, path);
+    vol.notes.insert(vol.notes.begin(), rep.notes.begin(), rep.notes.end());
+    return vol;
 }
 
 } // namespace brume

@@ -6,9 +6,12 @@
 #include <nifti/nifti2_io.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <sys/stat.h>
+#include <unistd.h>
 
 namespace brume {
 namespace {
@@ -19,15 +22,57 @@ template <class T> void copyAs(const void* src, size_t n, std::vector<float>& ou
     for (size_t i = 0; i < n; ++i) out[i] = float(p[i]);
 }
 
+bool endsWith(const std::string& s, const char* t)
+{
+    size_t n = std::strlen(t);
+    return s.size() >= n && s.compare(s.size() - n, n, t) == 0;
+}
+
+// nifticlib finds a file's parts by its extension; a single-file NIfTI under another name (read with
+// --from nifti) is read through a link named .nii (or .nii.gz), removed afterwards.
+struct NiftiName {
+    std::string name, dir;
+    explicit NiftiName(const std::string& path) : name(path)
+    {
+        if (endsWith(path, ".nii") || endsWith(path, ".nii.gz") || endsWith(path, ".hdr") || endsWith(path, ".img") ||
+            endsWith(path, ".hdr.gz") || endsWith(path, ".img.gz"))
+            return;
+        const char* tmp = std::getenv("TMPDIR");
+        std::string t = std::string(tmp && *tmp ? tmp : "/tmp") + "/brume-nifti-XXXXXX";
+        char* real = realpath(path.c_str(), nullptr);
+        if (!real || !mkdtemp(t.data())) {
+            std::free(real);
+            return;
+        }
+        dir = t;
+        unsigned char magic[2] = {};
+        if (FILE* f = std::fopen(path.c_str(), "rb")) {
+            (void)!std::fread(magic, 1, 2, f);
+            std::fclose(f);
+        }
+        name = dir + (magic[0] == 0x1f && magic[1] == 0x8b ? "/volume.nii.gz" : "/volume.nii");
+        if (symlink(real, name.c_str()) != 0) name = path;
+        std::free(real);
+    }
+    ~NiftiName()
+    {
+        if (dir.empty()) return;
+        std::remove(name.c_str());
+        rmdir(dir.c_str());
+    }
+};
+
 } // namespace
 
 DenseGrid readNifti(const std::string& path)
 {
     struct stat st{};
     if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
+    NiftiName link(path);
+    const char* name = link.name.c_str();
     nifti_set_debug_level(0);  // nifticlib prints its own messages otherwise
     // Header first: its sizes are checked against the file before the data is read.
-    std::unique_ptr<nifti_image, void (*)(nifti_image*)> hdr(nifti_image_read(path.c_str(), 0), nifti_image_free);
+    std::unique_ptr<nifti_image, void (*)(nifti_image*)> hdr(nifti_image_read(name, 0), nifti_image_free);
     if (!hdr) throw IoError(path + ": not a readable NIfTI-1 or NIfTI-2 file (bad or truncated header)");
     nifti_image& h = *hdr;
     if (h.nt > 1 || h.nu > 1 || h.nv > 1 || h.nw > 1)
@@ -52,9 +97,9 @@ DenseGrid readNifti(const std::string& path)
         double declared = double(h.nvox) * double(h.nbyper), most = gz ? 1100.0 * have : have - double(h.iname_offset);
         if (declared > most)
             throw IoError(path + ": the header declares " + std::to_string(size_t(declared)) + " bytes of voxel data, more than " +
-                          (h.iname ? std::string(h.iname) : path) + " can hold (truncated?)");
+                          (h.iname && link.dir.empty() ? std::string(h.iname) : path) + " can hold (truncated?)");
     }
-    std::unique_ptr<nifti_image, void (*)(nifti_image*)> img(nifti_image_read(path.c_str(), 1), nifti_image_free);
+    std::unique_ptr<nifti_image, void (*)(nifti_image*)> img(nifti_image_read(name, 1), nifti_image_free);
     if (!img || !img->data) throw IoError(path + ": the voxel data is missing or shorter than the header says (truncated?)");
     DenseGrid g;
     g.n[0] = img->nx;

@@ -80,6 +80,50 @@ private:
     std::string mFile;
 };
 
+// A volume's "read" object: how its file is read, as render's and convert's input options say.
+InputOptions readOptions(const Reader& rd, const json& r, const std::string& p)
+{
+    rd.checkKeys(r, p, {"from", "dims", "type", "endian", "voxel_size", "half_width", "fog", "volume_check", "point_radius",
+                        "point_density", "keep_nan"});
+    InputOptions o;
+    auto boolean = [&](const char* key) {
+        if (!r[key].is_boolean()) rd.fail(p + "." + key, "expected true or false");
+        return r[key].get<bool>();
+    };
+    auto positive = [&](const char* key) {
+        double v = rd.number(r[key], p + "." + key);
+        if (!(v > 0)) rd.fail(p + "." + key, "must be positive");
+        return v;
+    };
+    if (r.contains("from")) {
+        o.from = rd.string(r["from"], p + ".from");
+        static const std::set<std::string> known = {"vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh"};
+        if (!known.count(o.from)) rd.fail(p + ".from", "expected vdb, nvdb, nifti, nrrd, mrc, raw or mesh, got \"" + o.from + "\"");
+    }
+    if (r.contains("dims")) {
+        const json& d = r["dims"];
+        if (!d.is_array() || d.size() != 3) rd.fail(p + ".dims", "expected an array of 3 integers");
+        for (int k = 0; k < 3; ++k) o.dims[k] = int(rd.integer(d[size_t(k)], p + ".dims", 1, 65536));
+    }
+    if (r.contains("type")) o.type = rd.string(r["type"], p + ".type");
+    if (r.contains("endian")) {
+        std::string e = rd.string(r["endian"], p + ".endian");
+        if (e != "little" && e != "big") rd.fail(p + ".endian", "expected \"little\" or \"big\"");
+        o.bigEndian = e == "big";
+    }
+    if (r.contains("voxel_size")) o.voxelSize = positive("voxel_size");
+    if (r.contains("half_width")) {
+        o.halfWidth = rd.number(r["half_width"], p + ".half_width");
+        if (!(o.halfWidth >= 1 && o.halfWidth <= 100)) rd.fail(p + ".half_width", "must be in [1, 100] voxels");
+    }
+    if (r.contains("fog")) o.fog = boolean("fog");
+    if (r.contains("volume_check")) o.checkVolume = boolean("volume_check");
+    if (r.contains("point_radius")) o.pointRadius = positive("point_radius");
+    if (r.contains("point_density")) o.pointDensity = positive("point_density");
+    if (r.contains("keep_nan")) o.keepNaN = boolean("keep_nan");
+    return o;
+}
+
 std::string folderOf(const std::string& path)
 {
     size_t slash = path.rfind('/');
@@ -131,12 +175,13 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
         for (size_t i = 0; i < vs.size(); ++i) {
             std::string p = "volumes[" + std::to_string(i) + "]";
             const json& v = vs[i];
-            rd.checkKeys(v, p, {"file", "grid", "medium"});
+            rd.checkKeys(v, p, {"file", "grid", "read", "medium"});
             VolumeDesc vd;
             if (!v.contains("file")) rd.fail(p + ".file", "missing");
             vd.file = rd.string(v["file"], p + ".file");
             if (!vd.file.empty() && vd.file[0] != '/') vd.file = folderOf(file) + vd.file;
             if (v.contains("grid")) vd.grid = rd.string(v["grid"], p + ".grid");
+            if (v.contains("read")) vd.read = readOptions(rd, v["read"], p + ".read");
             if (v.contains("medium")) {
                 const json& m = v["medium"];
                 std::string mp = p + ".medium";

@@ -36,7 +36,7 @@ openvdb::FloatGrid::Ptr converted(const openvdb::GridBase::Ptr& base)
 }
 
 openvdb::FloatGrid::Ptr rasterisePoints(const openvdb::points::PointDataGrid::Ptr& points, const std::string& path,
-                                        const GridReadOptions& o, std::vector<std::string>& notes)
+                                        const InputOptions& o, std::vector<std::string>& notes)
 {
     using namespace openvdb::points;
     const auto& tree = points->constTree();
@@ -100,7 +100,7 @@ openvdb::GridBase::Ptr chooseDensityGrid(const openvdb::GridPtrVec& grids, const
     throw IoError(path + ": no scalar or point grid to read as density; the file holds " + names);
 }
 
-openvdb::FloatGrid::Ptr asDensityGrid(const openvdb::GridBase::Ptr& g, const std::string& path, const GridReadOptions& o,
+openvdb::FloatGrid::Ptr asDensityGrid(const openvdb::GridBase::Ptr& g, const std::string& path, const InputOptions& o,
                                       std::vector<std::string>& notes)
 {
     if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(g)) return f;

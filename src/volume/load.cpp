@@ -146,7 +146,7 @@ int checkFileMain(const std::string& path)
     return 0;
 }
 
-Volume loadVolume(const std::string& path, const std::string& gridName, const GridReadOptions& options)
+Volume loadVolume(const std::string& path, const std::string& gridName, const InputOptions& options)
 {
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
     if (!grids || grids->empty()) throw IoError(path + ": holds no grids (empty or truncated file)");
@@ -154,7 +154,7 @@ Volume loadVolume(const std::string& path, const std::string& gridName, const Gr
     std::vector<std::string> notes;
     openvdb::FloatGrid::Ptr density = asDensityGrid(chosen, path, options, notes);
     Volume vol = volumeFromGrid(*density, path);
-    vol.notes.insert(vol.notes.begin(), notes.begin(), notes.end());
+    for (const std::string& n : notes) vol.notes.push_back("note: " + path + ": " + n);
     return vol;
 }
 

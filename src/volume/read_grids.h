@@ -22,7 +22,7 @@ openvdb::GridBase::Ptr chooseDensityGrid(const openvdb::GridPtrVec& grids, const
 // point data grids rasterised (OpenVDB's FrustumRasterizer: radius from 'pscale' or o.pointRadius,
 // density from 'density' or o.pointDensity, at o.voxelSize or the point grid's own). What was done is added
 // to `notes`.
-openvdb::FloatGrid::Ptr asDensityGrid(const openvdb::GridBase::Ptr& g, const std::string& path, const GridReadOptions& o,
+openvdb::FloatGrid::Ptr asDensityGrid(const openvdb::GridBase::Ptr& g, const std::string& path, const InputOptions& o,
                                       std::vector<std::string>& notes);
 
 struct PointGridInfo {

@@ -275,12 +275,12 @@ TEST(Convert, RawArrayRoundTrip)
     }
     writeBytes(d / "a.raw", bytes.data(), bytes.size());
     ConvertOptions o = quiet();
-    o.dims[0] = NX;
-    o.dims[1] = NY;
-    o.dims[2] = NZ;
-    o.type = "u16";
-    o.bigEndian = true;
-    o.voxelSize = 0.25;
+    o.input.dims[0] = NX;
+    o.input.dims[1] = NY;
+    o.input.dims[2] = NZ;
+    o.input.type = "u16";
+    o.input.bigEndian = true;
+    o.input.voxelSize = 0.25;
     convertFile(d / "a.raw", d / "a.vdb", o);
     expectPlaced(d / "a.vdb", glm::scale(glm::dmat4(1.0), glm::dvec3(0.25)));
 }
@@ -326,7 +326,7 @@ TEST(Convert, CubeMeshBecomesALevelSetAndAFog)
                "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
     }
     ConvertOptions o = quiet();
-    o.voxelSize = 0.1;
+    o.input.voxelSize = 0.1;
     convertFile(d / "cube.obj", d / "ls.vdb", o);
     auto ls = readGrid(d / "ls.vdb");
     ASSERT_TRUE(ls);
@@ -341,7 +341,7 @@ TEST(Convert, CubeMeshBecomesALevelSetAndAFog)
     ASSERT_EQ(crossings.size(), 2u);
     EXPECT_NEAR(crossings[0], 0.0, 0.05);
     EXPECT_NEAR(crossings[1], 2.0, 0.05);
-    o.fog = true;
+    o.input.fog = true;
     convertFile(d / "cube.obj", d / "fog.vdb", o);
     auto fog = readGrid(d / "fog.vdb");
     EXPECT_EQ(fog->getConstAccessor().getValue({10, 10, 10}), 1.0f);
@@ -431,8 +431,8 @@ TEST(Convert, CubeAsStlOffAndBinaryPly)
     }
     for (const char* name : {"cube.stl", "cube.off", "cube.ply"}) {
         ConvertOptions o = quiet();
-        o.voxelSize = 0.1;
-        o.fog = true;
+        o.input.voxelSize = 0.1;
+        o.input.fog = true;
         ConvertReport r = convertFile(d / name, d / "fog.vdb", o);
         EXPECT_EQ(r.triangles, 12u) << name;
         EXPECT_TRUE(r.notes.empty()) << name << ": " << (r.notes.empty() ? "" : r.notes[0]);  // closed: no warning
@@ -521,7 +521,7 @@ TEST(Convert, OpenMeshIsWarnedAbout)
                "f 1 4 3 2\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
     }
     ConvertOptions o = quiet();
-    o.voxelSize = 0.1;
+    o.input.voxelSize = 0.1;
     ConvertReport r = convertFile(d / "open.obj", d / "open.vdb", o);
     ASSERT_EQ(r.notes.size(), 1u);
     EXPECT_NE(r.notes[0].find("open or non-manifold (4 edges"), std::string::npos) << r.notes[0];
@@ -557,8 +557,8 @@ TEST(Convert, StlMeshesAreWeldedAndTheirConversionsEncloseTheirVolume)
             writeStl(stl, c.mesh, binary);
             for (double vs : {0.2, 0.07, 0.03}) {
                 ConvertOptions o = quiet();
-                o.voxelSize = vs;
-                o.fog = true;
+                o.input.voxelSize = vs;
+                o.input.fog = true;
                 ConvertReport r = convertFile(stl, d / "fog.vdb", o);
                 const std::string what = stl + " at " + std::to_string(vs);
                 EXPECT_EQ(r.triangles, c.mesh.t.size()) << what;
@@ -595,7 +595,7 @@ TEST(Convert, MeshConversionThatMissesTheMeshVolumeFails)
     m.t.insert(m.t.end(), other.t.begin(), other.t.end());
     writeStl(d / "two.stl", m, true);
     ConvertOptions o = quiet();
-    o.voxelSize = 0.02;  // the bound, 4 h A = 0.96, is then below the 2 by which the volumes differ
+    o.input.voxelSize = 0.02;  // the bound, 4 h A = 0.96, is then below the 2 by which the volumes differ
     try {
         convertFile(d / "two.stl", d / "two.vdb", o);
         FAIL() << "a conversion that does not enclose the mesh's volume was written";
@@ -603,7 +603,7 @@ TEST(Convert, MeshConversionThatMissesTheMeshVolumeFails)
         EXPECT_NE(std::string(e.what()).find("nothing was written"), std::string::npos) << e.what();
     }
     EXPECT_NE(access((d / "two.vdb").c_str(), F_OK), 0);
-    o.checkVolume = false;
+    o.input.checkVolume = false;
     ConvertReport r = convertFile(d / "two.stl", d / "two.vdb", o);
     EXPECT_NEAR(r.gridVolume, 2.0, r.volumeBound);
     EXPECT_EQ(access((d / "two.vdb").c_str(), F_OK), 0);
@@ -616,7 +616,7 @@ TEST(Convert, MeshTooFineForMemoryIsRefusedBeforeAllocating)
     TempDir d;
     writeStl(d / "s.stl", icosphere(2, 1.f), true);
     ConvertOptions o = quiet();
-    o.voxelSize = 1e-4;  // about 7.5e9 band voxels, 360 GB
+    o.input.voxelSize = 1e-4;  // about 7.5e9 band voxels, 360 GB
     try {
         convertFile(d / "s.stl", d / "s.vdb", o);
         FAIL() << "accepted";
@@ -626,7 +626,7 @@ TEST(Convert, MeshTooFineForMemoryIsRefusedBeforeAllocating)
         size_t at = msg.find("voxel size ", msg.find("available"));
         ASSERT_NE(at, std::string::npos) << msg;
         double fits = std::stod(msg.substr(at + 11));
-        EXPECT_GT(fits, o.voxelSize) << msg;
+        EXPECT_GT(fits, o.input.voxelSize) << msg;
     }
     EXPECT_NE(access((d / "s.vdb").c_str(), F_OK), 0);
 }

@@ -85,7 +85,7 @@ TEST(GridTypes, PointGridRasterisedKeepsMassAndCentre)
     TempDir d;
     auto p = somePoints(3000, -2.f, 3.f);
     write(d / "pts.vdb", pointGrid(p, 0.5));
-    GridReadOptions o;
+    InputOptions o;
     o.voxelSize = 0.25;
     o.pointDensity = 2.0;
     Volume v = loadVolume(d / "pts.vdb", "", o);
@@ -134,7 +134,7 @@ TEST(GridTypes, PointAttributesGiveRadiusAndDensity)
         }
     }
     write(d / "attr.vdb", grid);
-    GridReadOptions o;
+    InputOptions o;
     o.voxelSize = 0.25;
     o.pointDensity = 100;  // ignored: each point has its own density
     Volume v = loadVolume(d / "attr.vdb", "", o);

@@ -2,6 +2,9 @@
 // NanoVDB .nvdb out, with operations applied in the order given. Only src/convert sees OpenVDB,
 // nifticlib, teem and assimp.
 #pragma once
+#include "brume/volume/input.h"
+#include "brume/volume/volume.h"
+
 #include <string>
 #include <vector>
 
@@ -13,20 +16,8 @@ struct ConvertOp {
 };
 
 struct ConvertOptions {
-    std::string from;  // format when the extension does not say: vdb, nvdb, nifti, nrrd, mrc, raw, mesh
-    std::string grid;  // .vdb/.nvdb input: the grid to convert (default: the first float grid)
-    // raw arrays
-    int dims[3] = {0, 0, 0};
-    std::string type;  // u8 u16 i16 u32 f32 f64
-    bool bigEndian = false;
-    double voxelSize = 0;  // raw, meshes (0: from their bounds) and point grids (0: their own)
-    double pointRadius = 0, pointDensity = 1;  // point grids without 'pscale' / 'density' attributes
-    // meshes
-    double halfWidth = 3;  // narrow band half width, in voxels
-    bool fog = false;
-    bool checkVolume = true;  // a closed mesh's conversion must enclose the mesh's volume (--no-volume-check)
-    // values
-    bool keepNaN = false;
+    std::string grid;    // .vdb/.nvdb input: the grid to convert (default: the first float grid)
+    InputOptions input;  // how the input is read
     std::vector<ConvertOp> ops;
     // output
     std::string compression = "blosc";  // .vdb: blosc zip none; .nvdb: blosc zip none
@@ -58,7 +49,13 @@ ConvertReport convertFile(const std::string& in, const std::string& out, const C
 // meshes the vertices, triangles, bounds and open edges; for .nvdb the grid. Throws IoError as convertFile.
 std::vector<std::string> describeInput(const std::string& path, const ConvertOptions& opts);
 
-// The input format by extension (or opts.from): "vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh".
+// A volume to render from any input convert reads, placed exactly as convert places it: .vdb files
+// through loadVolume (and its child-process check), the rest read and converted in memory by the same
+// readers with the same guards. What reading did is in the volume's notes.
+Volume readVolume(const std::string& path, const std::string& gridName, const InputOptions& how);
+
+// The input format, `from` when given, else by extension, else by content: "vdb", "nvdb", "nifti", "nrrd",
+// "mrc", "raw", "mesh". Throws UsageError when none says.
 std::string inputFormat(const std::string& path, const std::string& from);
 
 } // namespace brume

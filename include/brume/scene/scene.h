@@ -2,6 +2,7 @@
 #pragma once
 #include "brume/render/integrator.h"
 #include "brume/scene/camera.h"
+#include "brume/volume/input.h"
 
 #include <glm/glm.hpp>
 
@@ -38,6 +39,7 @@ struct LightDesc {
 struct VolumeDesc {
     std::string file;  // resolved against the scene file's folder
     std::string grid;  // empty: the first float grid
+    InputOptions read; // how the file is read (formats other than .vdb, point grids)
     MediumDesc medium;
 };
 

@@ -1,5 +1,6 @@
 // A density volume ready to render: the linear tree, its transforms and what loading found.
 #pragma once
+#include "brume/volume/input.h"
 #include "brume/volume/tree.h"
 
 #include <glm/glm.hpp>
@@ -24,24 +25,17 @@ struct Volume {
     glm::dvec3 voxelSize{1.0};       // lengths of the index axes in world units
     bool levelSetConverted = false;  // a level set was turned into a fog volume (interior density 1)
     SanitizeReport sanitized;
-    std::vector<std::string> notes;  // what reading did that a user should know (conversions, rasterising)
+    std::vector<std::string> notes;  // what reading did that a user should know: "note: FILE: ..." lines
 
     // World-space axis-aligned box around the voxels that carry density (voxel extents, plus the trilinear
     // filter's reach when `trilinear`); empty volumes give a unit box at the origin.
     void densityBoundsWorld(bool trilinear, glm::dvec3& lo, glm::dvec3& hi) const;
 };
 
-// How grids that are not float grids become density.
-struct GridReadOptions {
-    double voxelSize = 0;    // point grids: rasterise at this voxel size (0: the point grid's own)
-    double pointRadius = 0;  // point grids without 'pscale': each point a sphere of this world radius (0: none)
-    double pointDensity = 1; // point grids without 'density': each point's density
-};
-
 // Reads grid `gridName` of a .vdb file as density (when empty: the first float grid, else the first other
-// scalar grid, else the first point grid; see GridReadOptions), loading every leaf eagerly. Throws
+// scalar grid, else the first point grid, rasterised as `how` says), loading every leaf eagerly. Throws
 // IoError naming the file for unreadable files, missing grids and grids that hold no scalar values.
-Volume loadVolume(const std::string& path, const std::string& gridName, const GridReadOptions& options = {});
+Volume loadVolume(const std::string& path, const std::string& gridName, const InputOptions& how = {});
 
 // The three components of the vec3 grid `gridName` as float volumes (active values and tiles), for colour.
 // Throws IoError naming the file when the grid is missing or not a vec3 grid.

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# render_inputs.sh BRUME EXR_DIFF DIR: `brume render` takes every format `brume convert` reads (DIR holds
+# the good files make_convert_files writes). Each renders to exactly the image of its .vdb conversion (the
+# same readers, the same placement), and not to a blank image; a scene names them too, with its "read"
+# object for raw arrays and meshes.
+set -u
+brume=$1 exrdiff=$2 dir=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fails=0
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+view=(--res 48x32 --eye 3,9,-40 --look-at 1.5,1,2 --sigma-a 0.02 --quiet)
+
+same() {  # same NAME INPUT [read options...]: render INPUT directly, and through convert, and compare
+    local name=$1 in=$2
+    shift 2
+    "$brume" render "$in" -o "$work/$name-direct.exr" "${view[@]}" "$@" || { fail "$name: render exited $?"; return; }
+    "$brume" convert "$in" "$work/$name.vdb" --quiet "$@" || { fail "$name: convert exited $?"; return; }
+    "$brume" render "$work/$name.vdb" -o "$work/$name-vdb.exr" "${view[@]}" || { fail "$name: render of the .vdb"; return; }
+    out=$("$exrdiff" "$work/$name-direct.exr" "$work/$name-vdb.exr")
+    echo "$out" | grep -q "^rmse_rgba=0 max_rgba=0 " || fail "$name: direct render differs from the converted file's: $out"
+    [ "$("$exrdiff" --alpha-max "$work/$name-direct.exr")" != 0 ] || fail "$name: blank image"
+}
+
+same nifti "$dir/good.nii"
+same nrrd "$dir/good.nrrd"
+same mrc "$dir/good.mrc"
+"$brume" convert "$dir/good.nii" "$work/good.nvdb" --quiet
+same nvdb "$work/good.nvdb"
+cp "$dir/good.nii" "$work/no-extension"
+same sniffed "$work/no-extension" --from nifti
+printf 'v 0 0 0\nv 3 0 0\nv 3 2 0\nv 0 2 0\nv 0 0 4\nv 3 0 4\nv 3 2 4\nv 0 2 4\nf 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n' >"$work/box.obj"
+same mesh "$work/box.obj" --voxel-size 0.25
+same mesh-fog "$work/box.obj" --voxel-size 0.25 --fog
+head -c $((4 * 3 * 5 * 4)) /dev/urandom >"$work/noise.raw"
+same raw "$work/noise.raw" --dims 4,3,5 --type u32 --voxel-size 0.5
+
+# A scene names a mesh and a raw array with their read options.
+cat >"$work/scene.json" <<JSON
+{"film": {"width": 48, "height": 32}, "camera": {"eye": [3, 9, -40], "look_at": [1.5, 1, 2]},
+ "volumes": [{"file": "box.obj", "read": {"voxel_size": 0.25, "fog": true}, "medium": {"sigma_a": 0.02}}]}
+JSON
+"$brume" render "$work/scene.json" -o "$work/scene.exr" --quiet || fail "scene with a mesh: exit $?"
+out=$("$exrdiff" "$work/scene.exr" "$work/mesh-fog-direct.exr")
+echo "$out" | grep -q "^rmse_rgba=0 max_rgba=0 " || fail "scene mesh differs from the direct render: $out"
+# Errors keep their one line: a raw array without its dimensions, and emission grids from a non-.vdb file.
+"$brume" render "$work/noise.raw" -o "$work/x.exr" --quiet 2>"$work/err"
+[ "$?" != 0 ] && [ "$(wc -l <"$work/err")" = 1 ] || fail "raw without --dims: $(cat "$work/err")"
+cat >"$work/bad.json" <<JSON
+{"volumes": [{"file": "box.obj", "medium": {"temperature_grid": "temperature"}}]}
+JSON
+"$brume" render "$work/bad.json" -o "$work/x.exr" --quiet 2>"$work/err"
+[ "$?" = 2 ] && grep -q "not one" "$work/err" || fail "temperature grid of a mesh: $(cat "$work/err")"
+[ ! -e "$work/x.exr" ] || fail "a failed render left its output"
+[ "$fails" = 0 ] && echo "ok: every convert input renders as its conversion"
+[ "$fails" = 0 ]
