@@ -13,11 +13,13 @@ set(BRUME_TEST_SOURCES
   render/emission_test.cpp
   render/multi_test.cpp
   render/numeric_test.cpp
+  render/dense_scattering_test.cpp
+  render/inscatter_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})
 target_link_libraries(brume_tests PRIVATE brume_render GTest::gtest_main ${LOG4CPLUS_LIBRARY})
-target_include_directories(brume_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/volume)
+target_include_directories(brume_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/volume ${CMAKE_SOURCE_DIR}/src/render)
 target_compile_definitions(brume_tests PRIVATE
   BRUME_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   BRUME_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data/vdb"

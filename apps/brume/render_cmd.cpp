@@ -547,6 +547,8 @@ int renderCommand(const std::vector<std::string>& args)
         samples += ", " + human(double(stats.shadowRays)) + " shadow rays, " + human(double(stats.inscatter)) +
                    " scatter events, " + human(double(stats.emissionLookups)) + " emission lookups, " +
                    human(double(stats.colorLookups)) + " colour lookups";
+        if (stats.inscatterLimited)
+            samples += ", " + human(double(stats.inscatterLimited)) + " in-scattering pieces at the refinement limit";
         if (stats.cacheRays)
             samples += " (+" + human(double(stats.cacheRays)) + " building the transmittance cache in " +
                        std::to_string(stats.cacheSeconds).substr(0, 5) + " s)";

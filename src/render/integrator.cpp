@@ -1,5 +1,6 @@
 #include "brume/render/integrator.h"
 #include "cell_math.h"
+#include "inscatter.h"
 #include "brume/render/phase.h"
 #include "brume/render/shadow_cache.h"
 
@@ -44,6 +45,7 @@ inline void composite(RayResult& res, const MediumCoeffs& m, double rhoInt)
 
 inline double maxOf(const glm::dvec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
 
+
 // Exact kernels, specialised at compile time for the effects a frame needs.
 template <bool Emit, bool Scatter, bool Colored>
 struct ExactVisitor {
@@ -52,6 +54,7 @@ struct ExactVisitor {
     glm::dvec3 o, d;  // the world ray, for shadow rays
     double cellsPerT;  // cells crossed per unit of t
     WalkCounters& counters;
+    std::vector<SourceSample>* last;  // per light: the source at the end of the previous piece
     RayResult res;
 
     bool constant(double t0, double t1, float v)
@@ -60,8 +63,7 @@ struct ExactVisitor {
             composite<Emit>(res, ctx.m, double(v) * (t1 - t0));
             return maxOf(res.T) >= ctx.threshold;
         }
-        return scatterSegment(t0, t1, [&](double) { return double(v); },
-                              [&](double a, double b) { return double(v) * (b - a); });
+        return scatterSegment(t0, t1, [&](double a, double b) { return double(v) * (b - a); });
     }
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
     {
@@ -69,56 +71,76 @@ struct ExactVisitor {
             composite<Emit>(res, ctx.m, cellIntegral(r, t0, t1, ijk, c));
             return maxOf(res.T) >= ctx.threshold;
         }
-        glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
-        auto rho = [&](double t) { return lerp3(c, base + t * r.d); };
-        return scatterSegment(t0, t1, rho, [&](double a, double b) { return cellIntegral(r, a, b, ijk, c); });
+        return scatterSegment(t0, t1, [&](double a, double b) { return cellIntegral(r, a, b, ijk, c); });
     }
 
-    // Light scattered towards the camera at world point x, per unit sigma_s * density.
-    glm::dvec3 inscatteredSource(const glm::dvec3& x, const glm::dvec3& indexPoint)
+    // The source of light `l` at t: albedo * phase * radiance * transmittance to the light, per unit
+    // extinction (see inscatter.h). A shadow ray that would run inside a cell face (a light parallel to the
+    // face, from a point on it) belongs to one side by the traversal's half-open rule, which need not be the
+    // side of the piece being integrated: there the point moves by `side` (a millionth of a cell) into it.
+    glm::dvec3 source(const Light& l, double t, double side, bool* onFace = nullptr)
     {
         ++counters.inscatter;
-        glm::dvec3 S(0.0);
-        for (const Light& l : ctx.lights) {
-            glm::dvec3 toLight, radiance;
-            double dist;
-            if (!lightGeometry(l, x, toLight, dist, radiance)) continue;
-            // Light travels along -toLight, then towards the camera along -d.
-            double phase = hgPhase(glm::dot(-toLight, -d), ctx.m.g);
-            if (phase <= 0.0) continue;
-            S += phase * radiance * lightTransmittance(ctx, l, x, indexPoint, toLight, dist, counters);
+        glm::dvec3 x = o + t * d;
+        glm::dvec3 toLight, radiance;
+        double dist;
+        if (!lightGeometry(l, x, toLight, dist, radiance)) return glm::dvec3(0.0);
+        glm::dvec3 cellPoint = r.o + t * r.d;
+        if (grazesFace(cellPoint, glm::dmat3(ctx.vol->indexFromWorld) * toLight)) {
+            if (onFace) *onFace = true;
+            t += side;
+            x = o + t * d;
+            cellPoint = r.o + t * r.d;
         }
-        return S;
+        // Light travels along -toLight, then towards the camera along -d.
+        double phase = hgPhase(glm::dot(-toLight, -d), ctx.m.g);
+        if (phase <= 0.0) return glm::dvec3(0.0);
+        glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
+        const glm::dvec3& st = ctx.m.sigmaT;
+        glm::dvec3 albedo(st.x > 0 ? ctx.m.sigmaS.x / st.x : 0.0, st.y > 0 ? ctx.m.sigmaS.y / st.y : 0.0,
+                          st.z > 0 ? ctx.m.sigmaS.z / st.z : 0.0);
+        glm::dvec3 f = albedo * phase * radiance * lightTransmittance(ctx, l, x, indexPoint, toLight, dist, counters);
+        if constexpr (Colored) {
+            ++counters.colorLookups;
+            f *= ctx.color->at(x, ctx.filter);
+        }
+        return f;
     }
 
-    // One segment with density rho(t) and exact density integral integral(a, b), cut into pieces of at most
-    // one cell: each piece's in-scattering by 2-point Gauss-Legendre with exact transmittance to the nodes.
-    template <class Rho, class Integral>
-    bool scatterSegment(double t0, double t1, Rho&& rho, Integral&& integral)
+    // One segment whose exact density integral over any [a, b] inside it is integral(a, b), cut into pieces
+    // of at most one cell; each piece's in-scattering per light by inscatterPiece, its emission and
+    // transmittance in closed form.
+    template <class Integral>
+    bool scatterSegment(double t0, double t1, Integral&& integral)
     {
-        auto node = [&](double a, double, double tn, double w) {
-            double rn = rho(tn);
-            if (rn <= 0.0) return;
-            double e1[3];
-            double in = integral(a, tn);
-            expm1Tau(ctx.m.sigmaT, in, e1);
-            const glm::dvec3& st = ctx.m.sigmaT;
-            glm::dvec3 Tn = res.T * glm::dvec3(segmentT(st[0], in, e1[0]), segmentT(st[1], in, e1[1]), segmentT(st[2], in, e1[2]));
-            glm::dvec3 cellPoint = r.o + tn * r.d;
-            glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
-            glm::dvec3 x = o + tn * d;
-            glm::dvec3 sigmaS = ctx.m.sigmaS;
-            if constexpr (Colored) {
-                ++counters.colorLookups;
-                sigmaS *= ctx.color->at(x, ctx.filter);
+        auto depth = [&](double a, double b) { return ctx.m.sigmaT * integral(a, b); };
+        const int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
+        const double h = (t1 - t0) / n;
+        const double nudge = 1e-6 / cellsPerT;
+        for (int i = 0; i < n; ++i) {
+            const double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
+            const double I = integral(a, b);
+            if (I > 0.0) {
+                const glm::dvec3 A = ctx.m.sigmaT * I;
+                for (size_t k = 0; k < ctx.lights.size(); ++k) {
+                    const Light& l = ctx.lights[k];
+                    auto src = [&](double t) { return source(l, t, nudge); };
+                    SourceSample& sa = (*last)[k];
+                    if (sa.t != a) sa = {a, src(a)};
+                    bool onFace = false;
+                    SourceSample sb{b, source(l, b, -nudge, &onFace)};
+                    // Halving refines an exact source only: a cached or marched shadow is an approximation
+                    // (the march's jitter makes it noisy), which more points would not make better.
+                    const bool exactShadows = !l.cache && ctx.shadowStep <= 0.0;
+                    res.L += res.T * inscatterPiece(sa, sb, A, src, depth, exactShadows ? ctx.inscatter : InscatterSettings{1e300, 0}, 0,
+                                                    counters.inscatterLimited);
+                    sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
+                }
             }
-            res.L += w * Tn * sigmaS * rn * inscatteredSource(x, indexPoint);
-        };
-        auto piece = [&](double a, double b) {
-            composite<Emit>(res, ctx.m, integral(a, b));
-            return maxOf(res.T) >= ctx.threshold;
-        };
-        return gaussPieces(t0, t1, cellsPerT, node, piece);
+            composite<Emit>(res, ctx.m, I);
+            if (maxOf(res.T) < ctx.threshold) return false;
+        }
+        return true;
     }
 };
 
@@ -128,7 +150,9 @@ RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dve
 {
     CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
     bool tri = ctx.filter == Filter::Trilinear;
-    ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, {}};
+    thread_local std::vector<SourceSample> last;  // per-thread scratch: no allocation per ray
+    if (Scatter) last.assign(ctx.lights.size(), SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)});
+    ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, &last, {}};
     TreeWalker<ExactVisitor<Emit, Scatter, Colored>> walker(ctx.vol->tree, tri, vis, counters);
     walker.walk(r, tmin, tmax);
     return vis.res;

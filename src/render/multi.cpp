@@ -2,6 +2,7 @@
 #include "brume/core/error.h"
 #include "brume/render/pathtrace.h"
 #include "brume/render/phase.h"
+#include "inscatter.h"
 
 #include <algorithm>
 #include <cmath>
@@ -93,44 +94,67 @@ Image renderFrameMulti(const Camera& camera, const std::vector<VolumeLayer>& lay
         std::sort(ts.begin(), ts.end());
         ts.erase(std::unique(ts.begin(), ts.end()), ts.end());
         RayResult res;
-        const double kNode = 0.5 / std::sqrt(3.0);
+        // Optical depth of every volume together over [a, b], and the source of light `l` at t: the
+        // mixture's albedo at t (each volume's scattering weighted by its density and phase function) times
+        // the light's radiance and its transmittance through every volume (inscatter.h).
+        auto depth = [&](double a, double b) {
+            glm::dvec3 tau(0.0);
+            for (size_t v = 0; v < base.size(); ++v)
+                tau += base[v].ctx.m.sigmaT * (rays[v].profile.to(b, rays[v].r) - rays[v].profile.to(a, rays[v].r));
+            return tau;
+        };
+        // As in the one-volume kernel, a shadow ray that would run inside a cell face of any volume is
+        // taken from a point moved by `side` into the piece.
+        auto source = [&](const Light& light, double t, double side, bool* onFace) {
+            ++counters.inscatter;
+            glm::dvec3 x = o + t * d, toLight, radiance;
+            double dist;
+            if (!lightGeometry(light, x, toLight, dist, radiance)) return glm::dvec3(0.0);
+            for (size_t v = 0; v < base.size(); ++v) {
+                const CellRay& cr = rays[v].r;
+                if (!grazesFace(cr.o + t * cr.d, glm::dmat3(base[v].ctx.vol->indexFromWorld) * toLight)) continue;
+                if (onFace) *onFace = true;
+                t += side;
+                x = o + t * d;
+                break;
+            }
+            glm::dvec3 scatter(0.0), extinction(0.0);
+            for (size_t v = 0; v < base.size(); ++v) {
+                double rho = rays[v].profile.density(t, rays[v].r);
+                if (rho <= 0.0) continue;
+                scatter += base[v].ctx.m.sigmaS * rho * hgPhase(glm::dot(-toLight, -d), base[v].ctx.m.g);
+                extinction += base[v].ctx.m.sigmaT * rho;
+            }
+            if (!(scatter.x > 0 || scatter.y > 0 || scatter.z > 0)) return glm::dvec3(0.0);
+            glm::dvec3 albedo(extinction.x > 0 ? scatter.x / extinction.x : 0.0, extinction.y > 0 ? scatter.y / extinction.y : 0.0,
+                              extinction.z > 0 ? scatter.z / extinction.z : 0.0);
+            return albedo * radiance * transmittanceAll(x, toLight, dist, counters);
+        };
+        const double nudge = 1e-6 / std::max(cellsPerT, 1e-300);
+        thread_local std::vector<SourceSample> last;
+        if (scatter) last.assign(plan.lights.size(), SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)});
         for (size_t k = 0; k + 1 < ts.size(); ++k) {
             double a = ts[k], b = ts[k + 1];
             int n = scatter ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * cellsPerT)))) : 1;
             for (int i = 0; i < n; ++i) {
                 double pa = a + (b - a) * i / n, pb = i + 1 == n ? b : a + (b - a) * (i + 1) / n;
-                if (scatter) {
-                    double mid = 0.5 * (pa + pb), off = kNode * (pb - pa);
-                    for (double tn : {mid - off, mid + off}) {
-                        glm::dvec3 tau(0.0), source(0.0);
-                        glm::dvec3 xn = o + tn * d;
-                        bool any = false;
-                        for (size_t v = 0; v < base.size(); ++v)
-                            tau += base[v].ctx.m.sigmaT * (rays[v].profile.to(tn, rays[v].r) - rays[v].profile.to(pa, rays[v].r));
-                        for (const Light& light : plan.lights) {
-                            glm::dvec3 toLight, radiance;
-                            double dist;
-                            if (!lightGeometry(light, xn, toLight, dist, radiance)) continue;
-                            glm::dvec3 weight(0.0);
-                            for (size_t v = 0; v < base.size(); ++v) {
-                                double rho = rays[v].profile.density(tn, rays[v].r);
-                                if (rho <= 0.0) continue;
-                                weight += base[v].ctx.m.sigmaS * rho * hgPhase(glm::dot(-toLight, -d), base[v].ctx.m.g);
-                            }
-                            if (!(weight.x > 0 || weight.y > 0 || weight.z > 0)) continue;
-                            any = true;
-                            ++counters.inscatter;
-                            source += weight * radiance * transmittanceAll(xn, toLight, dist, counters);
-                        }
-                        if (any) res.L += 0.5 * (pb - pa) * res.T * expNeg(tau) * source;
-                    }
-                }
                 glm::dvec3 tau(0.0), E(0.0);
                 for (size_t v = 0; v < base.size(); ++v) {
                     double I = rays[v].profile.to(pb, rays[v].r) - rays[v].profile.to(pa, rays[v].r);
                     tau += base[v].ctx.m.sigmaT * I;
                     E += base[v].emission * I;
                 }
+                if (scatter && (tau.x > 0 || tau.y > 0 || tau.z > 0))
+                    for (size_t l = 0; l < plan.lights.size(); ++l) {
+                        const Light& light = plan.lights[l];
+                        auto src = [&](double t) { return source(light, t, nudge, nullptr); };
+                        SourceSample& sa = last[l];
+                        if (sa.t != pa) sa = {pa, src(pa)};
+                        bool onFace = false;
+                        SourceSample sb{pb, source(light, pb, -nudge, &onFace)};
+                        res.L += res.T * inscatterPiece(sa, sb, tau, src, depth, base[0].ctx.inscatter, 0, counters.inscatterLimited);
+                        sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
+                    }
                 // Emission distributed like the extinction inside the piece: exact for one volume.
                 for (int c = 0; c < 3; ++c)
                     res.L[c] += res.T[c] * E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);

@@ -84,7 +84,8 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
     else if (plan.scattering)
         x.push_back("single scattering: on (sigma_s " + rgb(medium.sigmaS) + ", g " + std::to_string(medium.g) + ", " +
                     std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
-                    "): 2-point Gauss-Legendre in-scattering per cell, " +
+                    "): in-scattering per cell exact in the camera's optical depth, the light's source exponential "
+                    "between shadow rays, halved where it is not (to 1e-3 in its log), " +
                     (integ.shadowCache ? "directional lights from a transmittance cache, point lights by " +
                                              std::string(integ.shadowStep > 0 ? "marched" : "exact") + " shadow rays"
                      : integ.shadowStep > 0 ? "shadow rays marched at " + std::to_string(integ.shadowStep) + " voxels"
@@ -255,6 +256,7 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
     stats.cacheLookups += total.cacheLookups;
     stats.emissionLookups += total.emissionLookups;
     stats.colorLookups += total.colorLookups;
+    stats.inscatterLimited += total.inscatterLimited;
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return img;
 }

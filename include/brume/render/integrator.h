@@ -7,8 +7,9 @@
 // Emission proportional to density makes its segment integral closed form: over a segment of optical
 // depth tau the medium adds e / sigma_t * (1 - exp(-tau)) and multiplies what lies behind by exp(-tau).
 // The transmittance to a light is exact too (the same per-cell closed forms). The in-scattered term is
-// integrated by 2-point Gauss-Legendre over pieces of at most one cell, with the transmittance at each
-// node exact: fourth order in the piece length.
+// integrated over pieces of at most one cell in the camera's optical depth, with the camera transmittance
+// exact and the light's source interpolated exponentially between exact shadow rays: exact where the
+// shadow depth is linear along a piece of constant density, refined adaptively elsewhere (inscatter.h).
 #pragma once
 #include "brume/render/light.h"
 #include "brume/traverse/hdda.h"
@@ -35,6 +36,13 @@ struct MediumCoeffs {
     double g = 0.0;            // Henyey-Greenstein asymmetry
 };
 
+// How finely single scattering refines a piece of a camera ray where its closed form does not hold
+// (src/render/inscatter.h).
+struct InscatterSettings {
+    double tolerance = 1e-3;  // in ln of the source: the largest deviation from the line at the middle
+    int maxLevel = 12;        // halvings of a one-cell piece at most
+};
+
 // Everything one kernel needs besides the ray, fixed for a frame.
 // A colour field from a vec3 grid: one volume per component, sampled with the frame's filter.
 struct ColorGrid {
@@ -50,6 +58,7 @@ struct RayContext {
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;
     double shadowStep = 0.0;  // voxels: shadow rays by a jittered fixed-step march; 0: exact
+    InscatterSettings inscatter;
 };
 
 // An exact kernel specialised for the effects a frame needs (see chooseExactKernel).

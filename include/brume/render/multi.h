@@ -3,8 +3,8 @@
 // into intervals inside which every volume's density is one cubic (or constant), integrated exactly:
 // optical depth sum_v sigma_t,v I_v. Emission proportional to density adds E (1 - exp(-tau)) / tau with
 // E = sum_v e_v I_v, exact where one volume is present or the volumes' e / sigma_t agree. Single scattering
-// takes 2-point Gauss-Legendre nodes per interval piece of at most one cell, with the light's
-// transmittance through every volume by exact shadow rays. Multiple scattering walks all volumes at once:
+// is integrated per interval piece of at most one cell as in the one-volume kernel (inscatter.h), with the
+// mixture's albedo and the light's transmittance through every volume by exact shadow rays. Multiple scattering walks all volumes at once:
 // the first collision is the nearest of each medium's own delta-tracked collision.
 #pragma once
 #include "brume/render/renderer.h"

@@ -46,6 +46,7 @@ struct RenderStats {
     uint64_t cacheLookups = 0;  // light transmittances read from a cache
     uint64_t emissionLookups = 0;  // emission and temperature grid values read
     uint64_t colorLookups = 0;     // colour grid values read
+    uint64_t inscatterLimited = 0; // in-scattering pieces accepted at the refinement limit
     uint64_t cacheRays = 0;     // shadow rays that built the caches
     double cacheSeconds = 0.0;  // time to build them (included in seconds)
     uint64_t nodes = 0;  // nodes entered by the traversal

@@ -39,6 +39,7 @@ struct WalkCounters {
     uint64_t cacheLookups = 0;  // light transmittances read from a transmittance cache
     uint64_t emissionLookups = 0;  // emission or temperature grid values read
     uint64_t colorLookups = 0;     // colour grid values read
+    uint64_t inscatterLimited = 0; // in-scattering pieces accepted at the refinement limit
     void add(const WalkCounters& o)
     {
         nodes += o.nodes;
@@ -49,6 +50,7 @@ struct WalkCounters {
         cacheLookups += o.cacheLookups;
         emissionLookups += o.emissionLookups;
         colorLookups += o.colorLookups;
+        inscatterLimited += o.inscatterLimited;
     }
 };
 
