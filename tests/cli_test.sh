@@ -68,7 +68,7 @@ check two-volumes-march 2 "$brume" render "$dir/two.json" -o "$dir/two.exr" --in
 
 check explain 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --sigma-s 2 --light 0,0,-1 --light -1,0,0,1,0.5,0.2 --env 0.1 --shadow-cache
 grep -q "single scattering: on" "$dir/out" || { echo "FAIL: --explain"; cat "$dir/out"; fails=$((fails + 1)); }
-check explain-off 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --light 0,0,-1
+check explain-off 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --light 0,0,-1 --sigma-a 1
 grep -q "single scattering: off" "$dir/out" || { echo "FAIL: --explain without sigma_s"; fails=$((fails + 1)); }
 for opt in --sigma-s --g --light --env --shadow-cache --shadow-step --explain --dry-run --quality --error --strict --bounces --spp; do
     "$brume" render --help | grep -q -- "$opt" || { echo "FAIL: render --help lacks $opt"; fails=$((fails + 1)); }

@@ -35,6 +35,26 @@ same mesh-fog "$work/box.obj" --voxel-size 0.25 --fog
 head -c $((4 * 3 * 5 * 4)) /dev/urandom >"$work/noise.raw"
 same raw "$work/noise.raw" --dims 4,3,5 --type u32 --voxel-size 0.5
 
+# Units a person does not have to guess: with no medium option the coefficients come from the volume, so
+# the same array in millimetres and in metres (voxel 1 and 0.001) gives the same picture: bit for bit with
+# exact shadows (every quantity brume computes is in cell space or scales with the voxel). The default
+# look's transmittance cache is left out: which of its lookups fall back to exact rays at leaf faces
+# depends on the rounding of positions, so its images agree only to the cache's own error.
+head -c $((24 * 20 * 16)) /dev/urandom >"$work/noise8.raw"
+"$brume" render "$work/noise8.raw" -o "$work/mm.exr" --dims 24,20,16 --type u8 --voxel-size 1 --res 48x32 --quiet --no-shadow-cache
+"$brume" render "$work/noise8.raw" -o "$work/m.exr" --dims 24,20,16 --type u8 --voxel-size 0.001 --res 48x32 --quiet --no-shadow-cache
+out=$("$exrdiff" "$work/mm.exr" "$work/m.exr")
+echo "$out" | grep -q "^rmse_rgba=0 max_rgba=0 " || fail "millimetres and metres differ: $out"
+[ "$("$exrdiff" --alpha-max "$work/mm.exr")" != 0 ] || fail "blank default-look image"
+awk -v m="$("$exrdiff" --rgb-max "$work/mm.exr")" 'BEGIN { exit !(m > 0.05) }' || fail "the default look is a dark silhouette"
+"$brume" render "$work/noise8.raw" -o "$work/d.exr" --dims 24,20,16 --type u8 --res 48x32 --quiet --explain >"$work/explain"
+grep -q "^plan: look: default" "$work/explain" || fail "--explain does not say the default look: $(cat "$work/explain")"
+grep -q "^plan: medium: chosen from the volume" "$work/explain" || fail "--explain does not say the chosen medium"
+grep -q "^plan: single scattering: on" "$work/explain" || fail "the default look has no light: $(cat "$work/explain")"
+"$brume" render "$work/noise8.raw" -o "$work/explicit.exr" --dims 24,20,16 --type u8 --res 48x32 --quiet --explain --sigma-a 0.01 >"$work/explain2"
+grep -q "look: default\|chosen from the volume" "$work/explain2" && fail "an explicit --sigma-a still chose the medium"
+grep -q "single scattering: off" "$work/explain2" || fail "an explicit medium got a light"
+
 # A scene names a mesh and a raw array with their read options.
 cat >"$work/scene.json" <<JSON
 {"film": {"width": 48, "height": 32}, "camera": {"eye": [3, 9, -40], "look_at": [1.5, 1, 2]},

@@ -157,7 +157,10 @@ std::vector<Setting> frontierSettings(const SceneProbe& p, int maxSpp)
         // Every knob explicit: a scene file may ask for the cache or marched shadows itself.
         for (double s : steps)
             out.push_back({"marched shadows", "shadow step " + num(s), 1 / s, {"--no-shadow-cache", "--shadow-step", num(s)}});
-        out.push_back({"transmittance cache", "cache", 1, {"--shadow-cache", "--shadow-step", "0"}});
+        for (int stride : {8, 4, 2})
+            out.push_back({"transmittance cache", "cache stride " + std::to_string(stride), 1.0 / (stride * stride * stride),
+                           {"--shadow-cache-stride", std::to_string(stride), "--shadow-step", "0"}});
+        out.push_back({"transmittance cache", "cache", 1, {"--shadow-cache", "--shadow-cache-stride", "1", "--shadow-step", "0"}});
         out.push_back({"exact shadows", "exact", 1, {"--no-shadow-cache", "--shadow-step", "0"}});
         return out;
     }

@@ -59,6 +59,8 @@ const char* kRenderHelp =
     "  --bounces N              multiple scattering: scattering events per path (default 0: none)\n"
     "  --spp N                  samples per pixel of the random walks (default 1), stratified\n"
     "  --shadow-cache           directional lights read a per-voxel transmittance cache built once\n"
+    "  --shadow-cache-stride S  the cache holds every S-th voxel (1, 2, 4 or 8; default 1), S^3 times cheaper to\n"
+    "                           build, interpolated between (implies --shadow-cache)\n"
     "  --quality Q              draft | preview | final | reference: presets from the measured frontier\n"
     "                           (docs/accuracy.md); options given explicitly override them\n"
     "  --error E                pick the cheapest setting whose RMSE on a quarter-size proxy render,\n"
@@ -98,7 +100,7 @@ const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--r
                                "--sigma-a", "--emission",   "--density-scale", "--background", "--integrator",
                                "--filter",  "--step",       "--threads",    "--seed",       "--threshold",
                                "--sigma-s", "--g",          "--light",      "--env",        "--bounces",
-                               "--spp",     "--shadow-step", "--quality", "--error"};
+                               "--spp",     "--shadow-step", "--quality", "--error", "--shadow-cache-stride"};
 
 bool takesValue(const std::string& name)
 {
@@ -203,6 +205,7 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
         if (has("--density-scale")) v.medium.densityScale = parseNumber(get("--density-scale"), "--density-scale");
         if (has("--sigma-s")) v.medium.sigmaS = toVec(parseColor(get("--sigma-s"), "--sigma-s"));
         if (has("--g")) v.medium.g = parseNumber(get("--g"), "--g");
+        if (has("--sigma-a") || has("--emission") || has("--density-scale") || has("--sigma-s")) v.medium.coefficientsGiven = true;
     }
     auto replaceLights = [&](bool environment) {
         std::vector<LightDesc> kept;
@@ -246,6 +249,13 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
     if (ra.shadowCache && ra.noShadowCache) throw UsageError("--shadow-cache and --no-shadow-cache contradict each other");
     if (ra.shadowCache) s.integrator.shadowCache = true;
     if (ra.noShadowCache) s.integrator.shadowCache = false;
+    if (has("--shadow-cache-stride")) {
+        long st = parseInteger(get("--shadow-cache-stride"), "--shadow-cache-stride", 1, 8);
+        if (8 % st) throw UsageError("--shadow-cache-stride: expected 1, 2, 4 or 8, got " + std::to_string(st));
+        if (ra.noShadowCache) throw UsageError("--shadow-cache-stride and --no-shadow-cache contradict each other");
+        s.integrator.shadowCache = true;
+        s.integrator.shadowCacheStride = int(st);
+    }
     if (has("--shadow-step")) s.integrator.shadowStep = parseNumber(get("--shadow-step"), "--shadow-step");
     if (has("--bounces")) s.integrator.bounces = int(parseInteger(get("--bounces"), "--bounces", 0, 1000));
     if (has("--spp")) s.integrator.spp = int(parseInteger(get("--spp"), "--spp", 1, 1 << 20));
@@ -473,6 +483,45 @@ int renderCommand(const std::vector<std::string>& args)
         throw UsageError(e.what());
     }
 
+    // A file with no medium, light or scene: the default look (a key light and a sky fill, with the
+    // transmittance cache at every 4th voxel unless a shadow option says otherwise). A medium that gives no
+    // coefficient: coefficients chosen from the volume. Both are said by --explain and in a note.
+    const bool defaultLook = !fromScene && vol && !medium.coefficientsGiven && !ra.values.count("--g") &&
+                             scene.lights.empty();
+    std::vector<std::string> chosenLines;
+    if (defaultLook) {
+        // The march computes emission, not scattering: there the look is the sky fill alone.
+        if (scene.integrator.type == IntegratorType::Exact) scene.lights.push_back(defaultKeyLight(cam));
+        const bool shadowOption = ra.shadowCache || ra.noShadowCache || ra.values.count("--shadow-cache-stride") ||
+                                  ra.values.count("--shadow-step") || ra.values.count("--quality");
+        if (!shadowOption) {
+            scene.integrator.shadowCache = true;
+            scene.integrator.shadowCacheStride = 4;
+        }
+        chosenLines.push_back("look: default (a file, and no medium, light or scene given): a key light from the upper left of "
+                              "the view and a sky fill scattered without shadows; give --sigma-a, --light or a scene for your own");
+    }
+    auto choose = [&](MediumDesc& m, const Volume& v, size_t i) {
+        if (m.coefficientsGiven) return;
+        ChosenCoefficients c = chooseCoefficients(v, scene.integrator.filter == Filter::Trilinear, !scene.lights.empty() || defaultLook);
+        if (!(c.sigmaT > 0.0)) return;
+        m.sigmaA = glm::dvec3(c.sigmaA);
+        m.sigmaS = glm::dvec3(c.sigmaS);
+        if (defaultLook) m.emission = m.sigmaS * kSkyFill;
+        char b[320];
+        std::snprintf(b, sizeof b,
+                      "medium%s: chosen from the volume (no coefficient given): sigma_a %.4g, sigma_s %.4g per unit density "
+                      "per world unit, an optical depth of %g across its %.4g-unit box at its mean density %.4g",
+                      scene.volumes.size() > 1 ? ("[" + std::to_string(i) + "]").c_str() : "", c.sigmaA, c.sigmaS, kChosenDepth,
+                      c.extent, c.meanDensity);
+        chosenLines.push_back(b);
+    };
+    if (vol) {
+        choose(medium, *vol, 0);
+        scene.volumes[0].medium = medium;
+    }
+    for (size_t i = 0; i < others.size(); ++i) choose(scene.volumes[i + 1].medium, others[i], i + 1);
+
     RenderOptions opts;
     opts.threads = threads;
     opts.progress = !ra.quiet;
@@ -516,10 +565,13 @@ int renderCommand(const std::vector<std::string>& args)
         }
         if (!medium.temperatureGrid.empty()) addGrid(medium.temperatureGrid, true);
     }
+    if (!ra.quiet && !ra.explain)
+        for (const std::string& line : chosenLines) std::fprintf(stderr, "brume: note: %s\n", line.c_str());
     if (bad.total() && !ra.quiet)
         std::fprintf(stderr, "brume: warning: %zu voxels are not a density (%zu NaN, %zu infinite, %zu negative) in %s; rendered as 0\n",
                      bad.total(), bad.nan, bad.infinite, bad.negative, badGrids.c_str());
     if (ra.explain) {
+        for (const std::string& line : chosenLines) std::printf("plan: %s\n", line.c_str());
         for (const std::string& line : plan.explain) std::printf("plan: %s\n", line.c_str());
         // The view and the first volume's voxel, exactly, so that other tools (brume bench --peer) can match them.
         std::printf("camera: %s eye %.17g,%.17g,%.17g look_at %.17g,%.17g,%.17g up %.17g,%.17g,%.17g fov %.17g ortho_width %.17g\n",

@@ -31,14 +31,17 @@ struct SourceSample {
 inline void psi012(double x, double& p0, double& p1, double& p2)
 {
     if (std::abs(x) < 0.5) {
-        // sum over k of (-x)^k / (k! (n + k + 1)); 14 terms leave < 1e-17 at |x| = 0.5
+        // sum over k of (-x)^k / (k! (n + k + 1)), until a term is below 1e-17 (14 terms at |x| = 0.5)
+        static constexpr double inv[17] = {1.0,       1.0 / 2,  1.0 / 3,  1.0 / 4,  1.0 / 5,  1.0 / 6,
+                                           1.0 / 7,   1.0 / 8,  1.0 / 9,  1.0 / 10, 1.0 / 11, 1.0 / 12,
+                                           1.0 / 13,  1.0 / 14, 1.0 / 15, 1.0 / 16, 1.0 / 17};
         double term = 1.0;
         p0 = p1 = p2 = 0.0;
-        for (int k = 0; k < 14; ++k) {
-            p0 += term / (k + 1);
-            p1 += term / (k + 2);
-            p2 += term / (k + 3);
-            term *= -x / (k + 1);
+        for (int k = 0; k < 15 && std::abs(term) > 1e-17; ++k) {
+            p0 += term * inv[k];
+            p1 += term * inv[k + 1];
+            p2 += term * inv[k + 2];
+            term *= -x * inv[k];
         }
         return;
     }
@@ -70,9 +73,32 @@ inline double pieceIntegral(double fa, double fm, double fb, double Am, double A
     return fa * A * p0 + (fb - fa) * A * p1;
 }
 
+// In a grey medium (one optical depth for every channel) lit by a coloured light, the source's channels
+// are one function of u times a colour. Then one channel's computation serves all three: true, with k the
+// brightest channel, when the depths agree exactly and the channels' ratios agree to rounding.
+inline bool oneShape(const glm::dvec3& fa, const glm::dvec3& fm, const glm::dvec3& fb, const glm::dvec3& Am, const glm::dvec3& A,
+                     int& k)
+{
+    if (A.x != A.y || A.x != A.z || Am.x != Am.y || Am.x != Am.z) return false;
+    k = fa.x >= fa.y ? (fa.x >= fa.z ? 0 : 2) : (fa.y >= fa.z ? 1 : 2);
+    if (!(fa[k] > 0.0)) return false;
+    const double rb = fb[k] / fa[k], rm = fm[k] / fa[k];
+    for (int c = 0; c < 3; ++c) {
+        if (c == k) continue;
+        if (fa[c] == 0.0) {
+            if (fb[c] != 0.0 || fm[c] != 0.0) return false;
+            continue;
+        }
+        if (std::abs(fb[c] / fa[c] - rb) > 1e-13 * rb || std::abs(fm[c] / fa[c] - rm) > 1e-13 * rm) return false;
+    }
+    return true;
+}
+
 inline glm::dvec3 pieceIntegral(const glm::dvec3& fa, const glm::dvec3& fm, const glm::dvec3& fb, const glm::dvec3& Am,
                                 const glm::dvec3& A)
 {
+    int k;
+    if (oneShape(fa, fm, fb, Am, A, k)) return fa * pieceIntegral(1.0, fm[k] / fa[k], fb[k] / fa[k], Am[k], A[k]);
     return {pieceIntegral(fa.x, fm.x, fb.x, Am.x, A.x), pieceIntegral(fa.y, fm.y, fb.y, Am.y, A.y),
             pieceIntegral(fa.z, fm.z, fb.z, Am.z, A.z)};
 }
@@ -83,8 +109,10 @@ inline double sourceDeviation(const glm::dvec3& fa, const glm::dvec3& fm, const 
                               const glm::dvec3& A)
 {
     double dev = 0.0;
+    int k;
+    const bool one = oneShape(fa, fm, fb, Am, A, k);
     for (int c = 0; c < 3; ++c) {
-        if (!(A[c] > 0.0)) continue;
+        if (!(A[c] > 0.0) || (one && c != k)) continue;
         double lam = std::clamp(Am[c] / A[c], 0.0, 1.0);
         if (fa[c] > 0.0 && fb[c] > 0.0 && fm[c] > 0.0)
             dev = std::max(dev, std::abs(std::log(fm[c]) - ((1.0 - lam) * std::log(fa[c]) + lam * std::log(fb[c]))));

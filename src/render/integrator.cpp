@@ -46,6 +46,14 @@ inline void composite(RayResult& res, const MediumCoeffs& m, double rhoInt)
 inline double maxOf(const glm::dvec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
 
 
+// What one light contributes along one camera ray that does not change along it.
+struct LightOnRay {
+    SourceSample last;  // the source at the end of the previous piece
+    glm::dvec3 toLight, factor;  // directional lights: albedo * phase * radiance
+    bool exact;    // exact shadow rays (no cache, no march): the source is refined
+    bool mayGraze; // directional lights: parallel to some cell face
+};
+
 // Exact kernels, specialised at compile time for the effects a frame needs.
 template <bool Emit, bool Scatter, bool Colored>
 struct ExactVisitor {
@@ -54,7 +62,8 @@ struct ExactVisitor {
     glm::dvec3 o, d;  // the world ray, for shadow rays
     double cellsPerT;  // cells crossed per unit of t
     WalkCounters& counters;
-    std::vector<SourceSample>* last;  // per light: the source at the end of the previous piece
+    std::vector<LightOnRay>* lights;  // per light, for this ray
+    glm::dvec3 albedo;                // sigma_s / sigma_t
     RayResult res;
 
     bool constant(double t0, double t1, float v)
@@ -74,32 +83,33 @@ struct ExactVisitor {
         return scatterSegment(t0, t1, [&](double a, double b) { return cellIntegral(r, a, b, ijk, c); });
     }
 
-    // The source of light `l` at t: albedo * phase * radiance * transmittance to the light, per unit
+    // The source of light `k` at t: albedo * phase * radiance * transmittance to the light, per unit
     // extinction (see inscatter.h). A shadow ray that would run inside a cell face (a light parallel to the
     // face, from a point on it) belongs to one side by the traversal's half-open rule, which need not be the
     // side of the piece being integrated: there the point moves by `side` (a millionth of a cell) into it.
-    glm::dvec3 source(const Light& l, double t, double side, bool* onFace = nullptr)
+    glm::dvec3 source(size_t k, double t, double side, bool* onFace = nullptr)
     {
         ++counters.inscatter;
+        const Light& l = ctx.lights[k];
+        const LightOnRay& lr = (*lights)[k];
         glm::dvec3 x = o + t * d;
-        glm::dvec3 toLight, radiance;
-        double dist;
-        if (!lightGeometry(l, x, toLight, dist, radiance)) return glm::dvec3(0.0);
+        glm::dvec3 toLight = lr.toLight, factor = lr.factor;
+        double dist = std::numeric_limits<double>::infinity();
+        if (l.type != Light::Type::Directional) {
+            glm::dvec3 radiance;
+            if (!lightGeometry(l, x, toLight, dist, radiance)) return glm::dvec3(0.0);
+            factor = albedo * hgPhase(glm::dot(-toLight, -d), ctx.m.g) * radiance;
+        }
         glm::dvec3 cellPoint = r.o + t * r.d;
-        if (grazesFace(cellPoint, glm::dmat3(ctx.vol->indexFromWorld) * toLight)) {
+        if ((l.type != Light::Type::Directional || lr.mayGraze) && grazesFace(cellPoint, glm::dmat3(ctx.vol->indexFromWorld) * toLight)) {
             if (onFace) *onFace = true;
             t += side;
             x = o + t * d;
             cellPoint = r.o + t * r.d;
         }
-        // Light travels along -toLight, then towards the camera along -d.
-        double phase = hgPhase(glm::dot(-toLight, -d), ctx.m.g);
-        if (phase <= 0.0) return glm::dvec3(0.0);
+        if (!(factor.x > 0.0 || factor.y > 0.0 || factor.z > 0.0)) return glm::dvec3(0.0);
         glm::dvec3 indexPoint = ctx.filter == Filter::Nearest ? cellPoint - 0.5 : cellPoint;
-        const glm::dvec3& st = ctx.m.sigmaT;
-        glm::dvec3 albedo(st.x > 0 ? ctx.m.sigmaS.x / st.x : 0.0, st.y > 0 ? ctx.m.sigmaS.y / st.y : 0.0,
-                          st.z > 0 ? ctx.m.sigmaS.z / st.z : 0.0);
-        glm::dvec3 f = albedo * phase * radiance * lightTransmittance(ctx, l, x, indexPoint, toLight, dist, counters);
+        glm::dvec3 f = factor * lightTransmittance(ctx, l, x, indexPoint, toLight, dist, counters);
         if constexpr (Colored) {
             ++counters.colorLookups;
             f *= ctx.color->at(x, ctx.filter);
@@ -117,23 +127,24 @@ struct ExactVisitor {
         const int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
         const double h = (t1 - t0) / n;
         const double nudge = 1e-6 / cellsPerT;
+        const glm::dvec3 none(0.0);
         for (int i = 0; i < n; ++i) {
             const double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
             const double I = integral(a, b);
             if (I > 0.0) {
                 const glm::dvec3 A = ctx.m.sigmaT * I;
                 for (size_t k = 0; k < ctx.lights.size(); ++k) {
-                    const Light& l = ctx.lights[k];
-                    auto src = [&](double t) { return source(l, t, nudge); };
-                    SourceSample& sa = (*last)[k];
+                    auto src = [&](double t) { return source(k, t, nudge); };
+                    LightOnRay& lr = (*lights)[k];
+                    SourceSample& sa = lr.last;
                     if (sa.t != a) sa = {a, src(a)};
                     bool onFace = false;
-                    SourceSample sb{b, source(l, b, -nudge, &onFace)};
-                    // Halving refines an exact source only: a cached or marched shadow is an approximation
-                    // (the march's jitter makes it noisy), which more points would not make better.
-                    const bool exactShadows = !l.cache && ctx.shadowStep <= 0.0;
-                    res.L += res.T * inscatterPiece(sa, sb, A, src, depth, exactShadows ? ctx.inscatter : InscatterSettings{1e300, 0}, 0,
-                                                    counters.inscatterLimited);
+                    SourceSample sb{b, source(k, b, -nudge, &onFace)};
+                    // An exact source is refined; a cached or marched shadow is an approximation (the
+                    // march's jitter makes it noisy), which more points would not make better: its source is
+                    // taken as exponential between the piece's ends.
+                    res.L += res.T * (lr.exact ? inscatterPiece(sa, sb, A, src, depth, ctx.inscatter, 0, counters.inscatterLimited)
+                                               : pieceIntegral(sa.f, none, sb.f, none, A));
                     sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
                 }
             }
@@ -150,9 +161,26 @@ RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dve
 {
     CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
     bool tri = ctx.filter == Filter::Trilinear;
-    thread_local std::vector<SourceSample> last;  // per-thread scratch: no allocation per ray
-    if (Scatter) last.assign(ctx.lights.size(), SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)});
-    ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, &last, {}};
+    // Per-thread scratch, no allocation per ray: per light, what is fixed along the ray.
+    thread_local std::vector<LightOnRay> lights;
+    const glm::dvec3& st = ctx.m.sigmaT;
+    const glm::dvec3 albedo(st.x > 0 ? ctx.m.sigmaS.x / st.x : 0.0, st.y > 0 ? ctx.m.sigmaS.y / st.y : 0.0,
+                            st.z > 0 ? ctx.m.sigmaS.z / st.z : 0.0);
+    if (Scatter) {
+        lights.resize(ctx.lights.size());
+        for (size_t k = 0; k < ctx.lights.size(); ++k) {
+            const Light& l = ctx.lights[k];
+            LightOnRay& lr = lights[k];
+            lr.last = SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)};
+            lr.exact = !l.cache && ctx.shadowStep <= 0.0;
+            lr.toLight = -l.direction;
+            lr.factor = l.type == Light::Type::Directional ? albedo * hgPhase(glm::dot(l.direction, -d), ctx.m.g) * l.radiance
+                                                          : glm::dvec3(0.0);
+            glm::dvec3 c = glm::dmat3(ctx.vol->indexFromWorld) * lr.toLight;
+            lr.mayGraze = c.x == 0.0 || c.y == 0.0 || c.z == 0.0;
+        }
+    }
+    ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, &lights, albedo, {}};
     TreeWalker<ExactVisitor<Emit, Scatter, Colored>> walker(ctx.vol->tree, tri, vis, counters);
     walker.walk(r, tmin, tmax);
     return vis.res;

@@ -36,6 +36,33 @@ std::string rgb(const glm::dvec3& v)
 }
 } // namespace
 
+ChosenCoefficients chooseCoefficients(const Volume& vol, bool trilinear, bool lit)
+{
+    ChosenCoefficients c;
+    glm::dvec3 lo, hi;
+    vol.densityBoundsWorld(trilinear, lo, hi);
+    c.extent = (hi.x - lo.x + hi.y - lo.y + hi.z - lo.z) / 3.0;
+    c.meanDensity = vol.tree.meanDensity();
+    if (!(c.extent > 0.0) || !(c.meanDensity > 0.0)) return c;
+    c.sigmaT = kChosenDepth / (c.meanDensity * c.extent);
+    c.sigmaS = lit ? kChosenAlbedo * c.sigmaT : 0.0;
+    c.sigmaA = c.sigmaT - c.sigmaS;
+    return c;
+}
+
+LightDesc defaultKeyLight(const Camera& cam)
+{
+    // Travelling right, down and away from the camera: lit from the upper left, the shadows falling to the
+    // lower right, as a portrait's key light.
+    glm::dvec3 forward = glm::normalize(cam.lookAt - cam.eye);
+    glm::dvec3 right = glm::normalize(glm::cross(forward, cam.up)), up = glm::cross(right, forward);
+    LightDesc l;
+    l.direction = glm::normalize(0.55 * right - 0.6 * up + 0.58 * forward);
+    l.color = kKeyColor;
+    l.intensity = kKeyIntensity;
+    return l;
+}
+
 RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& lights, const IntegratorDesc& integ,
                     bool hasDensity)
 {
@@ -86,7 +113,9 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
                     std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
                     "): in-scattering per cell exact in the camera's optical depth, the light's source exponential "
                     "between shadow rays, halved where it is not (to 1e-3 in its log), " +
-                    (integ.shadowCache ? "directional lights from a transmittance cache, point lights by " +
+                    (integ.shadowCache ? "directional lights from a transmittance cache" +
+                                             (integ.shadowCacheStride > 1 ? " at every " + std::to_string(integ.shadowCacheStride) + "th voxel" : std::string()) +
+                                             ", point lights by " +
                                              std::string(integ.shadowStep > 0 ? "marched" : "exact") + " shadow rays"
                      : integ.shadowStep > 0 ? "shadow rays marched at " + std::to_string(integ.shadowStep) + " voxels"
                                             : std::string("exact shadow rays")));
@@ -140,7 +169,7 @@ Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& med
         WalkCounters built;
         for (Light& l : ctx.lights) {
             if (l.type != Light::Type::Directional) continue;
-            caches.push_back(std::make_unique<ShadowCache>(ctx, l.direction, built));
+            caches.push_back(std::make_unique<ShadowCache>(ctx, l.direction, integ.shadowCacheStride, built));
             l.cache = caches.back().get();
         }
         stats.cacheRays += built.shadowRays;

@@ -187,6 +187,8 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 std::string mp = p + ".medium";
                 rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
                                      "temperature_grid", "temperature_scale", "temperature_offset", "color_grid"});
+                vd.medium.coefficientsGiven = m.contains("sigma_a") || m.contains("sigma_s") || m.contains("emission") ||
+                                              m.contains("density_scale");
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
                 if (m.contains("sigma_s")) vd.medium.sigmaS = rd.color(m["sigma_s"], mp + ".sigma_s");
                 if (m.contains("g")) vd.medium.g = rd.number(m["g"], mp + ".g");
@@ -234,7 +236,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("integrator")) {
         const json& g = root["integrator"];
-        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_step", "bounces", "spp"});
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp"});
         if (g.contains("type")) {
             std::string t = rd.string(g["type"], "integrator.type");
             if (t == "exact") s.integrator.type = IntegratorType::Exact;
@@ -253,6 +255,10 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
         if (g.contains("shadow_step")) s.integrator.shadowStep = rd.number(g["shadow_step"], "integrator.shadow_step");
         if (g.contains("bounces")) s.integrator.bounces = int(rd.integer(g["bounces"], "integrator.bounces", 0, 1000));
         if (g.contains("spp")) s.integrator.spp = int(rd.integer(g["spp"], "integrator.spp", 1, 1 << 20));
+        if (g.contains("shadow_cache_stride")) {
+            s.integrator.shadowCacheStride = int(rd.integer(g["shadow_cache_stride"], "integrator.shadow_cache_stride", 1, 8));
+            if (8 % s.integrator.shadowCacheStride) rd.fail("integrator.shadow_cache_stride", "expected 1, 2, 4 or 8");
+        }
         if (g.contains("shadow_cache")) {
             if (!g["shadow_cache"].is_boolean()) rd.fail("integrator.shadow_cache", "expected true or false");
             s.integrator.shadowCache = g["shadow_cache"].get<bool>();

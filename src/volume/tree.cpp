@@ -294,6 +294,31 @@ Range DensityTree::valueRange() const
 
 bool DensityTree::hasDensity() const { return valueRange().hi > 0.f; }
 
+double DensityTree::meanDensity() const
+{
+    // Voxels of every leaf (their own 8^3, not the apron) and tiles, each tile counting its voxels.
+    double sum = 0.0, count = 0.0;
+    auto add = [&](double v, double n) {
+        if (v > 0.0) {
+            sum += v * n;
+            count += n;
+        }
+    };
+    for (const LeafNode& l : leaves)
+        for (int x = 0; x < 8; ++x)
+            for (int y = 0; y < 8; ++y)
+                for (int z = 0; z < 8; ++z) add(l.at(x, y, z), 1.0);
+    for (const LowerNode& n : lowers)
+        for (int i = 0; i < LowerNode::kSlots; ++i)
+            if (n.child[size_t(i)] == kNoChild) add(n.tile[size_t(i)], 512.0);
+    for (const UpperNode& n : uppers)
+        for (int i = 0; i < UpperNode::kSlots; ++i)
+            if (n.child[size_t(i)] == kNoChild) add(n.tile[size_t(i)], 128.0 * 128.0 * 128.0);
+    for (const RootEntry& e : root)
+        if (e.child == kNoChild) add(e.tile, 4096.0 * 4096.0 * 4096.0);
+    return count > 0.0 ? sum / count : 0.0;
+}
+
 size_t DensityTree::memoryBytes() const
 {
     size_t slotBytes = sizeof(uint32_t) + sizeof(float) + 2 * sizeof(Range);

@@ -1,6 +1,6 @@
 // exr_diff A.exr B.exr: RMSE and largest absolute difference of RGBA and of alpha alone, and the share of
 // pixels differing by more than 1/255 in any channel. exr_diff --finite A.exr: status 1 on a NaN or
-// infinite pixel (the bad-input tests use it). exr_diff --alpha-max A.exr: the largest alpha. A benchmarking and test aid, not part of brume.
+// infinite pixel (the bad-input tests use it). exr_diff --alpha-max A.exr, --rgb-max A.exr: the largest alpha, the largest colour. A benchmarking and test aid, not part of brume.
 #include "brume/core/error.h"
 #include "brume/io/image.h"
 
@@ -12,14 +12,17 @@
 int main(int argc, char** argv)
 {
     if (argc != 3) {
-        std::fprintf(stderr, "usage: exr_diff A.exr B.exr | exr_diff --finite A.exr | exr_diff --alpha-max A.exr\n");
+        std::fprintf(stderr, "usage: exr_diff A.exr B.exr | exr_diff --finite A.exr | exr_diff --alpha-max|--rgb-max A.exr\n");
         return 2;
     }
     try {
-        if (std::string(argv[1]) == "--alpha-max") {  // the largest alpha: a blank image prints 0
+        if (std::string(argv[1]) == "--alpha-max" || std::string(argv[1]) == "--rgb-max") {
+            // the largest alpha (a blank image prints 0), or the largest colour (a black silhouette prints 0)
+            const bool alpha = std::string(argv[1]) == "--alpha-max";
             brume::Image a = brume::readExr(argv[2]);
             float m = 0;
-            for (size_t i = 3; i < a.rgba.size(); i += 4) m = std::max(m, a.rgba[i]);
+            for (size_t i = 0; i < a.rgba.size(); ++i)
+                if ((i % 4 == 3) == alpha) m = std::max(m, a.rgba[i]);
             std::printf("%g\n", double(m));
             return 0;
         }

@@ -37,6 +37,23 @@ struct RenderPlan {
 RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& lights, const IntegratorDesc& integ,
                     bool hasDensity);
 
+// The coefficients chosen for a volume whose medium gives none (docs/scene-format.md, "Units"): an
+// optical depth of kChosenDepth across the volume's box (the mean of its three sides) at the volume's mean
+// density; all of it absorption without lights, a share kChosenAlbedo of it scattering with them.
+constexpr double kChosenDepth = 5.0, kChosenAlbedo = 0.8;
+struct ChosenCoefficients {
+    double sigmaT = 0, sigmaA = 0, sigmaS = 0;  // per unit density per world unit
+    double meanDensity = 0, extent = 0;         // what they were chosen from
+};
+ChosenCoefficients chooseCoefficients(const Volume& vol, bool trilinear, bool lit);
+
+// The default look, for a file rendered with no medium, light or scene (docs/cli.md): a key light from the
+// upper left of the view, behind the camera, and a sky fill: the sky's light scattered once without
+// shadows, which is emission sigma_s * sky per unit density (closed form, one multiply-add per segment).
+constexpr double kKeyIntensity = 22.0;
+const glm::dvec3 kKeyColor{1.0, 0.96, 0.9}, kSkyFill{0.10, 0.12, 0.16};
+LightDesc defaultKeyLight(const Camera& cam);
+
 struct RenderStats {
     uint64_t rays = 0;
     uint64_t cells = 0;    // segments the traversal handed to the integrator (cells and constant runs)

@@ -7,6 +7,10 @@
 // constant inside a voxel, so D is instead taken from the point's own voxel centre and moved along the
 // light through that voxel's density: exact while the two paths leave the voxel the same way, and free of
 // the interpolation across a face towards empty space that the trilinear form has.
+//
+// With a stride s > 1 the integrals are computed at every s-th voxel only (s^3 fewer shadow rays) and
+// interpolated trilinearly between them with either filter: a coarser cache, cheaper to build, whose error
+// grows with s (docs/accuracy.md).
 #pragma once
 #include "brume/render/integrator.h"
 
@@ -16,8 +20,9 @@ namespace brume {
 
 class ShadowCache {
 public:
-    // `ctx` gives the volume, filter, extinction and threshold; `direction` is the way the light travels.
-    ShadowCache(const RayContext& ctx, const glm::dvec3& direction, WalkCounters& counters);
+    // `ctx` gives the volume, filter, extinction and threshold; `direction` is the way the light travels;
+    // `stride` is 1, 2, 4 or 8 voxels.
+    ShadowCache(const RayContext& ctx, const glm::dvec3& direction, int stride, WalkCounters& counters);
 
     // D at index-space point p, or -1 where p's dual cell has no leaf.
     double densityIntegral(const glm::dvec3& indexPoint) const;
@@ -25,8 +30,9 @@ public:
 private:
     const DensityTree* mTree;
     bool mNearest;
+    int mStride, mDim;  // lattice points every mStride voxels, mDim = 8 / mStride + 1 per leaf and axis
     glm::dvec3 mGradient;  // d(path length to the light) / d(index position) is -mGradient
-    std::vector<float> mValues;  // 729 per leaf, in the leaves' order and apron layout
+    std::vector<float> mValues;  // mDim^3 per leaf, in the leaves' order, the far faces from the neighbours
 };
 
 } // namespace brume

@@ -25,6 +25,9 @@ struct MediumDesc {
     std::string temperatureGrid;  // e = blackbody(value * temperature_scale + temperature_offset) * emission_scale
     double emissionScale = 1.0, temperatureScale = 1.0, temperatureOffset = 0.0;
     std::string colorGrid;  // a vec3 grid whose value multiplies sigma_s (the scattering colour)
+    // False when neither the scene nor the command line gave sigma_a, sigma_s, emission or density_scale:
+    // the renderer then chooses the coefficients from the volume (see chooseCoefficients).
+    bool coefficientsGiven = false;
 };
 
 struct LightDesc {
@@ -60,6 +63,7 @@ struct IntegratorDesc {
     uint64_t seed = 0;
     double threshold = 1e-6;  // stop once transmittance is below this, in every channel
     bool shadowCache = false;  // directional lights read a precomputed transmittance cache
+    int shadowCacheStride = 1; // the cache holds every stride-th voxel (1, 2, 4 or 8)
     double shadowStep = 0.0;   // voxels: shadow rays marched at this step (0: exact shadow rays)
     int bounces = 0;           // multiple scattering: scattering events per path (0: none)
     int spp = 1;               // samples per pixel of the random walks

@@ -75,6 +75,7 @@ public:
 
     Range valueRange() const;            // over every stored value
     bool hasDensity() const;             // any value > 0
+    double meanDensity() const;          // over the voxels with a value > 0 (tiles count all their voxels)
     // Inclusive index bounds of the voxels with value > 0 (valid when hasDensity()).
     Coord densityMin, densityMax;
     size_t memoryBytes() const;
