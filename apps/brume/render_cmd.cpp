@@ -166,8 +166,9 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
         const std::string q = get("--quality");
         IntegratorDesc& g = s.integrator;
         g.type = IntegratorType::Exact;
-        if (q == "draft") { g.filter = Filter::Nearest; g.threshold = 1e-3; g.shadowCache = true; g.spp = 4; }
-        else if (q == "preview") { g.filter = Filter::Trilinear; g.threshold = 1e-4; g.shadowCache = true; g.spp = 16; }
+        g.shadowCacheStride = 1;
+        if (q == "draft") { g.filter = Filter::Nearest; g.threshold = 1e-3; g.shadowCache = true; g.shadowCacheStride = 4; g.spp = 4; }
+        else if (q == "preview") { g.filter = Filter::Trilinear; g.threshold = 1e-4; g.shadowCache = true; g.shadowCacheStride = 2; g.spp = 16; }
         else if (q == "final") { g.filter = Filter::Trilinear; g.threshold = 1e-6; g.shadowCache = false; g.spp = 256; }
         else if (q == "reference") { g.filter = Filter::Trilinear; g.threshold = 0; g.shadowCache = false; g.spp = 1024; }
         else throw UsageError("--quality: expected draft, preview, final or reference, got '" + q + "'");
