@@ -65,17 +65,24 @@ find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem PATHS /usr/lib REQUIRED)
 find_library(BLOSC_LIBRARY blosc REQUIRED)
 find_path(NANOVDB_INCLUDE_DIR nanovdb/NanoVDB.h REQUIRED)
+# DICOM through GDCM (libgdcm-dev).
+find_package(GDCM REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/gdcm-3.0)
 add_library(brume_convert STATIC
   src/convert/convert.cpp
+  src/convert/scalars.cpp
   src/convert/read_nifti.cpp
   src/convert/read_nrrd.cpp
   src/convert/read_mrc.cpp
   src/convert/read_raw.cpp
+  src/convert/read_metaimage.cpp
+  src/convert/read_vtk.cpp
+  src/convert/read_cube.cpp
+  src/convert/read_dicom.cpp
   src/convert/read_mesh.cpp)
 target_include_directories(brume_convert PRIVATE src/volume ${NIFTI_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR}/nifti ${TEEM_INCLUDE_DIR}
-  ${NANOVDB_INCLUDE_DIR})
+  ${NANOVDB_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
 target_link_libraries(brume_convert PUBLIC brume_core PRIVATE brume_volume OpenVDB::openvdb TBB::tbb assimp::assimp
-  ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} ${BLOSC_LIBRARY} ZLIB::ZLIB)
+  ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ${TEEM_LIBRARY} ${BLOSC_LIBRARY} ZLIB::ZLIB gdcmMSFF)
 
 add_library(brume_io STATIC
   src/io/image_write.cpp

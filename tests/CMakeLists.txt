@@ -107,7 +107,15 @@ find_package(ZLIB REQUIRED)
 add_executable(convert_tests convert/convert_test.cpp volume/grid_types_test.cpp)
 target_include_directories(convert_tests PRIVATE ${NIFTI_INCLUDE_DIR})
 target_link_libraries(convert_tests PRIVATE brume_convert brume_volume OpenVDB::openvdb TBB::tbb ZLIB::ZLIB GTest::gtest_main)
-gtest_discover_tests(convert_tests PROPERTIES TIMEOUT 300)
+# Files written by VTK and pydicom for the scientific-format tests (skipped where the packages are
+# missing, except under CI=true).
+set(VTK_FILES_DIR ${CMAKE_CURRENT_BINARY_DIR}/vtk_files)
+set(DICOM_FILES_DIR ${CMAKE_CURRENT_BINARY_DIR}/dicom_files)
+target_compile_definitions(convert_tests PRIVATE BRUME_VTK_FILES="${VTK_FILES_DIR}" BRUME_DICOM_FILES="${DICOM_FILES_DIR}")
+add_test(NAME formats.make_files COMMAND ${CMAKE_COMMAND} -E env bash -c
+         "rm -rf '${VTK_FILES_DIR}' '${DICOM_FILES_DIR}'; /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/convert/vtk_files.py' '${VTK_FILES_DIR}' || echo 'no VTK files (python3-vtk9?)'; /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/convert/dicom_files.py' '${DICOM_FILES_DIR}' || echo 'no DICOM files (python3-pydicom?)'")
+set_tests_properties(formats.make_files PROPERTIES FIXTURES_SETUP format_files)
+gtest_discover_tests(convert_tests PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED format_files)
 add_executable(make_convert_files tools/make_convert_files.cpp)
 target_include_directories(make_convert_files PRIVATE ${NIFTI_INCLUDE_DIR})
 set(CONVERT_BAD_DIR ${CMAKE_CURRENT_BINARY_DIR}/convert_bad)

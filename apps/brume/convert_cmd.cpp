@@ -15,7 +15,7 @@
 namespace brume {
 
 const char* kConvertHelp =
-    "Usage: brume convert IN OUT.vdb|OUT.nvdb [options] [operations]\n"
+    "Usage: brume convert IN [IN...] OUT.vdb|OUT.nvdb [options] [operations]\n"
     "\n"
     "Inputs, by extension (or --from FORMAT):\n"
     "  .vdb                           OpenVDB grids: float; double, int32, int64, bool (read as float); point\n"
@@ -24,7 +24,12 @@ const char* kConvertHelp =
     "  .nii, .nii.gz, .hdr/.img       NIfTI-1 and NIfTI-2: data type, scl_slope/scl_inter, sform (else qform)\n"
     "  .nrrd, .nhdr                   NRRD, attached or detached, raw or gzip: space directions and origin\n"
     "  .mrc, .map, .ccp4              MRC/CCP4 maps: modes 0, 1, 2, 6, 12, cell size and angles, origin\n"
-    "  .raw (with --dims and --type)  a raw array, x fastest\n"
+    "  a folder, .dcm                 DICOM: a series of slices (sorted by position) or a multi-frame file;\n"
+    "                                 several IN are the files of one series\n"
+    "  .mhd, .mha                     MetaImage: header with detached or attached data, raw or zlib\n"
+    "  .vtk, .vti                     VTK image data: legacy STRUCTURED_POINTS, XML ImageData\n"
+    "  .cube                          Gaussian cube (quantum chemistry), tilted axes, Bohr or Angstrom\n"
+    "  .raw (with --dims and --type)  a raw array, x fastest, after --header-bytes\n"
     "  .obj, .ply, .off, .stl         triangle meshes: a narrow-band level set (or --fog, a fog volume)\n"
     "\n"
     "%INPUT%\n"
@@ -107,8 +112,9 @@ int convertCommand(const std::vector<std::string>& args)
         else files.push_back(a);
     }
     setLibraryWarnings(!o.quiet);
-    if (files.size() != 2) throw UsageError("convert: expected IN and OUT (try 'brume convert --help')");
-    const std::string &in = files[0], &out = files[1];
+    if (files.size() < 2) throw UsageError("convert: expected IN and OUT (try 'brume convert --help')");
+    const std::string in = files.front(), out = files.back();
+    o.moreInputs.assign(files.begin() + 1, files.end() - 1);  // the further slices of a DICOM series
     {
         size_t slash = out.rfind('/');
         std::string dir = slash == std::string::npos ? "." : out.substr(0, slash);

@@ -9,10 +9,15 @@ namespace brume {
 
 const char* kInputOptionsHelp =
     "Reading the input (any format brume convert reads; see docs/convert.md):\n"
-    "  --from FORMAT            vdb, nvdb, nifti, nrrd, mrc, raw or mesh, where the extension does not say\n"
+    "  --from FORMAT            vdb, nvdb, nifti, nrrd, mrc, dicom, metaimage, vtk, vti, cube, raw or mesh,\n"
+    "                           where neither the extension nor the content says\n"
     "  --dims X,Y,Z             raw: the array's size\n"
-    "  --type T                 raw: u8, u16, i16, u32, f32 or f64\n"
+    "  --type T                 raw: u8, i8, u16, i16, u32, i32, u64, i64, f32 or f64\n"
     "  --endian little|big      raw: byte order (default little)\n"
+    "  --header-bytes N         raw: bytes to skip before the array (a header brume does not read)\n"
+    "  --spacing SX,SY,SZ       raw: voxel size per axis (default --voxel-size)\n"
+    "  --origin X,Y,Z           raw: the first voxel's centre (default 0,0,0)\n"
+    "  --series UID             DICOM: the series to read where a folder holds several (info lists them)\n"
     "  --voxel-size S           raw: voxel size (default 1); meshes: voxel size (default: diagonal / 256);\n"
     "                           point grids: the voxel size they are rasterised at (default: their own)\n"
     "  --half-width W           meshes: narrow band half width in voxels (default 3)\n"
@@ -52,7 +57,7 @@ bool parseInputOption(const std::vector<std::string>& args, size_t& i, InputOpti
     const std::string name = a.rfind("--", 0) == 0 && eq != std::string::npos ? a.substr(0, eq) : a;
     static const char* flags[] = {"--fog", "--no-volume-check", "--keep-nan"};
     static const char* valued[] = {"--from", "--dims", "--type", "--endian", "--voxel-size", "--half-width", "--point-radius",
-                                   "--point-density"};
+                                   "--point-density", "--header-bytes", "--spacing", "--origin", "--series"};
     bool isFlag = false, isValued = false;
     for (const char* f : flags) isFlag = isFlag || name == f;
     for (const char* v : valued) isValued = isValued || name == v;
@@ -87,6 +92,18 @@ bool parseInputOption(const std::vector<std::string>& args, size_t& i, InputOpti
         in.halfWidth = parseNumber(value, "--half-width");
         if (!(in.halfWidth >= 1 && in.halfWidth <= 100)) throw UsageError("--half-width must be in [1, 100] voxels");
     } else if (name == "--point-radius") in.pointRadius = positive(value, "--point-radius");
+    else if (name == "--header-bytes") in.headerBytes = (unsigned long long)parseInteger(value, "--header-bytes", 0, 1LL << 50);
+    else if (name == "--spacing") {
+        auto v = numbers(value, 3, "--spacing");
+        for (int k = 0; k < 3; ++k) {
+            if (!(v[size_t(k)] > 0) || !std::isfinite(v[size_t(k)])) throw UsageError("--spacing must be three positive numbers, got '" + value + "'");
+            in.spacing[k] = v[size_t(k)];
+        }
+    } else if (name == "--origin") {
+        auto v = numbers(value, 3, "--origin");
+        for (int k = 0; k < 3; ++k) in.origin[k] = v[size_t(k)];
+        in.hasOrigin = true;
+    } else if (name == "--series") in.series = value;
     else in.pointDensity = positive(value, "--point-density");
     return true;
 }

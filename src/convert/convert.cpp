@@ -241,16 +241,26 @@ FloatGrid::Ptr gridFromNanoVdb(const std::string& path, const std::string& name)
     return f;
 }
 
-DenseGrid readDense(const std::string& in, const std::string& format, const InputOptions& o)
+DenseGrid readDense(const std::string& in, const std::string& format, const InputOptions& o, const std::vector<std::string>& more = {})
 {
     if (format == "nifti") return readNifti(in);
     if (format == "nrrd") return readNrrd(in);
     if (format == "mrc") return readMrc(in);
-    return readRaw(in, o.dims, o.type, o.bigEndian, o.voxelSize);
+    if (format == "metaimage") return readMetaImage(in);
+    if (format == "vtk") return readVtkLegacy(in);
+    if (format == "vti") return readVtkXml(in);
+    if (format == "cube") return readCube(in);
+    if (format == "dicom") {
+        std::vector<std::string> paths{in};
+        paths.insert(paths.end(), more.begin(), more.end());
+        return readDicom(paths, o.series);
+    }
+    return readRaw(in, o);
 }
 
 // Any input as a float grid named for what it is, with its placement; notes in `rep`.
-FloatGrid::Ptr readInput(const std::string& in, const std::string& gridName, const InputOptions& o, ConvertReport& rep)
+FloatGrid::Ptr readInput(const std::string& in, const std::string& gridName, const InputOptions& o, ConvertReport& rep,
+                         const std::vector<std::string>& more = {})
 {
     rep.inputFormat = inputFormat(in, o.from);
     const std::string& f = rep.inputFormat;
@@ -262,8 +272,9 @@ FloatGrid::Ptr readInput(const std::string& in, const std::string& gridName, con
             grid->setName(o.fog ? "density" : "surface");
             return grid;
         }
-        DenseGrid d = readDense(in, f, o);
+        DenseGrid d = readDense(in, f, o, more);
         rep.inputVoxels = d.values.size();
+        rep.notes.insert(rep.notes.end(), d.notes.begin(), d.notes.end());
         if ((d.nan || d.infinite) && !o.keepNaN)
             throw IoError(in + ": " + std::to_string(d.nan) + " NaN and " + std::to_string(d.infinite) +
                           " infinite values (--keep-nan keeps them)");
@@ -403,18 +414,25 @@ void writeOutput(FloatGrid::Ptr grid, const std::string& out, const ConvertOptio
 
 std::string inputFormat(const std::string& path, const std::string& from)
 {
+    static const char* known[] = {"vdb", "nvdb", "nifti", "nrrd", "mrc", "dicom", "metaimage", "vtk", "vti", "cube", "raw", "mesh"};
     if (!from.empty()) {
-        static const char* known[] = {"vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh"};
         for (const char* k : known)
             if (from == k) return from;
-        throw UsageError("--from must be vdb, nvdb, nifti, nrrd, mrc, raw or mesh, got '" + from + "'");
+        throw UsageError("--from must be vdb, nvdb, nifti, nrrd, mrc, dicom, metaimage, vtk, vti, cube, raw or mesh, got '" + from + "'");
     }
+    struct stat st{};
+    if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return "dicom";  // a folder of slices
     const std::string p = lower(path);
     if (endsWith(p, ".vdb")) return "vdb";
     if (endsWith(p, ".nvdb")) return "nvdb";
     if (endsWith(p, ".nii") || endsWith(p, ".nii.gz") || endsWith(p, ".hdr") || endsWith(p, ".img")) return "nifti";
     if (endsWith(p, ".nrrd") || endsWith(p, ".nhdr")) return "nrrd";
     if (endsWith(p, ".mrc") || endsWith(p, ".map") || endsWith(p, ".ccp4") || endsWith(p, ".mrcs")) return "mrc";
+    if (endsWith(p, ".dcm") || endsWith(p, ".dicom")) return "dicom";
+    if (endsWith(p, ".mhd") || endsWith(p, ".mha")) return "metaimage";
+    if (endsWith(p, ".vtk")) return "vtk";
+    if (endsWith(p, ".vti")) return "vti";
+    if (endsWith(p, ".cube") || endsWith(p, ".cub")) return "cube";
     if (endsWith(p, ".raw") || endsWith(p, ".bin")) return "raw";
     for (const char* m : {".obj", ".ply", ".off", ".stl"})
         if (endsWith(p, m) || endsWith(p, std::string(m) + ".gz")) return "mesh";
@@ -457,7 +475,17 @@ std::vector<std::string> describeInput(const std::string& in, const ConvertOptio
         if (m.degenerate) lines.push_back("  " + std::to_string(m.degenerate) + " triangles with a repeated corner dropped");
         return lines;
     }
-    DenseGrid d = readDense(in, f, o.input);
+    if (f == "dicom" && o.input.series.empty()) {
+        std::vector<std::string> paths{in};
+        paths.insert(paths.end(), o.moreInputs.begin(), o.moreInputs.end());
+        std::vector<std::string> series = listDicomSeries(paths);
+        if (series.size() > 1) {
+            lines.push_back(in + ": DICOM, " + std::to_string(series.size()) + " series (--series UID picks one):");
+            for (const std::string& sr : series) lines.push_back("  series " + sr);
+            return lines;
+        }
+    }
+    DenseGrid d = readDense(in, f, o.input, o.moreInputs);
     double lo = 1e300, hi = -1e300;
     size_t zeros = 0;
     for (float v : d.values) {
@@ -483,6 +511,8 @@ std::vector<std::string> describeInput(const std::string& in, const ConvertOptio
     std::snprintf(b, sizeof b, "  voxel centres span [%g, %g, %g] .. [%g, %g, %g]; voxel edges %g, %g, %g", wlo.x, wlo.y, wlo.z, whi.x, whi.y,
                   whi.z, glm::length(glm::dvec3(m[0])), glm::length(glm::dvec3(m[1])), glm::length(glm::dvec3(m[2])));
     lines.push_back(b);
+    lines.insert(lines.end(), d.about.begin(), d.about.end());
+    for (const std::string& n : d.notes) lines.push_back("  " + n);
     return lines;
 }
 
@@ -494,7 +524,9 @@ ConvertReport convertFile(const std::string& in, const std::string& out, const C
     if (outExt != "vdb" && outExt != "nvdb") throw UsageError("convert: the output must be .vdb or .nvdb, got '" + out + "'");
     if (o.compression != "blosc" && o.compression != "zip" && o.compression != "none")
         throw UsageError("convert: --compression must be blosc, zip or none");
-    FloatGrid::Ptr grid = readInput(in, o.grid, o.input, rep);
+    if (!o.moreInputs.empty() && inputFormat(in, o.input.from) != "dicom")
+        throw UsageError("convert: several inputs are the slices of one DICOM series; " + in + " is not DICOM");
+    FloatGrid::Ptr grid = readInput(in, o.grid, o.input, rep, o.moreInputs);
     if (!o.name.empty()) grid->setName(o.name);
     for (const ConvertOp& op : o.ops) grid = apply(grid, op, rep);
     describe(*grid, rep);

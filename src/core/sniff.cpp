@@ -26,12 +26,12 @@ int32_t int32At(const unsigned char* b, bool swap)
 
 FileKind sniffFile(const std::string& path)
 {
-    unsigned char b[352] = {};
+    unsigned char b[353] = {};  // one more than read: a terminating 0 for the text checks
     size_t n = 0;
     struct stat st{};
     if (stat(path.c_str(), &st) != 0) return {};
     if (FILE* f = std::fopen(path.c_str(), "rb")) {
-        n = std::fread(b, 1, sizeof b, f);
+        n = std::fread(b, 1, sizeof b - 1, f);
         std::fclose(f);
     }
     if (n >= 8) {
@@ -55,7 +55,7 @@ FileKind sniffFile(const std::string& path)
         std::memcpy(&tris, b + 80, 4);
         if (uint64_t(st.st_size) == 84 + 50ull * tris && tris > 0) return {"mesh", "a binary STL mesh"};
     }
-    if (n >= 132 && std::memcmp(b + 128, "DICM", 4) == 0) return {"", "a DICOM file"};
+    if (n >= 132 && std::memcmp(b + 128, "DICM", 4) == 0) return {"dicom", "a DICOM file"};
     if (startsWith(b, n, "\x1f\x8b")) return {"", "gzip-compressed data"};
     if (startsWith(b, n, "\x89PNG")) return {"", "a PNG image"};
     if (startsWith(b, n, "\xff\xd8\xff")) return {"", "a JPEG image"};
@@ -66,9 +66,12 @@ FileKind sniffFile(const std::string& path)
     if (startsWith(b, n, "%PDF")) return {"", "a PDF document"};
     if (startsWith(b, n, "\x7f" "ELF")) return {"", "a program (ELF)"};
     if (startsWith(b, n, "#!")) return {"", "a script"};
-    if (startsWith(b, n, "# vtk DataFile")) return {"", "a legacy VTK file"};
+    if (startsWith(b, n, "# vtk DataFile")) return {"vtk", "a legacy VTK file"};
+    if (startsWith(b, n, "<VTKFile") || (startsWith(b, n, "<?xml") && std::strstr(reinterpret_cast<const char*>(b), "<VTKFile")))
+        return {"vti", "a VTK XML file"};
     if (startsWith(b, n, "<?xml")) return {"", "an XML file"};
-    if (startsWith(b, n, "ObjectType")) return {"", "a MetaImage header"};
+    if (startsWith(b, n, "ObjectType") || startsWith(b, n, "NDims")) return {"metaimage", "a MetaImage file"};
+    if (startsWith(b, n, "11111")) return {"", "an SLC volume (Kitware's old run-length format, not read; VTK's vtkSLCReader reads it)"};
     if (startsWith(b, n, "{") || startsWith(b, n, "[")) return {"", "JSON or other text"};
     return {};
 }

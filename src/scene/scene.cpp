@@ -83,8 +83,8 @@ private:
 // A volume's "read" object: how its file is read, as render's and convert's input options say.
 InputOptions readOptions(const Reader& rd, const json& r, const std::string& p)
 {
-    rd.checkKeys(r, p, {"from", "dims", "type", "endian", "voxel_size", "half_width", "fog", "volume_check", "point_radius",
-                        "point_density", "keep_nan"});
+    rd.checkKeys(r, p, {"from", "dims", "type", "endian", "voxel_size", "header_bytes", "spacing", "origin", "series", "half_width",
+                        "fog", "volume_check", "point_radius", "point_density", "keep_nan"});
     InputOptions o;
     auto boolean = [&](const char* key) {
         if (!r[key].is_boolean()) rd.fail(p + "." + key, "expected true or false");
@@ -97,8 +97,9 @@ InputOptions readOptions(const Reader& rd, const json& r, const std::string& p)
     };
     if (r.contains("from")) {
         o.from = rd.string(r["from"], p + ".from");
-        static const std::set<std::string> known = {"vdb", "nvdb", "nifti", "nrrd", "mrc", "raw", "mesh"};
-        if (!known.count(o.from)) rd.fail(p + ".from", "expected vdb, nvdb, nifti, nrrd, mrc, raw or mesh, got \"" + o.from + "\"");
+        static const std::set<std::string> known = {"vdb", "nvdb", "nifti", "nrrd", "mrc", "dicom", "metaimage", "vtk", "vti", "cube", "raw", "mesh"};
+        if (!known.count(o.from))
+            rd.fail(p + ".from", "expected vdb, nvdb, nifti, nrrd, mrc, dicom, metaimage, vtk, vti, cube, raw or mesh, got \"" + o.from + "\"");
     }
     if (r.contains("dims")) {
         const json& d = r["dims"];
@@ -112,6 +113,20 @@ InputOptions readOptions(const Reader& rd, const json& r, const std::string& p)
         o.bigEndian = e == "big";
     }
     if (r.contains("voxel_size")) o.voxelSize = positive("voxel_size");
+    if (r.contains("header_bytes")) o.headerBytes = (unsigned long long)rd.integer(r["header_bytes"], p + ".header_bytes", 0, 1L << 50);
+    if (r.contains("spacing")) {
+        glm::dvec3 v = rd.vec3(r["spacing"], p + ".spacing");
+        for (int k = 0; k < 3; ++k) {
+            if (!(v[k] > 0)) rd.fail(p + ".spacing", "must be positive");
+            o.spacing[k] = v[k];
+        }
+    }
+    if (r.contains("origin")) {
+        glm::dvec3 v = rd.vec3(r["origin"], p + ".origin");
+        for (int k = 0; k < 3; ++k) o.origin[k] = v[k];
+        o.hasOrigin = true;
+    }
+    if (r.contains("series")) o.series = rd.string(r["series"], p + ".series");
     if (r.contains("half_width")) {
         o.halfWidth = rd.number(r["half_width"], p + ".half_width");
         if (!(o.halfWidth >= 1 && o.halfWidth <= 100)) rd.fail(p + ".half_width", "must be in [1, 100] voxels");

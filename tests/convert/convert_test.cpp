@@ -49,7 +49,7 @@ openvdb::FloatGrid::Ptr readGrid(const std::string& path)
 
 // Every voxel of the pattern lies at worldFromIndex * (i, j, k, 1) and has its value (tolerance: the
 // matrices are computed in double from the same numbers the file holds; 1e-9 world units).
-void expectPlaced(const std::string& vdb, const glm::dmat4& worldFromIndex, float scale = 1.f, float offset = 0.f)
+void expectPlaced(const std::string& vdb, const glm::dmat4& worldFromIndex, float scale = 1.f, float offset = 0.f, double tol = 1e-9)
 {
     auto g = readGrid(vdb);
     ASSERT_TRUE(g);
@@ -60,7 +60,7 @@ void expectPlaced(const std::string& vdb, const glm::dmat4& worldFromIndex, floa
             for (int i = 0; i < NX; ++i) {
                 glm::dvec4 w = worldFromIndex * glm::dvec4(i, j, k, 1.0);
                 openvdb::Vec3d got = g->transform().indexToWorld(openvdb::Vec3d(i, j, k));
-                for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], w[c], 1e-9) << i << " " << j << " " << k;
+                for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], w[c], tol) << i << " " << j << " " << k;
                 // And the other way: the world position finds the voxel.
                 openvdb::Coord ijk = g->transform().worldToIndexCellCentered(openvdb::Vec3d(w.x, w.y, w.z));
                 EXPECT_EQ(acc.getValue(ijk), pattern(i, j, k) * scale + offset);
@@ -629,4 +629,293 @@ TEST(Convert, MeshTooFineForMemoryIsRefusedBeforeAllocating)
         EXPECT_GT(fits, o.input.voxelSize) << msg;
     }
     EXPECT_NE(access((d / "s.vdb").c_str(), F_OK), 0);
+}
+
+// ------------------------------------------------------------------------------------------------------
+// The scientific formats: files written by VTK and pydicom (fixtures: tests/convert/vtk_files.py and
+// dicom_files.py), and by the tests themselves from the formats' specifications.
+
+namespace {
+
+// A fixture folder written by a Python script; without it (the package missing) the test is skipped with
+// the reason, except under CI=true, where it fails.
+bool fixture(const char* dir, const char* what)
+{
+    if (access((std::string(dir) + "/expect.txt").c_str(), F_OK) == 0) return true;
+    const char* ci = std::getenv("CI");
+    if (ci && std::string(ci) == "true") ADD_FAILURE() << dir << " was not made (" << what << " missing?) and CI=true";
+    return false;
+}
+
+// Lines "NAME c0x c0y c0z c1x c1y c1z c2x c2y c2z ox oy oz [scale offset]" of expect.txt.
+std::vector<std::pair<std::string, glm::dmat4>> expected(const std::string& dir)
+{
+    std::ifstream in(dir + "/expect.txt");
+    std::vector<std::pair<std::string, glm::dmat4>> out;
+    std::string name;
+    while (in >> name) {
+        glm::dmat4 m(1.0);
+        for (int col = 0; col < 4; ++col)
+            for (int r = 0; r < 3; ++r) in >> m[col][r];
+        std::string rest;
+        std::getline(in, rest);
+        out.push_back({name, m});
+    }
+    return out;
+}
+
+} // namespace
+
+// Every layout VTK writes: placed as VTK places them (origin, spacing, a rotated direction for .vti),
+// every voxel's value the pattern's.
+TEST(Formats, FilesVtkWritesArePlacedAsVtkPlacesThem)
+{
+    if (!fixture(BRUME_VTK_FILES, "python3-vtk9")) GTEST_SKIP() << "python3-vtk9 is not installed: no VTK-written files";
+    TempDir d;
+    auto files = expected(BRUME_VTK_FILES);
+    ASSERT_GE(files.size(), 17u);
+    for (const auto& [name, m] : files) {
+        SCOPED_TRACE(name);
+        convertFile(std::string(BRUME_VTK_FILES) + "/" + name, d / "out.vdb", quiet());
+        // VTK writes a MetaImage's spacing as float (2.0999999046325684 for 2.1): under 1e-7 per voxel
+        // step, so under 1e-6 over the pattern's 4 steps; the rest are exact in double (1e-9).
+        const bool meta = name.find(".mh") != std::string::npos;
+        expectPlaced(d / "out.vdb", m, 1.f, 0.f, meta ? 1e-6 : 1e-9);
+    }
+}
+
+TEST(Formats, DicomSeriesIsSortedPlacedAndRescaled)
+{
+    if (!fixture(BRUME_DICOM_FILES, "python3-pydicom")) GTEST_SKIP() << "python3-pydicom is not installed: no DICOM files";
+    TempDir d;
+    const std::string dir = BRUME_DICOM_FILES;
+    auto files = expected(dir);
+    std::string ct;
+    std::ifstream(dir + "/ct-series.txt") >> ct;
+    for (const auto& [name, m] : files) {
+        SCOPED_TRACE(name);
+        ConvertOptions o = quiet();
+        if (name == "series") o.input.series = ct;  // the folder holds an MR series too
+        convertFile(dir + "/" + name, d / "out.vdb", o);
+        // Positions and directions are DICOM decimal strings of 10 significant digits: each off by up to
+        // 5e-9 at these magnitudes (under 50 mm), the step between slices (from the first and last
+        // positions) and the 4 steps across the pattern add to under 1e-7 mm.
+        expectPlaced(d / "out.vdb", m, 1.f, 0.f, 1e-7);
+    }
+    // The folder's two series must be told apart; a gap refuses the series; an undecodable syntax is named.
+    try {
+        convertFile(dir + "/series", d / "x.vdb", quiet());
+        FAIL() << "two series read as one";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("holds 2 series"), std::string::npos) << e.what();
+    }
+    try {
+        convertFile(dir + "/gap", d / "x.vdb", quiet());
+        FAIL() << "a series with a missing slice was read";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("not evenly spaced"), std::string::npos) << e.what();
+    }
+    if (access((dir + "/mpeg2.dcm").c_str(), F_OK) == 0) {
+        try {
+            convertFile(dir + "/mpeg2.dcm", d / "x.vdb", quiet());
+            FAIL() << "an MPEG-2 image was read";
+        } catch (const IoError& e) {
+            EXPECT_NE(std::string(e.what()).find("MPEG2"), std::string::npos) << e.what();
+        }
+    }
+}
+
+// pydicom's own test slices: one MR image in every transfer syntax GDCM decodes gives the same voxels as
+// its uncompressed copy; a truncated copy is refused.
+TEST(Formats, DicomTransferSyntaxesDecodeToTheSameImage)
+{
+    const std::string t = "/usr/lib/python3/dist-packages/pydicom/data/test_files/";
+    if (access((t + "MR_small.dcm").c_str(), F_OK) != 0) {
+        const char* ci = std::getenv("CI");
+        if (ci && std::string(ci) == "true") FAIL() << "python3-pydicom's test files are missing and CI=true";
+        GTEST_SKIP() << "python3-pydicom is not installed";
+    }
+    TempDir d;
+    convertFile(t + "MR_small.dcm", d / "ref.vdb", quiet());
+    auto ref = readGrid(d / "ref.vdb");
+    for (const char* name : {"MR_small_implicit.dcm", "MR_small_bigendian.dcm", "MR_small_RLE.dcm", "MR_small_jpeg_ls_lossless.dcm",
+                             "MR_small_jp2klossless.dcm"}) {
+        SCOPED_TRACE(name);
+        convertFile(t + name, d / "x.vdb", quiet());
+        auto g = readGrid(d / "x.vdb");
+        EXPECT_EQ(g->activeVoxelCount(), ref->activeVoxelCount());
+        auto a = ref->getConstAccessor(), b = g->getConstAccessor();
+        for (auto it = ref->cbeginValueOn(); it; ++it) ASSERT_EQ(b.getValue(it.getCoord()), *it) << it.getCoord();
+        EXPECT_EQ(g->transform(), ref->transform());
+    }
+    EXPECT_THROW(convertFile(t + "MR_truncated.dcm", d / "x.vdb", quiet()), IoError);
+}
+
+// MetaImage as ITK writes it: TransformMatrix row a is the direction of index axis a; Offset the first
+// voxel's centre; a big-endian MET_SHORT array in a detached file after a 16-byte header.
+TEST(Formats, MetaImageTransformByteOrderAndHeaderSize)
+{
+    TempDir d;
+    const double c = std::cos(0.4), s = std::sin(0.4);
+    {
+        std::ofstream h(d / "a.mhd");
+        h << "ObjectType = Image\nNDims = 3\nDimSize = 4 3 5\nElementType = MET_SHORT\nElementSpacing = 0.5 2 0.25\n"
+          << "Offset = 7 -8 9\nTransformMatrix = " << c << " " << s << " 0 " << -s << " " << c << " 0 0 0 1\n"
+          << "BinaryDataByteOrderMSB = True\nHeaderSize = 16\nElementDataFile = a.dat\n";
+        std::vector<unsigned char> bytes(16, 0xee);
+        for (float v : patternData()) {
+            int16_t x = int16_t(v);
+            bytes.push_back(uint8_t(uint16_t(x) >> 8));
+            bytes.push_back(uint8_t(x & 0xff));
+        }
+        writeBytes(d / "a.dat", bytes.data(), bytes.size());
+    }
+    convertFile(d / "a.mhd", d / "a.vdb", quiet());
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(c * 0.5, s * 0.5, 0, 0);
+    m[1] = glm::dvec4(-s * 2, c * 2, 0, 0);
+    m[2] = glm::dvec4(0, 0, 0.25, 0);
+    m[3] = glm::dvec4(7, -8, 9, 1);
+    // c and s were written with the stream's 6 digits: the expected matrix uses the same rounded values.
+    m[0] = glm::dvec4(std::stod(std::to_string(c).substr(0, 8)) * 0.5, std::stod(std::to_string(s).substr(0, 8)) * 0.5, 0, 0);
+    auto g = readGrid(d / "a.vdb");
+    openvdb::Vec3d p = g->transform().indexToWorld(openvdb::Vec3d(1, 0, 0));
+    EXPECT_NEAR(p.x(), 7 + c * 0.5, 1e-6);  // 6 written digits
+    EXPECT_NEAR(p.y(), -8 + s * 0.5, 1e-6);
+    openvdb::Vec3d q = g->transform().indexToWorld(openvdb::Vec3d(0, 1, 4));
+    EXPECT_NEAR(q.x(), 7 - s * 2, 1e-6);
+    EXPECT_NEAR(q.y(), -8 + c * 2, 1e-6);
+    EXPECT_NEAR(q.z(), 9 + 4 * 0.25, 1e-12);
+    EXPECT_EQ(g->getConstAccessor().getValue({3, 2, 4}), pattern(3, 2, 4));
+    // The same data declared larger than the file: refused before reading.
+    {
+        std::ofstream h(d / "big.mhd");
+        h << "ObjectType = Image\nNDims = 3\nDimSize = 4000 3000 5000\nElementType = MET_SHORT\nElementDataFile = a.dat\n";
+    }
+    try {
+        convertFile(d / "big.mhd", d / "x.vdb", quiet());
+        FAIL();
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("more than its"), std::string::npos) << e.what();
+    }
+}
+
+// Legacy VTK cell data sit at the cells' centres: half a spacing in from the points.
+TEST(Formats, LegacyVtkCellDataAtCellCentres)
+{
+    TempDir d;
+    {
+        std::ofstream f(d / "cells.vtk");
+        f << "# vtk DataFile Version 3.0\ncells\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 5 4 6\nORIGIN 1 2 3\n"
+             "SPACING 0.5 1 2\nCELL_DATA 60\nSCALARS density float 1\nLOOKUP_TABLE default\n";
+        for (float v : patternData()) f << v << "\n";
+    }
+    convertFile(d / "cells.vtk", d / "cells.vdb", quiet());
+    glm::dmat4 m = glm::scale(glm::dmat4(1.0), glm::dvec3(0.5, 1, 2));
+    m[3] = glm::dvec4(1.25, 2.5, 4, 1);
+    expectPlaced(d / "cells.vdb", m);
+    // Cut in its values: refused before reading (60 values cannot fit in 7 bytes), or with the count read
+    // (the same 3 values padded with spaces to the length 60 values could take).
+    {
+        std::ofstream f(d / "cut.vtk");
+        f << "# vtk DataFile Version 3.0\ncut\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 4 3 5\nPOINT_DATA 60\nSCALARS d float\n"
+             "LOOKUP_TABLE default\n1 2 3\n";
+    }
+    try {
+        convertFile(d / "cut.vtk", d / "x.vdb", quiet());
+        FAIL();
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("more than its 7 bytes"), std::string::npos) << e.what();
+    }
+    {
+        std::ofstream f(d / "cut.vtk", std::ios::app);
+        f << std::string(200, ' ') << "\n";
+    }
+    try {
+        convertFile(d / "cut.vtk", d / "x.vdb", quiet());
+        FAIL();
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("ends after 3 of 60"), std::string::npos) << e.what();
+    }
+}
+
+// Gaussian cube: tilted axes, the third axis fastest in the file, Bohr (positive counts) kept as the world
+// unit, atoms listed by info; with a negative atom count, several orbitals per point of which the first is
+// read; negative point counts mean Angstrom.
+TEST(Formats, GaussianCubeTiltedAxesOrbitalsAndUnits)
+{
+    TempDir d;
+    auto write = [&](const std::string& name, int atomsSign, int countSign, int orbitals) {
+        std::ofstream f(d / name);
+        f << "test cube\ngenerated by brume's tests\n";
+        f << atomsSign * 2 << " -1.5 2.0 0.25\n";
+        f << countSign * NX << " 0.4 0.1 0\n" << countSign * NY << " 0 0.5 0.2\n" << countSign * NZ << " 0.1 0 0.6\n";
+        f << "8 8.0 0.0 0.0 0.0\n1 1.0 1.43 1.1 0.0\n";
+        if (atomsSign < 0) f << orbitals << " 7 8\n";
+        int col = 0;
+        for (int i = 0; i < NX; ++i)
+            for (int j = 0; j < NY; ++j)
+                for (int k = 0; k < NZ; ++k)
+                    for (int o = 0; o < orbitals; ++o) {
+                        f << " " << (o == 0 ? pattern(i, j, k) : -99.0f);
+                        if (++col % 6 == 0) f << "\n";
+                    }
+        f << "\n";
+    };
+    write("bohr.cube", 1, 1, 1);
+    write("orbitals.cube", -1, -1, 2);
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(0.4, 0.1, 0, 0);
+    m[1] = glm::dvec4(0, 0.5, 0.2, 0);
+    m[2] = glm::dvec4(0.1, 0, 0.6, 0);
+    m[3] = glm::dvec4(-1.5, 2.0, 0.25, 1);
+    for (const char* name : {"bohr.cube", "orbitals.cube"}) {
+        SCOPED_TRACE(name);
+        convertFile(d / name, d / "c.vdb", quiet());
+        expectPlaced(d / "c.vdb", m);
+    }
+    std::vector<std::string> info = describeInput(d / "bohr.cube", quiet());
+    std::string all;
+    for (const std::string& l : info) all += l + "\n";
+    EXPECT_NE(all.find("units: Bohr"), std::string::npos) << all;
+    EXPECT_NE(all.find("atom 2: Z 1, charge 1, at 1.43 1.1 0 Bohr"), std::string::npos) << all;
+    info = describeInput(d / "orbitals.cube", quiet());
+    all.clear();
+    for (const std::string& l : info) all += l + "\n";
+    EXPECT_NE(all.find("units: Angstrom"), std::string::npos) << all;
+    EXPECT_NE(all.find("2 orbitals per point"), std::string::npos) << all;
+    {
+        std::ofstream f(d / "short.cube");
+        f << "a\nb\n1 0 0 0\n4 1 0 0\n3 0 1 0\n5 0 0 1\n1 1 0 0 0\n1 2 3\n";
+    }
+    EXPECT_THROW(convertFile(d / "short.cube", d / "x.vdb", quiet()), IoError);
+}
+
+// Raw arrays with a header to skip, a spacing per axis and an origin.
+TEST(Formats, RawWithHeaderSpacingAndOrigin)
+{
+    TempDir d;
+    std::vector<unsigned char> bytes(100, 7);
+    std::vector<float> data = patternData();
+    bytes.insert(bytes.end(), reinterpret_cast<unsigned char*>(data.data()), reinterpret_cast<unsigned char*>(data.data() + data.size()));
+    writeBytes(d / "h.bin", bytes.data(), bytes.size());
+    ConvertOptions o = quiet();
+    o.input.dims[0] = NX;
+    o.input.dims[1] = NY;
+    o.input.dims[2] = NZ;
+    o.input.type = "f32";
+    o.input.headerBytes = 100;
+    o.input.spacing[0] = 0.25;
+    o.input.spacing[1] = 0.5;
+    o.input.spacing[2] = 3;
+    o.input.hasOrigin = true;
+    o.input.origin[0] = -4;
+    o.input.origin[1] = 5;
+    o.input.origin[2] = 6.5;
+    convertFile(d / "h.bin", d / "h.vdb", o);
+    glm::dmat4 m = glm::scale(glm::dmat4(1.0), glm::dvec3(0.25, 0.5, 3));
+    m[3] = glm::dvec4(-4, 5, 6.5, 1);
+    expectPlaced(d / "h.vdb", m);
+    o.input.headerBytes = 101;  // one byte too many: the sizes no longer agree
+    EXPECT_THROW(convertFile(d / "h.bin", d / "x.vdb", o), IoError);
 }

@@ -17,6 +17,7 @@ struct ConvertOp {
 
 struct ConvertOptions {
     std::string grid;    // .vdb/.nvdb input: the grid to convert (default: the first float grid)
+    std::vector<std::string> moreInputs;  // DICOM: further files of the series, after the first
     InputOptions input;  // how the input is read
     std::vector<ConvertOp> ops;
     // output
@@ -54,8 +55,9 @@ std::vector<std::string> describeInput(const std::string& path, const ConvertOpt
 // readers with the same guards. What reading did is in the volume's notes.
 Volume readVolume(const std::string& path, const std::string& gridName, const InputOptions& how);
 
-// The input format, `from` when given, else by extension, else by content: "vdb", "nvdb", "nifti", "nrrd",
-// "mrc", "raw", "mesh". Throws UsageError when none says.
+// The input format, `from` when given, else a folder (DICOM), else by extension, else by content: "vdb",
+// "nvdb", "nifti", "nrrd", "mrc", "dicom", "metaimage", "vtk", "vti", "cube", "raw", "mesh". Throws
+// UsageError when none says.
 std::string inputFormat(const std::string& path, const std::string& from);
 
 } // namespace brume

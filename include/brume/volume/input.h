@@ -8,9 +8,15 @@ struct InputOptions {
     std::string from;  // the format where the extension does not say: vdb, nvdb, nifti, nrrd, mrc, raw, mesh
     // raw arrays
     int dims[3] = {0, 0, 0};
-    std::string type;  // u8 u16 i16 u32 f32 f64
+    std::string type;  // u8 i8 u16 i16 u32 i32 u64 i64 f32 f64
     bool bigEndian = false;
     double voxelSize = 0;  // raw (0: 1), meshes (0: from their bounds), point grids (0: their own)
+    unsigned long long headerBytes = 0;  // raw: bytes to skip before the array
+    double spacing[3] = {0, 0, 0};       // raw: voxel size per axis (0: voxelSize)
+    bool hasOrigin = false;
+    double origin[3] = {0, 0, 0};        // raw: the first voxel's centre
+    // DICOM
+    std::string series;  // the SeriesInstanceUID to read where a folder holds several
     // meshes
     double halfWidth = 3;     // narrow band half width, in voxels
     bool fog = false;         // a fog volume instead of a level set

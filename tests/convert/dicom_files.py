@@ -1,0 +1,109 @@
+#!/usr/bin/python3
+# dicom_files.py DIR: DICOM files with known placement, written with pydicom, for convert_tests:
+#  DIR/series/   a CT series of 5 slices of the 4 x 3 x 5 test pattern (value 1 + i + 10 j + 100 k), oblique
+#                (rotated rows and columns) and tilted (slices stepping off their normal), slope 0.5 and
+#                intercept -1024, file names in an order the positions do not follow; and a second series
+#                (an MR of 2 slices) in the same folder;
+#  DIR/gap/      a series with a missing slice;
+#  DIR/mpeg2.dcm an image in a transfer syntax GDCM cannot decode (MPEG-2);
+#  DIR/dose.dcm  a multi-frame RT dose of the pattern, 5 frames at Grid Frame Offsets 0, 2.5, ... mm, Dose
+#                Grid Scaling 0.01;
+# and DIR/expect.txt: each input, its voxel-to-world matrix's columns (12 numbers), slope and intercept.
+import os, sys
+import numpy as np
+import pydicom
+from pydicom.dataset import Dataset, FileMetaDataset
+from pydicom.uid import ExplicitVRLittleEndian, generate_uid
+
+out = sys.argv[1]
+NX, NY, NZ = 4, 3, 5
+pattern = np.array([[[1 + i + 10 * j + 100 * k for i in range(NX)] for j in range(NY)] for k in range(NZ)], dtype=np.float64)
+
+def base(sop_class, modality, series_uid, study_uid):
+    meta = FileMetaDataset()
+    meta.MediaStorageSOPClassUID = sop_class
+    meta.MediaStorageSOPInstanceUID = generate_uid()
+    meta.TransferSyntaxUID = ExplicitVRLittleEndian
+    ds = Dataset()
+    ds.file_meta = meta
+    ds.SOPClassUID = sop_class
+    ds.SOPInstanceUID = meta.MediaStorageSOPInstanceUID
+    ds.Modality = modality
+    ds.SeriesInstanceUID = series_uid
+    ds.StudyInstanceUID = study_uid
+    ds.PatientName = "Test^Pattern"
+    ds.SamplesPerPixel = 1
+    ds.PhotometricInterpretation = "MONOCHROME2"
+    ds.Rows, ds.Columns = NY, NX
+    ds.BitsAllocated, ds.BitsStored, ds.HighBit = 16, 16, 15
+    ds.is_little_endian, ds.is_implicit_VR = True, False
+    return ds
+
+def fmt(v):
+    return "%.10g" % v
+
+study = generate_uid()
+expect = []
+# Rows run along r, columns along c (orthonormal, rotated about z then x); spacing 0.7 between columns,
+# 1.3 between rows; the slices step by `step`, not parallel to the normal (a 10 degree tilt).
+c30, s30 = np.cos(np.pi / 6), np.sin(np.pi / 6)
+rx = np.array([[1, 0, 0], [0, np.cos(0.3), -np.sin(0.3)], [0, np.sin(0.3), np.cos(0.3)]])
+r = rx @ np.array([c30, s30, 0.0])
+c = rx @ np.array([-s30, c30, 0.0])
+normal = np.cross(r, c)
+step = 2.1 * normal + 2.1 * np.tan(np.radians(10)) * c
+first = np.array([-20.5, 10.25, 33.0])
+col_spacing, row_spacing = 0.7, 1.3
+slope, intercept = 0.5, -1024.0
+
+def write_series(folder, ks, names, series_uid, modality="CT"):
+    os.makedirs(folder, exist_ok=True)
+    for k, name in zip(ks, names):
+        ds = base(pydicom.uid.CTImageStorage, modality, series_uid, study)
+        ds.PixelRepresentation = 1
+        ds.ImageOrientationPatient = [fmt(v) for v in list(r) + list(c)]
+        ds.ImagePositionPatient = [fmt(v) for v in first + k * step]
+        ds.PixelSpacing = [fmt(row_spacing), fmt(col_spacing)]  # between rows, between columns
+        ds.RescaleSlope, ds.RescaleIntercept = fmt(slope), fmt(intercept)
+        stored = ((pattern[k] - intercept) / slope).astype(np.int16)  # values = stored * slope + intercept
+        ds.PixelData = stored.tobytes()
+        ds.InstanceNumber = k + 1
+        ds.save_as(os.path.join(folder, name), write_like_original=False)
+
+ct = generate_uid()
+write_series(os.path.join(out, "series"), range(NZ), ["z%d.dcm" % ((k * 3) % NZ) for k in range(NZ)], ct)
+mr = generate_uid()
+write_series(os.path.join(out, "series"), [0, 1], ["mr-a.dcm", "mr-b.dcm"], mr, "MR")
+write_series(os.path.join(out, "gap"), [0, 1, 3, 4], ["a.dcm", "b.dcm", "c.dcm", "d.dcm"], generate_uid())
+
+# The values read back are the pattern itself (stored * slope + intercept); the placement:
+cols = list(r * col_spacing) + list(c * row_spacing) + list(step) + list(first)
+expect.append("series " + " ".join(fmt(v) for v in cols) + " 1 0")
+
+# RT dose: frames along the normal at the offsets, Dose Grid Scaling 0.01 (values are stored * 0.01).
+ds = base(pydicom.uid.RTDoseStorage, "RTDOSE", generate_uid(), study)
+ds.PixelRepresentation = 0
+ds.BitsAllocated, ds.BitsStored, ds.HighBit = 32, 32, 31
+ds.NumberOfFrames = NZ
+ds.FrameIncrementPointer = (0x3004, 0x000C)
+ds.GridFrameOffsetVector = [fmt(2.5 * k) for k in range(NZ)]
+ds.DoseGridScaling = "0.01"
+ds.DoseUnits, ds.DoseType, ds.DoseSummationType = "GY", "PHYSICAL", "PLAN"
+ds.ImageOrientationPatient = ["1", "0", "0", "0", "1", "0"]
+ds.ImagePositionPatient = ["10", "-20", "30"]
+ds.PixelSpacing = ["1.5", "2.0"]
+ds.PixelData = (pattern * 100).astype(np.uint32).tobytes()
+ds.save_as(os.path.join(out, "dose.dcm"), write_like_original=False)
+expect.append("dose.dcm 2 0 0 0 1.5 0 0 0 2.5 10 -20 30 1 0")
+
+with open(os.path.join(out, "expect.txt"), "w") as f:
+    f.write("\n".join(expect) + "\n")
+with open(os.path.join(out, "ct-series.txt"), "w") as f:
+    f.write(ct + "\n")
+
+# A transfer syntax GDCM has no codec for (MPEG-2), on pydicom's RLE-compressed MR slice.
+src = os.path.join(os.path.dirname(pydicom.__file__), "data", "test_files", "MR_small_RLE.dcm")
+if os.path.exists(src):
+    d = pydicom.dcmread(src)
+    d.file_meta.TransferSyntaxUID = "1.2.840.10008.1.2.4.100"
+    d.save_as(os.path.join(out, "mpeg2.dcm"), write_like_original=True)
