@@ -125,7 +125,8 @@ set_tests_properties(convert_bad.make_files PROPERTIES FIXTURES_SETUP convert_fi
 foreach(c nifti-truncated nifti-header-cut nifti-unknown-type nifti-4d nifti-nan nrrd-truncated nrrd-sizes-disagree
           nrrd-bad-header nrrd-declares-too-much mrc-truncated mrc-header-cut mrc-complex-mode mrc-random-bytes raw-size-mismatch
           mesh-no-triangles mesh-nan-vertex mesh-garbage mesh-empty nvdb-garbage nvdb-flipped unknown-extension missing-file
-          output-folder-missing)
+          output-folder-missing metaimage-truncated metaimage-declares-too-much metaimage-bad-type metaimage-missing-data
+          vtk-truncated vtk-unstructured vti-truncated vti-lz4 vti-garbage cube-truncated cube-bad-number cube-bad-header slc-volume)
   add_test(NAME convert_bad.${c} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_bad.sh $<TARGET_FILE:brume> ${CONVERT_BAD_DIR} ${c})
   set_tests_properties(convert_bad.${c} PROPERTIES FIXTURES_REQUIRED convert_files TIMEOUT 300)
 endforeach()

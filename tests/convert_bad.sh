@@ -10,7 +10,7 @@ want=1 extra=()
 case $case in
     missing-file) in=$dir/no-such-file.nii ;;
     raw-size-mismatch) extra=(--dims 4,3,5 --type u16) ;;
-    unknown-extension) want=2 ;;
+    unknown-extension | slc-volume) want=2 ;;
     output-folder-missing) in=$dir/good.nii out=$work/no/such/out.vdb ;;
 esac
 if [ "$case" = nvdb-flipped ]; then

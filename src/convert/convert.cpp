@@ -438,9 +438,8 @@ std::string inputFormat(const std::string& path, const std::string& from)
         if (endsWith(p, m) || endsWith(p, std::string(m) + ".gz")) return "mesh";
     FileKind kind = sniffFile(path);
     if (!kind.format.empty()) return kind.format;
-    throw UsageError("cannot tell the format of '" + path + "' from its extension or its content" +
-                     (kind.what.empty() ? std::string() : " (it is " + kind.what + ", which brume does not read)") +
-                     " (use --from)");
+    if (!kind.what.empty()) throw UsageError(path + ": it is " + kind.what + ", which brume does not read");
+    throw UsageError("cannot tell the format of '" + path + "' from its extension or its content (use --from)");
 }
 
 std::vector<std::string> describeInput(const std::string& in, const ConvertOptions& o)

@@ -71,7 +71,7 @@ FileKind sniffFile(const std::string& path)
         return {"vti", "a VTK XML file"};
     if (startsWith(b, n, "<?xml")) return {"", "an XML file"};
     if (startsWith(b, n, "ObjectType") || startsWith(b, n, "NDims")) return {"metaimage", "a MetaImage file"};
-    if (startsWith(b, n, "11111")) return {"", "an SLC volume (Kitware's old run-length format, not read; VTK's vtkSLCReader reads it)"};
+    if (startsWith(b, n, "11111")) return {"", "an SLC volume (an old run-length format; VTK's vtkSLCReader reads it)"};
     if (startsWith(b, n, "{") || startsWith(b, n, "[")) return {"", "JSON or other text"};
     return {};
 }

@@ -4,6 +4,7 @@
 #include "../convert/test_files.h"
 
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -98,5 +99,60 @@ int main(int argc, char** argv)
     text("mesh-empty.stl", "");
     writeBytes(at("nvdb-garbage.nvdb"), noise.data(), noise.size());
     text("unknown-extension.xyz", "1 2 3\n");
+
+    // The scientific formats: a good file of each, then each broken one way.
+    const std::string mhd = "ObjectType = Image\nNDims = 3\nDimSize = 4 3 5\nElementType = MET_FLOAT\nElementSpacing = 1 1 1\n";
+    {
+        std::string f = mhd + "ElementDataFile = LOCAL\n";
+        f.append(reinterpret_cast<const char*>(data.data()), data.size() * 4);
+        text("good.mha", f);
+        text("metaimage-truncated.mha", f.substr(0, f.size() - 9));
+    }
+    text("metaimage-declares-too-much.mha", "ObjectType = Image\nNDims = 3\nDimSize = 60000 60000 60000\nElementType = MET_FLOAT\n"
+                                            "CompressedData = True\nElementDataFile = LOCAL\n" + std::string(100, 'x'));
+    text("metaimage-bad-type.mhd", mhd.substr(0, mhd.find("MET_FLOAT")) + "MET_FLOAT_ARRAY\nElementDataFile = good.raw\n");
+    text("metaimage-missing-data.mhd", mhd + "ElementDataFile = no-such.raw\n");
+    const std::string vtkHead = "# vtk DataFile Version 3.0\ntest\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 4 3 5\n"
+                                "ORIGIN 0 0 0\nSPACING 1 1 1\nPOINT_DATA 60\nSCALARS d float 1\nLOOKUP_TABLE default\n";
+    {
+        std::string f = vtkHead;
+        for (float v : data) {  // big-endian, as the format says
+            uint32_t u;
+            std::memcpy(&u, &v, 4);
+            for (int b = 3; b >= 0; --b) f += char((u >> (8 * b)) & 0xff);
+        }
+        text("good.vtk", f);
+        text("vtk-truncated.vtk", f.substr(0, f.size() - 5));
+    }
+    text("vtk-unstructured.vtk", "# vtk DataFile Version 3.0\ntest\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 0 float\n");
+    const std::string vti = "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"0.1\" byte_order=\"LittleEndian\"%C>\n"
+                            "<ImageData WholeExtent=\"0 3 0 2 0 4\" Origin=\"0 0 0\" Spacing=\"1 1 1\">\n<Piece Extent=\"0 3 0 2 0 4\">\n"
+                            "<PointData Scalars=\"d\">\n<DataArray type=\"Float32\" Name=\"d\" format=\"ascii\">\n%D\n</DataArray>\n"
+                            "</PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n";
+    auto vtiWith = [&](const std::string& compressor, const std::string& values) {
+        std::string f = vti;
+        f.replace(f.find("%C"), 2, compressor);
+        f.replace(f.find("%D"), 2, values);
+        return f;
+    };
+    std::string all, some;
+    for (size_t i = 0; i < data.size(); ++i) all += std::to_string(int(data[i])) + " ";
+    for (size_t i = 0; i < 10; ++i) some += std::to_string(int(data[i])) + std::string(20, ' ');
+    text("good.vti", vtiWith("", all));
+    text("vti-truncated.vti", vtiWith("", some));
+    text("vti-lz4.vti", vtiWith(" compressor=\"vtkLZ4DataCompressor\"", all));
+    text("vti-garbage.vti", "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\"><ImageData WholeExtent=\"0 3 0 2\">");
+    const std::string cube = "c1\nc2\n1 0 0 0\n4 0.5 0 0\n3 0 0.5 0\n5 0 0 0.5\n1 1.0 0 0 0\n";
+    {
+        std::string f = cube;
+        for (int i = 0; i < NX * NY * NZ; ++i) f += std::to_string(i + 1) + (i % 6 == 5 ? "\n" : " ");
+        text("good.cube", f);
+        text("cube-truncated.cube", f.substr(0, f.size() / 2));
+        std::string bad = f;
+        bad.replace(bad.rfind("7 "), 2, "x7 ");
+        text("cube-bad-number.cube", bad);
+    }
+    text("cube-bad-header.cube", "c1\nc2\n1 0 0\n");
+    text("slc-volume.slc", "11111 64 64 32 8\n1.0 1.0 1.0\n");
     return 0;
 }
