@@ -11,12 +11,12 @@ fails=0
 fail() { echo "FAIL $*"; fails=$((fails + 1)); }
 view=(--res 48x32 --eye 3,9,-40 --look-at 1.5,1,2 --sigma-a 0.02 --quiet)
 
-same() {  # same NAME INPUT [read options...]: render INPUT directly, and through convert, and compare
+same() {  # same NAME INPUT [read options...]: render INPUT directly, and through convert, and compare ($VIEW: more view options)
     local name=$1 in=$2
     shift 2
-    "$brume" render "$in" -o "$work/$name-direct.exr" "${view[@]}" "$@" || { fail "$name: render exited $?"; return; }
+    "$brume" render "$in" -o "$work/$name-direct.exr" "${view[@]}" ${VIEW:-} "$@" || { fail "$name: render exited $?"; return; }
     "$brume" convert "$in" "$work/$name.vdb" --quiet "$@" || { fail "$name: convert exited $?"; return; }
-    "$brume" render "$work/$name.vdb" -o "$work/$name-vdb.exr" "${view[@]}" || { fail "$name: render of the .vdb"; return; }
+    "$brume" render "$work/$name.vdb" -o "$work/$name-vdb.exr" "${view[@]}" ${VIEW:-} || { fail "$name: render of the .vdb"; return; }
     out=$("$exrdiff" "$work/$name-direct.exr" "$work/$name-vdb.exr")
     echo "$out" | grep -q "^rmse_rgba=0 max_rgba=0 " || fail "$name: direct render differs from the converted file's: $out"
     [ "$("$exrdiff" --alpha-max "$work/$name-direct.exr")" != 0 ] || fail "$name: blank image"
@@ -25,6 +25,12 @@ same() {  # same NAME INPUT [read options...]: render INPUT directly, and throug
 same nifti "$dir/good.nii"
 same nrrd "$dir/good.nrrd"
 same mrc "$dir/good.mrc"
+same metaimage "$dir/good.mha"
+same vtk "$dir/good.vtk"
+same vti "$dir/good.vti"
+same cube "$dir/good.cube"
+dose=/usr/lib/python3/dist-packages/pydicom/data/test_files/rtdose.dcm
+if [ -e "$dose" ]; then VIEW="--eye 234,244,-500 --look-at 234,244,-727" same dicom "$dose"; elif [ "${CI:-}" = true ]; then fail "python3-pydicom's rtdose.dcm missing under CI=true"; fi
 "$brume" convert "$dir/good.nii" "$work/good.nvdb" --quiet
 same nvdb "$work/good.nvdb"
 cp "$dir/good.nii" "$work/no-extension"
