@@ -50,7 +50,7 @@ inline double maxOf(const glm::dvec3& v) { return std::max(v.x, std::max(v.y, v.
 struct LightOnRay {
     SourceSample last;  // the source at the end of the previous piece
     glm::dvec3 toLight, factor;  // directional lights: albedo * phase * radiance
-    bool exact;    // exact shadow rays (no cache, no march): the source is refined
+    bool exact;    // a smooth source (exact shadow rays or the cache, not the march): it is refined
     bool mayGraze; // directional lights: parallel to some cell face
 };
 
@@ -127,7 +127,7 @@ struct ExactVisitor {
         const int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
         const double h = (t1 - t0) / n;
         const double nudge = 1e-6 / cellsPerT;
-        const glm::dvec3 none(0.0);
+        const InscatterSettings kOnce{std::numeric_limits<double>::infinity(), 0};
         for (int i = 0; i < n; ++i) {
             const double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
             const double I = integral(a, b);
@@ -140,11 +140,10 @@ struct ExactVisitor {
                     if (sa.t != a) sa = {a, src(a)};
                     bool onFace = false;
                     SourceSample sb{b, source(k, b, -nudge, &onFace)};
-                    // An exact source is refined; a cached or marched shadow is an approximation (the
-                    // march's jitter makes it noisy), which more points would not make better: its source is
-                    // taken as exponential between the piece's ends.
-                    res.L += res.T * (lr.exact ? inscatterPiece(sa, sb, A, src, depth, ctx.inscatter, 0, counters.inscatterLimited)
-                                               : pieceIntegral(sa.f, none, sb.f, none, A));
+                    // A source from exact shadow rays or the cache is smooth inside a cell and refined; a
+                    // marched shadow's jitter makes it noisy, which halving would chase for nothing: its
+                    // piece takes the parabola through its ends and middle, once.
+                    res.L += res.T * inscatterPiece(sa, sb, A, src, depth, lr.exact ? ctx.inscatter : kOnce, 0, counters.inscatterLimited);
                     sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
                 }
             }
@@ -172,7 +171,7 @@ RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dve
             const Light& l = ctx.lights[k];
             LightOnRay& lr = lights[k];
             lr.last = SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)};
-            lr.exact = !l.cache && ctx.shadowStep <= 0.0;
+            lr.exact = l.cache || ctx.shadowStep <= 0.0;  // a cached shadow depth is smooth inside a cell
             lr.toLight = -l.direction;
             lr.factor = l.type == Light::Type::Directional ? albedo * hgPhase(glm::dot(l.direction, -d), ctx.m.g) * l.radiance
                                                           : glm::dvec3(0.0);

@@ -19,7 +19,8 @@ TEST(Parse, ValuesAndErrors)
     EXPECT_THROW(parseInteger("-1", "--threads", 1, 64), UsageError);
     try {
         parseVec3("a,b,c", "--eye");
+        ADD_FAILURE() << "parseVec3 accepted 'a,b,c'";
     } catch (const UsageError& e) {
-        EXPECT_NE(std::string(e.what()).find("--eye"), std::string::npos);
+        EXPECT_NE(std::string(e.what()).find("--eye"), std::string::npos) << e.what();
     }
 }

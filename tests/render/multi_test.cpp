@@ -3,6 +3,7 @@
 #include "brume/core/error.h"
 #include "brume/render/multi.h"
 #include "brume/render/pathtrace.h"
+#include "brume/render/phase.h"
 #include "brume/volume/builder.h"
 
 #include <gtest/gtest.h>
@@ -185,4 +186,51 @@ TEST(SeveralVolumes, RandomWalksThroughHalvesMatchTheWhole)
     auto [m2, v2] = stats(two, 2, 4);
     EXPECT_GT(m1, 0.05);
     EXPECT_NEAR(m1, m2, 4.5 * std::sqrt(v1 + v2));
+}
+
+// Two media overlapping in one slab, with different scattering, absorption and phase functions, lit head-on
+// along -z and seen along -z: light reaching depth s has crossed s of both, and so has the way back, so
+//   L = sum over media v of sigma_s,v rho p_v(-1) E (1 - exp(-2 sigma_T L)) / (2 sigma_T),
+// sigma_T = sum_v sigma_t,v rho. Constant density and a linear shadow depth: the in-scattering's closed
+// form holds (inscatter.h), leaving float pixels (6e-8) and the mixture's albedo in double: 2e-7.
+TEST(SeveralVolumes, OverlappingMediaWithDifferentPhaseFunctionsMatchTheClosedForm)
+{
+    const float rho = 0.5f;
+    const int L = 30;
+    auto slab = [&] {
+        GridBuilder b(1.0);
+        b.fillBox({-60, -60, 0}, {59, 59, L - 1}, rho);
+        return b.build();
+    };
+    Volume a = slab(), b = slab();
+    MediumDesc ma, mb;
+    ma.sigmaA = glm::dvec3(0.02);
+    ma.sigmaS = glm::dvec3(0.10, 0.05, 0.02);
+    ma.g = 0.7;
+    mb.sigmaA = glm::dvec3(0.04);
+    mb.sigmaS = glm::dvec3(0.01, 0.06, 0.12);
+    mb.g = -0.4;
+    LightDesc light;
+    light.direction = {0, 0, -1};
+    light.intensity = 2.0;
+    IntegratorDesc integ;
+    integ.filter = Filter::Nearest;
+    integ.threshold = 0.0;
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {0.3, 0.2, 50};
+    cam.lookAt = {0.3, 0.2, 0};
+    cam.orthoWidth = 8;
+    cam.width = cam.height = 4;
+    cam.prepare();
+    std::vector<VolumeLayer> layers{{&a, ma}, {&b, mb}};
+    RenderPlan plan = makeMultiPlan(layers, {light}, integ);
+    RenderStats stats;
+    Image img = renderFrameMulti(cam, layers, plan, integ, FilmDesc{}, {2, false}, stats);
+    for (int c = 0; c < 3; ++c) {
+        double sT = ((ma.sigmaA[c] + ma.sigmaS[c]) + (mb.sigmaA[c] + mb.sigmaS[c])) * rho;
+        double want = (ma.sigmaS[c] * hgPhase(-1.0, ma.g) + mb.sigmaS[c] * hgPhase(-1.0, mb.g)) * rho * light.intensity *
+                      -std::expm1(-2.0 * sT * L) / (2.0 * sT);
+        EXPECT_NEAR(img.pixel(1, 2)[c], want, 2e-7 * want) << c;
+    }
 }

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 using namespace brume;
@@ -116,9 +117,9 @@ TEST(SingleScattering, ConstantSlabLitHeadOnMatchesClosedForm)
         double st = (m.sigmaA[c] + m.sigmaS[c]) * rho;
         double expected = m.sigmaS[c] * rho * hgPhase(-1.0, m.g) * light.color[c] * light.intensity *
                           -std::expm1(-2.0 * st * L) / (2.0 * st);
-        // 2-point Gauss-Legendre per one-voxel piece: relative error ~ (2 sigma_t rho)^4 / 4320 < 1e-8 here;
-        // 1e-6 leaves room for float pixels.
-        EXPECT_NEAR(img.pixel(1, 2)[c], expected, 1e-6 * expected) << c;
+        // Constant density and a shadow depth linear along the ray: the in-scattering is integrated in
+        // closed form (inscatter.h), so what is left is the float pixel's rounding (6e-8 relative): 2e-7.
+        EXPECT_NEAR(img.pixel(1, 2)[c], expected, 2e-7 * expected) << c;
     }
     EXPECT_GT(stats.shadowRays, 0u);
 }
@@ -160,11 +161,20 @@ TEST(Plan, EffectsNotCalledForCostNothingAndChangeNothing)
     // without the light.
     MediumDesc ms = m;
     ms.sigmaS = glm::dvec3(0.3);
-    RenderStats unlit;
+    RenderStats unlit, darkLit;
     Image e = render({}, ms, unlit);
     Image d = render({on}, ms, lit);
     EXPECT_EQ(unlit.shadowRays, 0u);
     EXPECT_GT(lit.shadowRays, 0u);
+    // Where a real light would scatter (sigma_s > 0), a light of zero intensity or colour still costs
+    // nothing and changes nothing: it is dropped from the plan, not shadowed to zero ray by ray.
+    LightDesc black;
+    black.color = glm::dvec3(0.0);
+    Image f = render({off, black, offEnv}, ms, darkLit);
+    EXPECT_EQ(f.rgba, e.rgba);
+    EXPECT_EQ(darkLit.shadowRays, 0u);
+    EXPECT_EQ(darkLit.inscatter, 0u);
+    EXPECT_EQ(darkLit.cells, unlit.cells);
     // No emission grid and no colour grid: nothing reads them.
     for (const RenderStats* st : {&none, &dark, &noScatter, &unlit, &lit}) {
         EXPECT_EQ(st->emissionLookups, 0u);
@@ -250,4 +260,96 @@ TEST(SingleScattering, TransmittanceCacheMatchesExactShadows)
     RenderStats marchedStats;
     Image cachedMarched = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, marchedStats);
     for (int c = 0; c < 3; ++c) EXPECT_EQ(cachedMarched.pixel(1, 1)[c], cached.pixel(1, 1)[c]) << c;
+}
+
+// The transmittance cache with the trilinear filter has an exact case: a density that varies only across
+// x (one value per voxel layer, interpolated linearly between voxel centres) inside a box, lit along -z.
+// The shadow depth from p is then f(x) g(y) (23.5 - z): linear in z inside the box, and piecewise linear in
+// x and y with kinks only at voxel centres, so it is trilinear in every dual cell and the cache's
+// interpolation between voxel centres reproduces it. The camera looks along -y through the box's interior
+// in z. Against exact shadow rays the only difference is the cache's float storage of the depth (6e-8
+// relative; sigma_t D stays below 7 here, so under 5e-7 relative in the light): 2e-6. Interpolating
+// anything less than trilinearly (a corner taken for the cell) is off by up to f' per voxel: 1e-2.
+TEST(SingleScattering, TransmittanceCacheIsExactWhereTheShadowDepthIsTrilinear)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 24; ++x)
+        for (int y = 0; y < 24; ++y)
+            for (int z = 0; z < 24; ++z) b.setVoxel({x, y, z}, 0.2f + 0.05f * float((x * 7) % 11));
+    Volume vol = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.05);
+    m.sigmaS = glm::dvec3(0.25);
+    LightDesc sun;
+    sun.direction = {0, 0, -1};
+    IntegratorDesc integ;
+    integ.threshold = 0.0;
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {11.5, 60, 11.5};
+    cam.lookAt = {11.5, 0, 11.5};
+    cam.up = {0, 0, 1};
+    cam.orthoWidth = 18;  // x and z from 2.5 to 20.5: inside the box's constant part in z
+    cam.width = cam.height = 12;
+    cam.prepare();
+    RenderPlan plan = makePlan(m, {sun}, integ, true);
+    RenderStats exactStats, cacheStats;
+    Image exact = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, exactStats);
+    integ.shadowCache = true;
+    Image cached = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, cacheStats);
+    EXPECT_GT(cacheStats.cacheLookups, cacheStats.shadowRays);  // exact rays only below y = 0, outside the leaves
+    for (size_t i = 0; i < exact.rgba.size(); ++i) {
+        if (i % 4 == 3) continue;
+        ASSERT_GT(exact.rgba[i], 1e-3f) << i;
+        EXPECT_NEAR(cached.rgba[i], exact.rgba[i], 2e-6 * exact.rgba[i]) << "pixel " << i / 4;
+    }
+}
+
+// A point light inside a constant medium (nearest filter, so the density is exactly the box): along the
+// camera ray the light arrives as I / r^2 through the shadow depth rho r, turned by the phase function
+// towards the camera. The reference integrates that directly by adaptive Simpson to 1e-13; brume's
+// in-scattering is within its stated bound, 2 w of each piece with w <= 1e-3 (inscatter.h): 2e-3.
+TEST(SingleScattering, PointLightFallsOffAsTheInverseSquare)
+{
+    GridBuilder b(1.0);
+    b.fillBox({-20, -20, -20}, {20, 20, 20}, 0.4f);
+    Volume vol = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.05);
+    m.sigmaS = glm::dvec3(0.2);
+    m.g = 0.3;
+    LightDesc bulb;
+    bulb.type = LightDesc::Type::Point;
+    bulb.position = {3, 0, 5};
+    bulb.intensity = 50;
+    IntegratorDesc integ;
+    integ.filter = Filter::Nearest;
+    integ.threshold = 0.0;
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {0, 0, 60};
+    cam.lookAt = {0, 0, 0};
+    cam.orthoWidth = 1e-3;  // one ray, along the z axis
+    cam.width = cam.height = 1;
+    cam.prepare();
+    RenderStats stats;
+    Image img = renderFrame(cam, &vol, m, makePlan(m, {bulb}, integ, true), integ, FilmDesc{}, {1, false}, stats);
+    const double rho = 0.4, st = 0.25 * rho, top = 20.5;
+    auto f = [&](double z) {
+        glm::dvec3 x(0, 0, z), toLight = bulb.position - x;
+        double r = glm::length(toLight);
+        double cosTurn = glm::dot(-toLight / r, glm::dvec3(0, 0, 1));  // light travels along -toLight, then +z
+        return 0.2 * rho * hgPhase(cosTurn, m.g) * bulb.intensity / (r * r) * std::exp(-st * (top - z) - st * r);
+    };
+    std::function<double(double, double, double, double, double, int)> simpson = [&](double a, double c, double fa, double fm,
+                                                                                   double fc, int depth) -> double {
+        double m1 = 0.5 * (a + c), l = 0.5 * (a + m1), r = 0.5 * (m1 + c), fl = f(l), fr = f(r);
+        double whole = (c - a) / 6 * (fa + 4 * fm + fc), left = (m1 - a) / 6 * (fa + 4 * fl + fm), right = (c - m1) / 6 * (fm + 4 * fr + fc);
+        if (depth > 40 || std::abs(left + right - whole) < 1e-13) return left + right;
+        return simpson(a, m1, fa, fl, fm, depth + 1) + simpson(m1, c, fm, fr, fc, depth + 1);
+    };
+    double want = simpson(-top, top, f(-top), f(0), f(top), 0);
+    EXPECT_NEAR(img.pixel(0, 0)[0], want, 2e-3 * want);
+    std::printf("point light: brume %.9g, reference %.9g, relative error %.2g\n", img.pixel(0, 0)[0], want,
+                std::abs(img.pixel(0, 0)[0] - want) / want);
 }

@@ -48,7 +48,6 @@ TEST(Scene, ReadsEveryKey)
 
 TEST(Scene, RejectsBadInputNamingFileAndKey)
 {
-    EXPECT_EQ(errorOf("{"), errorOf("{")) ;
     EXPECT_NE(errorOf("{").find("s.json: not valid JSON"), std::string::npos);
     EXPECT_NE(errorOf(R"({"camra": {}})").find("s.json: camra: unknown key"), std::string::npos);
     EXPECT_NE(errorOf(R"({"camera": {"fov": 3}})").find("camera.fov: unknown key"), std::string::npos);

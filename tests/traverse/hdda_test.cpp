@@ -295,8 +295,10 @@ TEST(Hdda, NaNRayTerminates)
     RecordingVisitor vis{r, true, {}};
     WalkCounters counters;
     TreeWalker<RecordingVisitor> walker(vol.tree, true, vis, counters);
-    walker.walk(r, 0, kInf);  // must return; what it returns for a NaN ray does not matter
-    SUCCEED();
+    walker.walk(r, 0, kInf);  // must return (a hang fails by the test's timeout)
+    // A NaN ray meets no box: no segment, no cell, nothing handed to the integrator.
+    EXPECT_TRUE(vis.segs.empty());
+    EXPECT_EQ(counters.cells, 0u);
 }
 
 TEST(Hdda, TilesAtEveryLevelAreIntegratedInClosedForm)
