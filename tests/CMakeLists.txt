@@ -37,7 +37,8 @@ target_link_libraries(make_bad_files PRIVATE OpenVDB::openvdb)
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
                                $<TARGET_FILE:make_test_files>)
 set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
-add_test(NAME bench_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>)
+add_test(NAME bench_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
+                                  $<TARGET_FILE:exr_diff>)
 set_tests_properties(bench_test PROPERTIES TIMEOUT 300)
 
 # Benchmarking aids (not tests): image differences and the lookup micro-benchmark.

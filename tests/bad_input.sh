@@ -76,6 +76,13 @@ elif [ "${case#output-}" != "$case" ]; then
 elif [ -e "$dir/$case.json" ]; then
     cp "$dir"/*.json "$work/" 2>/dev/null
     expect_error "$case.json" "$brume" render "$dir/$case.json" -o "$work/out.exr" --quiet
+    # Scenes whose only fault is one value (their volume is a good file): the message names its key.
+    case $case in
+        scene-g-out-of-range) key="volumes\[0\].medium.g must be in" ;;
+        scene-negative-sigma) key="volumes\[0\].medium.sigma_a must not be negative" ;;
+        *) key="" ;;
+    esac
+    [ -z "$key" ] || grep -q "$key" "$work/err" || fail "the message does not name the key ($key): $(cat "$work/err")"
     check_clean
 else
     f=$dir/$case.vdb

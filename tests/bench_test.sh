@@ -2,7 +2,7 @@
 # brume bench and the quality options on tiny scenes: the frontier's error falls as effort rises, the CSV
 # parses, the plots are SVG, --scaling writes its curves, --quality and --error render.
 set -u
-brume=$1 samples=$2
+brume=$1 samples=$2 exrdiff=$3
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fails=0
@@ -11,7 +11,11 @@ fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 field() {  # field CSV METHOD SETTING COLUMN
     awk -F, -v m="$2" -v s="$3" -v c="$4" '$1 == m && $2 == s { print $c }' "$1"
 }
-lt() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 < b + 0) }'; }
+# a < b, both numbers: an empty field (a row that is missing) fails rather than reading as 0.
+lt() {
+    case "$1$2" in *[0-9]*) ;; *) return 1 ;; esac
+    [ -n "$1" ] && [ -n "$2" ] && awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 < b + 0) }'
+}
 svg_ok() {
     head -1 "$1" | grep -q '^<?xml' && grep -q '<svg ' "$1" && tail -1 "$1" | grep -q '^</svg>$' &&
         [ "$(grep -c '<polyline' "$1")" -ge "$2" ] || fail "$1 is not the expected SVG"
@@ -67,6 +71,10 @@ for f in image-size occupancy grid-size threads; do svg_ok "$dir/s/scaling-$f.sv
 "$brume" render "$dir/cloud.vdb" -o "$dir/e.exr" --res 64x36 --sigma-a 4 --error 1e-3 2>"$dir/err" || fail "--error"
 grep -q -- "--error 1e-3: " "$dir/err" || fail "--error did not say what it chose: $(cat "$dir/err")"
 [ -s "$dir/e.exr" ] || fail "--error wrote no image"
+# The frame it renders is within its target of the reference (docs/accuracy.md says it stays under it).
+"$brume" render "$dir/cloud.vdb" -o "$dir/ref.exr" --res 64x36 --sigma-a 4 --quality reference --quiet || fail "reference render"
+rmse=$("$exrdiff" "$dir/e.exr" "$dir/ref.exr" | sed 's/^rmse_rgba=\([^ ]*\).*/\1/')
+lt "$rmse" 1e-3 || fail "--error 1e-3 rendered a frame $rmse from the reference"
 "$brume" bench --help | grep -q -- "--scaling" || fail "bench --help"
 [ "$fails" = 0 ] && echo "bench tests passed"
 [ "$fails" = 0 ]

@@ -193,7 +193,11 @@ TEST(Integrator, MarchConvergesToExact)
         EXPECT_LT(err, prevErr) << step;
         prevErr = err;
     }
-    EXPECT_LT(prevErr, 1e-3);
+    // At step 1/8 the 16 jitters make a midpoint rule of step 1/128 voxel over about 40 voxels of a density
+    // whose second derivative along the ray is at most 0.4 * (0.3^2 + 0.2^2 + 0.25^2) * 2 < 0.2 per voxel^2
+    // (plus cell-face kinks of the same order): optical depth error <= 40 * (1/128)^2 / 24 * 0.2 * sigma
+    // (0.05), about 1e-6 in 1 - T; measured 1.4e-6 with the kinks. 5e-6 holds both.
+    EXPECT_LT(prevErr, 5e-6);
 }
 
 TEST(Integrator, VeryDenseMediumIsOpaqueWithoutNaN)

@@ -104,7 +104,7 @@ TEST(Renderer, EmptyGridRendersExactlyTheBackground)
 TEST(Renderer, DefaultSampleMatchesStoredReference)
 {
     // The default cloud, made by the sample program, rendered small with the default scene's medium and
-    // camera, against tests/data/cloud_ref.exr.
+    // camera, against tests/data/cloud_ref.exr (a regression lock: see below).
     std::string dir = ::testing::TempDir() + "brume_ref";
     std::string cmd = "mkdir -p " + dir + " && " BRUME_SAMPLES_EXE " " + dir + " >/dev/null";
     ASSERT_EQ(std::system(cmd.c_str()), 0);
@@ -118,7 +118,13 @@ TEST(Renderer, DefaultSampleMatchesStoredReference)
     cam.prepare();
     RenderStats stats;
     Image img = renderFrame(cam, &vol, scene.volumes.at(0).medium, scene.integrator, scene.film, {2, false}, stats);
-    if (std::getenv("BRUME_UPDATE_REFERENCE")) writeExr(std::string(BRUME_TEST_DATA) + "/cloud_ref.exr", img);
+    // A regression lock, not an independent reference: cloud_ref.exr is brume's own output, stored so that
+    // any change to the image is seen. BRUME_UPDATE_REFERENCE=1 rewrites it and fails this run, so that a
+    // run which rewrote the file can never pass by comparing the image with itself.
+    if (std::getenv("BRUME_UPDATE_REFERENCE")) {
+        writeExr(std::string(BRUME_TEST_DATA) + "/cloud_ref.exr", img);
+        FAIL() << "rewrote tests/data/cloud_ref.exr; look at it, then run the tests again without BRUME_UPDATE_REFERENCE";
+    }
     Image ref = readExr(std::string(BRUME_TEST_DATA) + "/cloud_ref.exr");
     ASSERT_EQ(ref.width, img.width);
     ASSERT_EQ(ref.height, img.height);

@@ -250,7 +250,7 @@ TEST(Hdda, MatchesBruteForceWhereDataStartsAtNodeBoundaries)
 TEST(Hdda, TinyStepMarchAgreesWithExactIntegral)
 {
     // Independent of the plane-crossing brute force: a midpoint march with step h converges to the exact
-    // integral; with the nearest filter each discontinuity costs at most h/2 times its jump.
+    // integral, at first order across the nearest filter's jumps and at second order for the trilinear one.
     Volume vol = randomGrid(11, {0, 0, 0});
     auto rays = testRays(vol.tree, 11);
     for (bool tri : {false, true}) {
@@ -266,10 +266,17 @@ TEST(Hdda, TinyStepMarchAgreesWithExactIntegral)
             WalkCounters counters;
             TreeWalker<RecordingVisitor> walker(vol.tree, tri, vis, counters);
             walker.walk(tr.r, ta, tb);
-            double exact = 0;
-            for (auto& s : vis.segs) exact += s.integral;
-            // Each segment end is at most one jump of at most 2 (the largest value), costing h/2 * 2.
-            EXPECT_NEAR(march, exact, double(vis.segs.size() + 1) * h + 1e-9) << i;
+            double exact = 0, length = 0;
+            for (auto& s : vis.segs) {
+                exact += s.integral;
+                length += s.t1 - s.t0;
+            }
+            // Nearest: each segment end is at most one jump of at most 2 (the largest value), costing h/2 * 2.
+            // Trilinear: the density is continuous; the midpoint rule errs by at most length * h^2 / 24 *
+            // max|rho''| inside cells (|rho''| <= 42 along a unit ray for corner values in [0, 2]) and by
+            // h^2 / 8 * |jump of rho'| <= 0.9 h^2 at each cell face (|grad rho| <= 2 sqrt 3).
+            const double tol = tri ? h * h * (1.75 * length + 0.9 * double(vis.segs.size() + 1)) : double(vis.segs.size() + 1) * h;
+            EXPECT_NEAR(march, exact, tol + 1e-9) << i;
         }
     }
 }

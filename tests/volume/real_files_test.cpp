@@ -7,12 +7,20 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <dirent.h>
 #include <string>
 
 using namespace brume;
 
 namespace {
+// Under CI the shared files must be there (as convert_real.sh and the fuzz guard require).
+bool underCi()
+{
+    const char* ci = std::getenv("CI");
+    return ci && std::string(ci) == "true";
+}
+
 std::vector<std::string> vdbFiles()
 {
     std::vector<std::string> files;
@@ -31,7 +39,10 @@ std::vector<std::string> vdbFiles()
 TEST(RealFiles, Vec3GridLoadsAsColourComponents)
 {
     std::string f = std::string(BRUME_SHARED_DATA) + "/voxelviewer_hspots.vdb";
-    if (vdbFiles().empty()) GTEST_SKIP() << BRUME_SHARED_DATA << " is not here";
+    if (vdbFiles().empty()) {
+        if (underCi()) FAIL() << BRUME_SHARED_DATA << " is not here and CI=true";
+        GTEST_SKIP() << BRUME_SHARED_DATA << " is not here";
+    }
     std::vector<Volume> parts = loadVectorComponents(f, "colorGrid");
     ASSERT_EQ(parts.size(), 3u);
     // The grid's largest magnitude is sqrt(3) (info says 1.73205): components in [0, 1], some at 1.
@@ -48,7 +59,10 @@ TEST(RealFiles, Vec3GridLoadsAsColourComponents)
 TEST(RealFiles, EveryFloatGridRendersFinitePixels)
 {
     auto files = vdbFiles();
-    if (files.empty()) GTEST_SKIP() << BRUME_SHARED_DATA << " is not here";
+    if (files.empty()) {
+        if (underCi()) FAIL() << BRUME_SHARED_DATA << " is not here and CI=true";
+        GTEST_SKIP() << BRUME_SHARED_DATA << " is not here";
+    }
     int rendered = 0;
     for (const std::string& f : files) {
         bool hasFloat = false;
