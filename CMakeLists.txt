@@ -47,6 +47,7 @@ add_library(brume_volume STATIC
   src/volume/builder.cpp
   src/volume/convert.cpp
   src/volume/isolate.cpp
+  src/volume/handoff.cpp
   src/volume/vdb_layout.cpp
   src/volume/vdb_log.cpp
   src/volume/density_grid.cpp)

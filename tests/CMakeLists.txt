@@ -4,6 +4,7 @@ set(BRUME_TEST_SOURCES
   volume/tree_test.cpp
   volume/real_files_test.cpp
   volume/vdb_log_test.cpp
+  volume/handoff_test.cpp
   traverse/hdda_test.cpp
   render/integrator_test.cpp
   render/renderer_test.cpp
@@ -30,6 +31,13 @@ add_dependencies(brume_tests brume brume_samples make_test_files)
 include(GoogleTest)
 gtest_discover_tests(brume_tests PROPERTIES TIMEOUT 300)
 
+# The flat tree's layout as C++ and GLSL std430 see it (skips without glslang-tools, fails under CI).
+add_executable(layout_offsets tools/layout_offsets.cpp)
+target_include_directories(layout_offsets PRIVATE ${CMAKE_SOURCE_DIR}/include)
+add_test(NAME layout_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/volume/layout_test.sh $<TARGET_FILE:layout_offsets>
+                                  ${CMAKE_SOURCE_DIR}/include)
+set_tests_properties(layout_test PROPERTIES SKIP_RETURN_CODE 77)
+
 add_executable(make_test_files tools/make_test_files.cpp)
 target_link_libraries(make_test_files PRIVATE brume_volume)
 add_executable(make_bad_files tools/make_bad_files.cpp)
@@ -46,6 +54,8 @@ add_executable(exr_diff bench/exr_diff.cpp)
 target_link_libraries(exr_diff PRIVATE brume_io)
 add_executable(lookup_bench bench/lookup_bench.cpp)
 target_link_libraries(lookup_bench PRIVATE brume_volume OpenVDB::openvdb)
+add_executable(make_blob_field bench/make_blob_field.cpp)
+target_link_libraries(make_blob_field PRIVATE OpenVDB::openvdb)
 
 # Bad input, one ctest entry per case: make_bad_files writes the corrupt files once (a fixture), and
 # bad_input.sh checks that brume refuses each with one line naming it, status 1, in bounded time, leaving

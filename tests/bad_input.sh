@@ -65,6 +65,11 @@ elif [ "${case#output-}" != "$case" ]; then
     esac
     if [ "${case#output-full-disk}" != "$case" ]; then
         # A disk that fills during the write: a 1 KiB file size limit (SIGXFSZ ignored, so writes fail with EFBIG).
+        # The limit also stops a .vdb's tree from being handed over in shared memory (a memfd is a file), so
+        # the input is a small NRRD, which brume reads in process: 8^3 bytes of 255.
+        in=$work/box.nrrd
+        printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n' >"$in"
+        head -c 512 /dev/zero | tr '\0' '\377' >>"$in"
         expect_error "$out" bash -c 'trap "" XFSZ; ulimit -f 1; exec "$@"' _ "$brume" render "$in" -o "$out" --res 256x256 --quiet
         [ ! -e "$out" ] || fail "a failed write left $out"
     else

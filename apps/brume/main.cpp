@@ -47,6 +47,7 @@ int main(int argc, char** argv)
             return 0;
         }
         if (cmd == "__check-vdb" && rest.size() == 1) return brume::checkFileMain(rest[0]);
+        if (cmd == "__load-vdb") return brume::loadFileMain(rest);
         // Files are untrusted: read each one in a child process first (see volume.h).
         brume::setIsolatedLoading("/proc/self/exe");
         if (cmd == "render") return brume::renderCommand(rest);

@@ -581,6 +581,10 @@ int renderCommand(const std::vector<std::string>& args)
         if (vol) {
             std::printf("volume: %s grid '%s' voxel size %.17g,%.17g,%.17g volumes %zu\n", vol->file.c_str(),
                         vol->gridName.c_str(), vol->voxelSize.x, vol->voxelSize.y, vol->voxelSize.z, scene.volumes.size());
+            const Volume::LoadTimes& lt = vol->loadTimes;
+            std::printf("load: read %.3f s, tree built %.3f s (%zu leaves, %.1f MB)%s\n", lt.read, lt.build,
+                        vol->tree.leaves.size(), double(vol->tree.memoryBytes()) / 1e6,
+                        lt.isolated ? ", both in a child process that handed the tree over in shared memory" : "");
             const glm::dvec3 &a = medium.sigmaA, &e = medium.emission;
             std::printf("medium: sigma_a %.17g,%.17g,%.17g density_scale %.17g emission %.17g,%.17g,%.17g g %.17g\n", a.x, a.y,
                         a.z, medium.densityScale, e.x, e.y, e.z, medium.g);

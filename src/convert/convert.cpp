@@ -23,6 +23,7 @@
 #include <openvdb/tools/Prune.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -542,9 +543,13 @@ Volume readVolume(const std::string& path, const std::string& gridName, const In
     initOpenVdb();
     if (inputFormat(path, how.from) == "vdb") return loadVolume(path, gridName, how);
     ConvertReport rep;
+    const auto start = std::chrono::steady_clock::now();
     FloatGrid::Ptr grid = readInput(path, gridName, how, rep);
+    const auto read = std::chrono::steady_clock::now();
     Volume vol = volumeFromGrid(*grid, path);
     vol.notes.insert(vol.notes.begin(), rep.notes.begin(), rep.notes.end());
+    vol.loadTimes.read = std::chrono::duration<double>(read - start).count();
+    vol.loadTimes.build = std::chrono::duration<double>(std::chrono::steady_clock::now() - read).count();
     return vol;
 }
 

@@ -2,6 +2,8 @@
 #include "brume/core/error.h"
 
 #include <openvdb/tools/LevelSetUtil.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <mutex>
@@ -26,59 +28,85 @@ float sanitize(float v, SanitizeReport& rep)
 
 Coord toCoord(const openvdb::Coord& c) { return {c.x(), c.y(), c.z()}; }
 
-void copyLower(const Lower& src, DensityTree& tree, LowerNode& dst, SanitizeReport& rep)
-{
-    for (auto it = src.cbeginChildAll(); it; ++it) {
-        float v = 0.f;
-        const Leaf* leaf = it.probeChild(v);
-        size_t n = it.pos();
-        if (!leaf) { dst.tile[n] = sanitize(v, rep); continue; }
-        LeafNode out;
-        out.origin = toCoord(leaf->origin());
-        for (int i = 0; i < 729; ++i) out.v[i] = 0.f;
-        for (int x = 0; x < 8; ++x)
-            for (int y = 0; y < 8; ++y)
-                for (int z = 0; z < 8; ++z)
-                    out.v[LeafNode::index(x, y, z)] = sanitize(leaf->getValue(openvdb::Index((x << 6) | (y << 3) | z)), rep);
-        dst.child[n] = uint32_t(tree.leaves.size());
-        tree.leaves.push_back(out);
-    }
-}
-
-void copyTree(const FloatTree& src, DensityTree& tree, SanitizeReport& rep)
+// The first pass counts the nodes and numbers them in one order (the builder allocates the flat buffer
+// once, at its final size); the second fills them, each lower node and its leaves in parallel.
+DensityTree copyTree(FloatTree& src, SanitizeReport& rep, const TreeBuilder::Allocate& allocate)
 {
     const Root& root = src.root();
+    std::vector<RootEntry> entries;
+    struct LowerJob {
+        const Lower* node;
+        size_t upper, slot, index, firstLeaf;
+    };
+    std::vector<const Upper*> uppers;
+    std::vector<LowerJob> lowers;
+    size_t nLeaves = 0;
     for (auto it = root.cbeginChildAll(); it; ++it) {
         float v = 0.f;
         const Upper* upper = it.probeChild(v);
-        RootEntry e;
+        RootEntry e{};
         e.origin = toCoord(it.getCoord());
+        e.child = kNoChild;
         if (!upper) {
             e.tile = sanitize(v, rep);
-            if (e.tile == 0.f) continue;
-            tree.root.push_back(e);
+            if (e.tile != 0.f) entries.push_back(e);
             continue;
         }
-        e.child = uint32_t(tree.uppers.size());
-        tree.uppers.emplace_back(toCoord(upper->origin()));
-        for (auto jt = upper->cbeginChildAll(); jt; ++jt) {
-            float w = 0.f;
-            const Lower* lower = jt.probeChild(w);
-            size_t n = jt.pos();
-            if (!lower) { tree.uppers[e.child].tile[n] = sanitize(w, rep); continue; }
-            uint32_t li = uint32_t(tree.lowers.size());
-            tree.lowers.emplace_back(toCoord(lower->origin()));
-            tree.uppers[e.child].child[n] = li;
-            copyLower(*lower, tree, tree.lowers[li], rep);
+        e.child = uint32_t(uppers.size());
+        entries.push_back(e);
+        for (auto jt = upper->cbeginChildOn(); jt; ++jt) {
+            lowers.push_back({&*jt, uppers.size(), jt.pos(), lowers.size(), nLeaves});
+            nLeaves += jt->getChildMask().countOn();
         }
-        tree.root.push_back(e);
+        uppers.push_back(upper);
     }
-    tree.finalize();
+    TreeBuilder builder(entries, uppers.size(), lowers.size(), nLeaves, allocate);
+    for (size_t u = 0; u < uppers.size(); ++u) {
+        UpperNode& up = builder.upper(u);
+        up.origin = toCoord(uppers[u]->origin());
+        for (auto jt = uppers[u]->cbeginChildAll(); jt; ++jt) {
+            float w = 0.f;
+            if (!jt.probeChild(w)) up.tile[jt.pos()] = sanitize(w, rep);
+        }
+    }
+    for (const LowerJob& j : lowers) builder.upper(j.upper).child[j.slot] = uint32_t(j.index);
+    std::mutex merge;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, lowers.size()), [&](const tbb::blocked_range<size_t>& range) {
+        SanitizeReport local;
+        for (size_t i = range.begin(); i != range.end(); ++i) {
+            const LowerJob& j = lowers[i];
+            LowerNode& lo = builder.lower(j.index);
+            lo.origin = toCoord(j.node->origin());
+            size_t next = j.firstLeaf;
+            for (auto kt = j.node->cbeginChildAll(); kt; ++kt) {
+                float x = 0.f;
+                const Leaf* leaf = kt.probeChild(x);
+                const size_t m = kt.pos();
+                if (!leaf) { lo.tile[m] = sanitize(x, local); continue; }
+                lo.child[m] = uint32_t(next);
+                LeafNode& out = builder.leaf(next++);
+                out.origin = toCoord(leaf->origin());
+                const float* v = leaf->buffer().data();  // x-major: (x << 6) | (y << 3) | z
+                for (int a = 0; a < 8; ++a)
+                    for (int b = 0; b < 8; ++b)
+                        for (int c = 0; c < 8; ++c) out.v[LeafNode::index(a, b, c)] = sanitize(v[(a << 6) | (b << 3) | c], local);
+                // The grid is spent: its values are released as they are copied, so that the grid and the
+                // flat tree are not both held whole (the topology stays for the walk over it).
+                openvdb::tree::LeafBuffer<float, 3> none(openvdb::PartialCreate(), 0.f);
+                const_cast<Leaf*>(leaf)->buffer().swap(none);
+            }
+        }
+        std::lock_guard<std::mutex> lock(merge);
+        rep.nan += local.nan;
+        rep.infinite += local.infinite;
+        rep.negative += local.negative;
+    });
+    return builder.finish();
 }
 
 } // namespace
 
-Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file)
+Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file, const TreeBuilder::Allocate& allocate)
 {
     Volume vol;
     vol.file = file;
@@ -110,7 +138,7 @@ Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file)
         throw IoError(file + ": grid '" + vol.gridName + "' has background " + std::to_string(grid.background()) +
                       ", which would fill all space outside its tree; brume renders grids whose outside is empty (if " +
                       "the background means empty, make it 0: brume convert IN OUT.vdb --set-background 0)");
-    copyTree(grid.tree(), vol.tree, vol.sanitized);
+    vol.tree = copyTree(grid.tree(), vol.sanitized, allocate);
     return vol;
 }
 

@@ -8,9 +8,11 @@
 namespace brume {
 
 
-// Copies the grid's tree into the linear tree, replacing NaN, infinite and negative values by zero (counted
-// in the report), and takes its transform. A level set is first turned into a fog volume. Throws IoError
+// Copies the grid's tree into a flat tree in the buffer `allocate` gives, replacing NaN, infinite and
+// negative values by zero (counted in the report), and takes its transform. A level set is first turned
+// into a fog volume. The grid is spent: its leaf values are released as they are copied. Throws IoError
 // naming `file` for transforms brume cannot use.
-Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file);
+Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file,
+                      const TreeBuilder::Allocate& allocate = TreeBuffer::onHeap);
 
 } // namespace brume

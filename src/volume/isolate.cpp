@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <fcntl.h>
 #include <poll.h>
@@ -15,7 +16,7 @@
 
 namespace brume {
 
-void checkInChildProcess(const std::string& exe, const std::string& path)
+void runIsolated(const std::string& exe, const std::vector<std::string>& args, const std::string& path, int keepFd)
 {
     struct stat st{};
     double size = stat(path.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
@@ -23,6 +24,10 @@ void checkInChildProcess(const std::string& exe, const std::string& path)
     rlim_t memory = rlim_t(std::min(std::max(4.0 * 1024 * 1024 * 1024, 16.0 * size), 0.5 * physical));
     double seconds = 30.0 + size / 1e7;
 
+    // argv before fork: the child of a threaded process must not allocate.
+    std::vector<char*> argv{const_cast<char*>(exe.c_str())};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
     int fds[2];
     if (pipe(fds) != 0) throw IoError(path + ": cannot check the file: " + std::strerror(errno));
     pid_t pid = fork();
@@ -42,7 +47,8 @@ void checkInChildProcess(const std::string& exe, const std::string& path)
         if (devnull >= 0) dup2(devnull, STDOUT_FILENO);
         close(fds[0]);
         close(fds[1]);
-        execl(exe.c_str(), exe.c_str(), "__check-vdb", path.c_str(), (char*)nullptr);
+        (void)keepFd;  // inherited: the parent made it without close-on-exec
+        execv(exe.c_str(), argv.data());
         _exit(127);
     }
     close(fds[1]);
@@ -94,11 +100,13 @@ void checkInChildProcess(const std::string& exe, const std::string& path)
     if (WIFEXITED(status) && WEXITSTATUS(status) == 127 && line.empty())
         throw IoError(path + ": cannot check the file: cannot run " + exe);
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-        if (line.find("bad_alloc") != std::string::npos || line.find("memory") != std::string::npos)
+        if (line.find("bad_alloc") != std::string::npos || line.find("out of memory") != std::string::npos)
             throw IoError(path + ": corrupt file: reading it needs more memory than the file can justify");
         // The child's message already names the file.
         throw IoError(line.empty() ? path + ": cannot read as a .vdb file" : line);
     }
+    // What the child warned about while reading (already formatted as brume's warning lines).
+    if (!message.empty()) std::fputs(message.c_str(), stderr);
 }
 
 } // namespace brume

@@ -1,12 +1,14 @@
 // Private to src/volume: reading an untrusted file in a child process.
 #pragma once
 #include <string>
+#include <vector>
 
 namespace brume {
 
-// Runs `exe __check-vdb path` in a child with a memory limit (max(4 GiB, 16 x the file's size), at most
-// half of physical memory) and a time limit (30 s plus 1 s per 10 MB). Throws IoError naming the file with
-// the child's message, or saying that reading it crashed, hung or ran out of memory.
-void checkInChildProcess(const std::string& exe, const std::string& path);
+// Runs `exe args...` in a child with a memory limit (max(4 GiB, 16 x the size of `path`), at most half of
+// physical memory) and a time limit (30 s plus 1 s per 10 MB). `keepFd` (or -1) stays open in the child.
+// On success the child's stderr (warnings) is copied to ours; otherwise throws IoError naming `path` with
+// the child's last line, or saying that reading it crashed, hung or ran out of memory.
+void runIsolated(const std::string& exe, const std::vector<std::string>& args, const std::string& path, int keepFd = -1);
 
 } // namespace brume

@@ -1,6 +1,7 @@
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
 #include "convert.h"
+#include "handoff.h"
 #include "isolate.h"
 #include "read_grids.h"
 #include "vdb_layout.h"
@@ -8,6 +9,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/io/Stream.h>
 
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -101,11 +103,13 @@ openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
     ReadingFile reading(path);
     checkReadable(path);
     checkVdbLayout(path);
-    if (!gIsolationExe.empty()) checkInChildProcess(gIsolationExe, path);
+    if (!gIsolationExe.empty()) runIsolated(gIsolationExe, {"__check-vdb", path}, path);
     openvdb::GridPtrVecPtr grids;
     try {
         openvdb::io::File file(path);
-        file.open(/*delayLoad=*/false);  // eager: OpenVDB 10's delayed leaf loading is not exception-safe
+        // Eager: with delayed leaf loading OpenVDB 10 is not exception-safe, and it reads a leaf whose
+        // compressed size is corrupt (2^31) without any error (bad_input.size-leaf-chunk-2e31-*).
+        file.open(/*delayLoad=*/false);
         grids = file.getGrids();
         file.close();
     } catch (const openvdb::Exception& e) {
@@ -133,6 +137,7 @@ openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
 
 void setIsolatedLoading(const std::string& exe) { gIsolationExe = exe; }
 
+
 openvdb::GridPtrVecPtr readGridsChecked(const std::string& path) { return readAllGrids(path); }
 
 int checkFileMain(const std::string& path)
@@ -148,17 +153,42 @@ int checkFileMain(const std::string& path)
 
 Volume loadVolume(const std::string& path, const std::string& gridName, const InputOptions& options)
 {
+    if (!gIsolationExe.empty())
+        return std::move(loadInChildProcess(gIsolationExe, HandoffKind::Density, path, gridName, options).at(0));
+    return loadVolumeHere(path, gridName, options, TreeBuffer::onHeap);
+}
+
+std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName)
+{
+    if (!gIsolationExe.empty()) {
+        std::vector<Volume> parts = loadInChildProcess(gIsolationExe, HandoffKind::Components, path, gridName, {});
+        if (parts.size() != 3) throw IoError(path + ": the reading process handed over " + std::to_string(parts.size()) + " components");
+        return parts;
+    }
+    return loadComponentsHere(path, gridName, TreeBuffer::onHeap);
+}
+
+Volume loadVolumeHere(const std::string& path, const std::string& gridName, const InputOptions& options,
+                      const TreeBuilder::Allocate& allocate)
+{
+    const auto start = std::chrono::steady_clock::now();
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
     if (!grids || grids->empty()) throw IoError(path + ": holds no grids (empty or truncated file)");
     openvdb::GridBase::Ptr chosen = chooseDensityGrid(*grids, gridName, path);
     std::vector<std::string> notes;
     openvdb::FloatGrid::Ptr density = asDensityGrid(chosen, path, options, notes);
-    Volume vol = volumeFromGrid(*density, path);
+    chosen.reset();
+    grids.reset();  // only the density grid is kept while the tree is built
+    const auto read = std::chrono::steady_clock::now();
+    Volume vol = volumeFromGrid(*density, path, allocate);
     for (const std::string& n : notes) vol.notes.push_back("note: " + path + ": " + n);
+    vol.loadTimes.read = std::chrono::duration<double>(read - start).count();
+    vol.loadTimes.build = std::chrono::duration<double>(std::chrono::steady_clock::now() - read).count();
     return vol;
 }
 
-std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName)
+std::vector<Volume> loadComponentsHere(const std::string& path, const std::string& gridName,
+                                       const TreeBuilder::Allocate& allocate)
 {
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
     openvdb::GridBase::Ptr chosen;
@@ -179,7 +209,7 @@ std::vector<Volume> loadVectorComponents(const std::string& path, const std::str
             if (it.isVoxelValue()) acc.setValue(it.getCoord(), v);
             else comp->tree().fill(it.getBoundingBox(), v, true);
         }
-        out.push_back(volumeFromGrid(*comp, path));
+        out.push_back(volumeFromGrid(*comp, path, allocate));
     }
     return out;
 }

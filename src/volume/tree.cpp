@@ -2,7 +2,13 @@
 
 #include <tbb/parallel_for.h>
 
+#include "brume/core/error.h"
+
+#include <algorithm>
 #include <climits>
+#include <cstdlib>
+#include <iterator>
+#include <new>
 
 namespace brume {
 namespace {
@@ -22,13 +28,15 @@ Coord slotOrigin(const InternalNode<Log2>& node, int n, int childLog2Span)
             node.origin.z + (z << childLog2Span)};
 }
 
-template <int Log2>
-Range unionOf(const std::vector<Range>& ranges)
+template <size_t N>
+Range unionOf(const Range (&ranges)[N])
 {
     Range r = Range::empty();
     for (const Range& s : ranges) r.extend(s);
     return r;
 }
+
+size_t units(size_t bytes) { return (bytes + BRUME_SECTION_BYTES - 1) / BRUME_SECTION_BYTES; }
 
 // Extends r by what the trilinear filter reads from the seven slots on the +x, +y, +z sides of the slot at
 // `origin`: faceAt(neighbour, d) returns the neighbour's range on its face(s) towards the slot.
@@ -133,49 +141,152 @@ Range DensityTree::lowFaceRange(int level, const Coord& ijk, int axes) const
     return out;
 }
 
-void DensityTree::finalize()
+TreeBuffer TreeBuffer::onHeap(size_t size)
 {
+    TreeBuffer b;
+    // Zeroed, and aligned for every struct of the layout.
+    b.bytes = std::shared_ptr<unsigned char>(static_cast<unsigned char*>(std::calloc(std::max<size_t>(size, 1), 1)), std::free);
+    if (!b.bytes) throw std::bad_alloc();
+    b.size = size;
+    return b;
+}
+
+DensityTree::DensityTree()
+{
+    densityMin = densityMax = Coord{0, 0, 0};
+}
+
+void DensityTree::attach(TreeBuffer buffer)
+{
+    mBuffer = std::move(buffer);
+    const auto* base = mBuffer.bytes.get();
+    const FlatHeader& h = *reinterpret_cast<const FlatHeader*>(base);
+    root = {reinterpret_cast<const RootEntry*>(base + size_t(h.rootOffset) * BRUME_SECTION_BYTES), h.rootCount};
+    uppers = {reinterpret_cast<const UpperNode*>(base + size_t(h.upperOffset) * BRUME_SECTION_BYTES), h.upperCount};
+    lowers = {reinterpret_cast<const LowerNode*>(base + size_t(h.lowerOffset) * BRUME_SECTION_BYTES), h.lowerCount};
+    leaves = {reinterpret_cast<const LeafNode*>(base + size_t(h.leafOffset) * BRUME_SECTION_BYTES), h.leafCount};
+    densityMin = h.densityMin;
+    densityMax = h.densityMax;
     mRootIndex.clear();
-    for (size_t i = 0; i < root.size(); ++i) mRootIndex[rootKey(root[i].origin)] = uint32_t(i);
+    mRootOrigins.clear();
+    for (size_t i = 0; i < root.size(); ++i) {
+        mRootIndex[rootKey(root[i].origin)] = uint32_t(i);
+        mRootOrigins.push_back(root[i].origin);
+    }
+}
+
+DensityTree DensityTree::fromBuffer(TreeBuffer buffer, const std::string& what)
+{
+    auto bad = [&](const std::string& why) { return IoError(what + ": the loaded tree is not valid (" + why + ")"); };
+    if (!buffer.bytes || buffer.size < sizeof(FlatHeader)) throw bad("too short");
+    const FlatHeader& h = *reinterpret_cast<const FlatHeader*>(buffer.bytes.get());
+    if (h.magic != BRUME_FLAT_MAGIC || h.version != BRUME_FLAT_VERSION) throw bad("wrong magic or version");
+    if (size_t(h.totalUnits) * BRUME_SECTION_BYTES != buffer.size) throw bad("size disagrees with its header");
+    auto fits = [&](uint32_t offset, size_t count, size_t each) {
+        return offset >= 1 && (size_t(offset) * BRUME_SECTION_BYTES + count * each) <= buffer.size;
+    };
+    if (!fits(h.rootOffset, h.rootCount, sizeof(RootEntry)) || !fits(h.upperOffset, h.upperCount, sizeof(UpperNode)) ||
+        !fits(h.lowerOffset, h.lowerCount, sizeof(LowerNode)) || !fits(h.leafOffset, h.leafCount, sizeof(LeafNode)))
+        throw bad("a section runs past the end");
+    DensityTree t;
+    t.attach(std::move(buffer));
+    // Every child index in range, so that no walk can leave the buffer.
+    for (const RootEntry& e : t.root)
+        if (e.child != kNoChild && e.child >= h.upperCount) throw bad("a root entry's child is out of range");
+    for (const UpperNode& n : t.uppers)
+        for (uint32_t c : n.child)
+            if (c != kNoChild && c >= h.lowerCount) throw bad("an upper node's child is out of range");
+    for (const LowerNode& n : t.lowers)
+        for (uint32_t c : n.child)
+            if (c != kNoChild && c >= h.leafCount) throw bad("a lower node's child is out of range");
+    return t;
+}
+
+TreeBuilder::TreeBuilder(const std::vector<RootEntry>& filled, size_t nUppers, size_t nLowers, size_t nLeaves,
+                         const Allocate& allocate)
+{
     // The trilinear filter reads one voxel into the +side neighbour, so the dual cells just below an entry
     // carry density although no node holds them. Empty entries on the -x, -y, -z sides give those cells a
     // home; their halo range makes the walk descend into their boundary only.
-    const size_t filled = root.size();
-    for (size_t i = 0; i < filled; ++i) {
+    std::vector<RootEntry> roots = filled;
+    std::unordered_map<uint64_t, uint32_t> index;
+    for (size_t i = 0; i < roots.size(); ++i) index[rootKey(roots[i].origin)] = uint32_t(i);
+    for (size_t i = 0; i < filled.size(); ++i) {
         for (int d = 1; d < 8; ++d) {
-            Coord o = root[i].origin;
+            Coord o = filled[i].origin;
             Coord n{o.x - ((d >> 2) & 1) * 4096, o.y - ((d >> 1) & 1) * 4096, o.z - (d & 1) * 4096};
-            if (mRootIndex.count(rootKey(n))) continue;
-            RootEntry e;
+            if (index.count(rootKey(n))) continue;
+            RootEntry e{};
             e.origin = n;
-            mRootIndex[rootKey(n)] = uint32_t(root.size());
-            root.push_back(e);
+            e.child = kNoChild;
+            index[rootKey(n)] = uint32_t(roots.size());
+            roots.push_back(e);
         }
     }
+    if (nUppers >= kNoChild || nLowers >= kNoChild || nLeaves >= kNoChild || roots.size() >= kNoChild)
+        throw IoError("the grid has more nodes than 32-bit indices address");
+    const size_t rootAt = 1, upperAt = rootAt + units(roots.size() * sizeof(RootEntry));
+    const size_t lowerAt = upperAt + units(nUppers * sizeof(UpperNode));
+    const size_t leafAt = lowerAt + units(nLowers * sizeof(LowerNode));
+    const size_t total = leafAt + units(nLeaves * sizeof(LeafNode));
+    if (total >= size_t(1) << 32) throw IoError("the grid's tree is larger than 1 TiB");
+    TreeBuffer buffer = allocate(total * BRUME_SECTION_BYTES);
+    unsigned char* base = buffer.bytes.get();
+    FlatHeader& h = *reinterpret_cast<FlatHeader*>(base);
+    h.magic = BRUME_FLAT_MAGIC;
+    h.version = BRUME_FLAT_VERSION;
+    h.rootCount = uint32_t(roots.size());
+    h.upperCount = uint32_t(nUppers);
+    h.lowerCount = uint32_t(nLowers);
+    h.leafCount = uint32_t(nLeaves);
+    h.rootOffset = uint32_t(rootAt);
+    h.upperOffset = uint32_t(upperAt);
+    h.lowerOffset = uint32_t(lowerAt);
+    h.leafOffset = uint32_t(leafAt);
+    h.totalUnits = uint32_t(total);
+    mRoots = reinterpret_cast<RootEntry*>(base + rootAt * BRUME_SECTION_BYTES);
+    mUppers = reinterpret_cast<UpperNode*>(base + upperAt * BRUME_SECTION_BYTES);
+    mLowers = reinterpret_cast<LowerNode*>(base + lowerAt * BRUME_SECTION_BYTES);
+    mLeaves = reinterpret_cast<LeafNode*>(base + leafAt * BRUME_SECTION_BYTES);
+    for (size_t i = 0; i < roots.size(); ++i) mRoots[i] = roots[i];
+    // Internal nodes start with no children (the buffer is zeroed: tiles 0, origins set by the caller).
+    tbb::parallel_for(size_t(0), nUppers, [&](size_t i) { std::fill(std::begin(mUppers[i].child), std::end(mUppers[i].child), kNoChild); });
+    tbb::parallel_for(size_t(0), nLowers, [&](size_t i) { std::fill(std::begin(mLowers[i].child), std::end(mLowers[i].child), kNoChild); });
+    mTree.attach(buffer);
+}
 
-    mRootOrigins.clear();
-    for (const RootEntry& e : root) mRootOrigins.push_back(e.origin);
-
-    // Aprons: the +1 layer read from the neighbours (already-filled interior values only).
-    tbb::parallel_for(size_t(0), leaves.size(), [&](size_t i) {
-        LeafNode& leaf = leaves[i];
+DensityTree TreeBuilder::finish()
+{
+    const size_t nRoots = mTree.root.size();
+    // Aprons: the +1 layer read from the seven +side neighbours (their interior values, already filled):
+    // a neighbour leaf's voxels, or the one value of the tile or empty space that covers its place.
+    tbb::parallel_for(size_t(0), mTree.leaves.size(), [&](size_t i) {
+        LeafNode& leaf = mLeaves[i];
+        const LeafNode* next[8] = {};
+        float fill[8] = {};
+        for (int d = 1; d < 8; ++d) {
+            Coord o{leaf.origin.x + ((d >> 2) & 1) * 8, leaf.origin.y + ((d >> 1) & 1) * 8, leaf.origin.z + (d & 1) * 8};
+            next[d] = mTree.leafAt(o);
+            if (!next[d]) fill[d] = mTree.valueAt(o);
+        }
         for (int x = 0; x < 9; ++x)
             for (int y = 0; y < 9; ++y)
-                for (int z = 0; z < 9; ++z)
-                    if (x == 8 || y == 8 || z == 8)
-                        leaf.v[LeafNode::index(x, y, z)] =
-                            valueAt({leaf.origin.x + x, leaf.origin.y + y, leaf.origin.z + z});
+                for (int z = 0; z < 9; ++z) {
+                    const int d = (x == 8 ? 4 : 0) | (y == 8 ? 2 : 0) | (z == 8 ? 1 : 0);
+                    if (d == 0) continue;
+                    leaf.v[LeafNode::index(x, y, z)] = next[d] ? next[d]->at(x & 7, y & 7, z & 7) : fill[d];
+                }
     });
 
     // Plain ranges, bottom up.
-    tbb::parallel_for(size_t(0), lowers.size(), [&](size_t i) {
-        LowerNode& n = lowers[i];
+    tbb::parallel_for(size_t(0), mTree.lowers.size(), [&](size_t i) {
+        LowerNode& n = mLowers[i];
         for (int s = 0; s < LowerNode::kSlots; ++s) {
             if (n.child[size_t(s)] == kNoChild) {
                 n.plain[size_t(s)] = {n.tile[size_t(s)], n.tile[size_t(s)]};
                 continue;
             }
-            const LeafNode& leaf = leaves[n.child[size_t(s)]];
+            const LeafNode& leaf = mLeaves[n.child[size_t(s)]];
             Range r = Range::empty();
             for (int x = 0; x < 8; ++x)
                 for (int y = 0; y < 8; ++y)
@@ -183,51 +294,54 @@ void DensityTree::finalize()
             n.plain[size_t(s)] = r;
         }
     });
-    tbb::parallel_for(size_t(0), uppers.size(), [&](size_t i) {
-        UpperNode& n = uppers[i];
+    tbb::parallel_for(size_t(0), mTree.uppers.size(), [&](size_t i) {
+        UpperNode& n = mUppers[i];
         for (int s = 0; s < UpperNode::kSlots; ++s)
             n.plain[size_t(s)] = n.child[size_t(s)] == kNoChild
                                      ? Range{n.tile[size_t(s)], n.tile[size_t(s)]}
-                                     : unionOf<4>(lowers[n.child[size_t(s)]].plain);
+                                     : unionOf(mLowers[n.child[size_t(s)]].plain);
     });
-    for (RootEntry& e : root)
-        e.plain = e.child == kNoChild ? Range{e.tile, e.tile} : unionOf<5>(uppers[e.child].plain);
+    for (size_t i = 0; i < nRoots; ++i) {
+        RootEntry& e = mRoots[i];
+        e.plain = e.child == kNoChild ? Range{e.tile, e.tile} : unionOf(mUppers[e.child].plain);
+    }
 
     // Halo ranges, bottom up. Leaves are exact (their apron is the halo); tiles take the ranges of their
     // +side neighbours' facing layer of children, which is conservative (exact for leaf-sized tiles).
-    tbb::parallel_for(size_t(0), lowers.size(), [&](size_t i) {
-        LowerNode& n = lowers[i];
+    tbb::parallel_for(size_t(0), mTree.lowers.size(), [&](size_t i) {
+        LowerNode& n = mLowers[i];
         for (int s = 0; s < LowerNode::kSlots; ++s) {
             Range r = Range::empty();
             if (n.child[size_t(s)] != kNoChild) {
-                for (float v : leaves[n.child[size_t(s)]].v) r.extend(v);
+                for (float v : mLeaves[n.child[size_t(s)]].v) r.extend(v);
             } else {
                 r.extend(n.tile[size_t(s)]);
                 Coord o = slotOrigin(n, s, 3);
-                extendByPlusNeighbours(r, o, 8, [&](const Coord& c, int d) { return lowFaceRange(1, c, d); });
+                extendByPlusNeighbours(r, o, 8, [&](const Coord& c, int d) { return mTree.lowFaceRange(1, c, d); });
             }
             n.halo[size_t(s)] = r;
         }
     });
-    tbb::parallel_for(size_t(0), uppers.size(), [&](size_t i) {
-        UpperNode& n = uppers[i];
+    tbb::parallel_for(size_t(0), mTree.uppers.size(), [&](size_t i) {
+        UpperNode& n = mUppers[i];
         for (int s = 0; s < UpperNode::kSlots; ++s) {
             Range r = Range::empty();
             if (n.child[size_t(s)] != kNoChild) {
-                r = unionOf<4>(lowers[n.child[size_t(s)]].halo);
+                r = unionOf(mLowers[n.child[size_t(s)]].halo);
             } else {
                 r.extend(n.tile[size_t(s)]);
-                extendByPlusNeighbours(r, slotOrigin(n, s, 7), 128, [&](const Coord& c, int d) { return lowFaceRange(2, c, d); });
+                extendByPlusNeighbours(r, slotOrigin(n, s, 7), 128, [&](const Coord& c, int d) { return mTree.lowFaceRange(2, c, d); });
             }
             n.halo[size_t(s)] = r;
         }
     });
-    for (RootEntry& e : root) {
+    for (size_t i = 0; i < nRoots; ++i) {
+        RootEntry& e = mRoots[i];
         if (e.child != kNoChild) {
-            e.halo = unionOf<5>(uppers[e.child].halo);
+            e.halo = unionOf(mUppers[e.child].halo);
         } else {
             e.halo = {e.tile, e.tile};
-            extendByPlusNeighbours(e.halo, e.origin, 4096, [&](const Coord& c, int d) { return lowFaceRange(3, c, d); });
+            extendByPlusNeighbours(e.halo, e.origin, 4096, [&](const Coord& c, int d) { return mTree.lowFaceRange(3, c, d); });
         }
     }
 
@@ -249,8 +363,8 @@ void DensityTree::finalize()
             n.contentHi[h] = hi;
         }
     };
-    tbb::parallel_for(size_t(0), lowers.size(), [&](size_t i) { contentBoxes(lowers[i], 3); });
-    tbb::parallel_for(size_t(0), uppers.size(), [&](size_t i) { contentBoxes(uppers[i], 7); });
+    tbb::parallel_for(size_t(0), mTree.lowers.size(), [&](size_t i) { contentBoxes(mLowers[i], 3); });
+    tbb::parallel_for(size_t(0), mTree.uppers.size(), [&](size_t i) { contentBoxes(mUppers[i], 7); });
 
     // Bounds of the voxels that carry density.
     Coord lo{INT_MAX, INT_MAX, INT_MAX}, hi{INT_MIN, INT_MIN, INT_MIN};
@@ -260,19 +374,19 @@ void DensityTree::finalize()
             hi[k] = std::max(hi[k], a[k] + span - 1);
         }
     };
-    for (const RootEntry& e : root) {
+    for (const RootEntry& e : mTree.root) {
         if (e.plain.hi <= 0.f) continue;
         if (e.child == kNoChild) { extendBox(e.origin, 4096); continue; }
-        const UpperNode& up = uppers[e.child];
+        const UpperNode& up = mUppers[e.child];
         for (int s2 = 0; s2 < UpperNode::kSlots; ++s2) {
             if (up.plain[size_t(s2)].hi <= 0.f) continue;
             if (up.child[size_t(s2)] == kNoChild) { extendBox(slotOrigin(up, s2, 7), 128); continue; }
-            const LowerNode& lw = lowers[up.child[size_t(s2)]];
+            const LowerNode& lw = mLowers[up.child[size_t(s2)]];
             for (int s1 = 0; s1 < LowerNode::kSlots; ++s1) {
                 if (lw.plain[size_t(s1)].hi <= 0.f) continue;
                 Coord o = slotOrigin(lw, s1, 3);
                 if (lw.child[size_t(s1)] == kNoChild) { extendBox(o, 8); continue; }
-                const LeafNode& leaf = leaves[lw.child[size_t(s1)]];
+                const LeafNode& leaf = mLeaves[lw.child[size_t(s1)]];
                 for (int x = 0; x < 8; ++x)
                     for (int y = 0; y < 8; ++y)
                         for (int z = 0; z < 8; ++z)
@@ -280,8 +394,19 @@ void DensityTree::finalize()
             }
         }
     }
-    densityMin = lo;
-    densityMax = hi;
+    FlatHeader& h = *reinterpret_cast<FlatHeader*>(mTree.mBuffer.bytes.get());
+    h.hasDensity = lo.x <= hi.x ? 1u : 0u;
+    h.densityMin = lo;
+    h.densityMax = hi;
+    DensityTree done = std::move(mTree);
+    done.densityMin = lo;
+    done.densityMax = hi;
+    mTree = DensityTree();
+    mRoots = nullptr;
+    mUppers = nullptr;
+    mLowers = nullptr;
+    mLeaves = nullptr;
+    return done;
 }
 
 Range DensityTree::valueRange() const
@@ -319,11 +444,5 @@ double DensityTree::meanDensity() const
     return count > 0.0 ? sum / count : 0.0;
 }
 
-size_t DensityTree::memoryBytes() const
-{
-    size_t slotBytes = sizeof(uint32_t) + sizeof(float) + 2 * sizeof(Range);
-    return root.size() * sizeof(RootEntry) + uppers.size() * UpperNode::kSlots * slotBytes +
-           lowers.size() * LowerNode::kSlots * slotBytes + leaves.size() * sizeof(LeafNode);
-}
 
 } // namespace brume

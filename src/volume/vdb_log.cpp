@@ -52,6 +52,7 @@ void initOpenVdb()
 }
 
 void setLibraryWarnings(bool show) { gShow = show; }
+bool libraryWarnings() { return gShow; }
 
 ReadingFile::ReadingFile(const std::string& path) : mPrevious(tFile) { tFile = &path; }
 ReadingFile::~ReadingFile() { tFile = mPrevious; }

@@ -7,6 +7,9 @@ namespace brume {
 // openvdb::initialize(), once, then OpenVDB's log replaced by one-line `brume: warning: FILE: ...` messages.
 void initOpenVdb();
 
+// Whether OpenVDB's warnings are printed (setLibraryWarnings in volume.h).
+bool libraryWarnings();
+
 // While alive, OpenVDB's messages on this thread name `path`.
 class ReadingFile {
 public:

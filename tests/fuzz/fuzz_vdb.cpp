@@ -1,10 +1,12 @@
-// libFuzzer target for brume's .vdb loading path, as `brume render` runs it: the path and framing checks,
-// the check in a child process (the ordinary brume binary named by BRUME_CHECKER, since OpenVDB 10 itself
-// crashes on some inputs), then the in-process read and the copy into brume's tree, here under
-// AddressSanitizer. A finding is an input that passes the checks and then misbehaves in process, or an
-// error that escapes as something other than brume::Error.
+// libFuzzer target for brume's .vdb loading path: the check in a child process (the ordinary brume binary
+// named by BRUME_CHECKER, since OpenVDB 10 itself crashes on some inputs), then what `brume render`'s
+// reading child does after it (the framing checks, the read and the build of the flat tree), here in
+// process under AddressSanitizer. A finding is an input that passes the check and then misbehaves in the
+// reading child's code, or an error that escapes as something other than brume::Error.
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
+#include "handoff.h"
+#include "isolate.h"
 
 #include <cstdint>
 #include <cstdio>
@@ -14,7 +16,7 @@
 
 namespace {
 
-std::string gDir, gPath;
+std::string gDir, gPath, gChecker;
 
 void cleanup()
 {
@@ -29,7 +31,7 @@ void setup()
         std::fprintf(stderr, "fuzz_vdb: set BRUME_CHECKER to the brume program (the child-process check)\n");
         std::exit(2);
     }
-    brume::setIsolatedLoading(checker);
+    gChecker = checker;
     const char* tmp = std::getenv("TMPDIR");
     std::string tmpl = std::string(tmp && *tmp ? tmp : "/tmp") + "/brume-fuzz-XXXXXX";
     if (!mkdtemp(tmpl.data())) std::exit(2);
@@ -48,7 +50,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     std::fwrite(data, 1, size, f);
     std::fclose(f);
     try {
-        brume::Volume v = brume::loadVolume(gPath, "");
+        brume::runIsolated(gChecker, {"__check-vdb", gPath}, gPath);
+        brume::Volume v = brume::loadVolumeHere(gPath, "", {}, brume::TreeBuffer::onHeap);
         (void)v;
     } catch (const brume::Error&) {
         // the expected outcome for a bad file: a one-line error

@@ -26,6 +26,12 @@ struct Volume {
     bool levelSetConverted = false;  // a level set was turned into a fog volume (interior density 1)
     SanitizeReport sanitized;
     std::vector<std::string> notes;  // what reading did that a user should know: "note: FILE: ..." lines
+    // Where the load's time went: reading the file (and converting its grid to float density), then
+    // building the flat tree; `isolated` when both ran in a child process.
+    struct LoadTimes {
+        double read = 0.0, build = 0.0;
+        bool isolated = false;
+    } loadTimes;
 
     // World-space axis-aligned box around the voxels that carry density (voxel extents, plus the trilinear
     // filter's reach when `trilinear`); empty volumes give a unit box at the origin.
@@ -41,12 +47,16 @@ Volume loadVolume(const std::string& path, const std::string& gridName, const In
 // Throws IoError naming the file when the grid is missing or not a vec3 grid.
 std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName);
 
-// From now on, loadVolume and inspectFile first read each file in a child process (`exe __check-vdb FILE`,
-// which must call checkFileMain) with limits on time and memory, so that a file that crashes OpenVDB,
-// hangs it or makes it allocate without bound fails with a clear error instead. Empty: read in process.
+// From now on each .vdb is read in a child process with limits on time and memory, so that a file that
+// crashes OpenVDB, hangs it or makes it allocate without bound fails with a clear error instead:
+// loadVolume and loadVectorComponents read it there once (`exe __load-vdb ...`, which must call
+// loadFileMain) and take the flat trees the child built in shared memory; inspectFile and the converter
+// check it there (`exe __check-vdb FILE`, checkFileMain) and then read it themselves. Empty: read in process.
 void setIsolatedLoading(const std::string& exe);
-// The child's side: reads and checks the file; prints the error and returns 1, or returns 0.
+// The children's sides: read (and for __load-vdb hand over) the file; print the error and return 1, or
+// return 0.
 int checkFileMain(const std::string& path);
+int loadFileMain(const std::vector<std::string>& args);
 
 // Whether OpenVDB's own warnings are printed (as `brume: warning: FILE: ...`); off under --quiet.
 void setLibraryWarnings(bool show);
