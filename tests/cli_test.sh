@@ -70,7 +70,7 @@ check explain 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --q
 grep -q "single scattering: on" "$dir/out" || { echo "FAIL: --explain"; cat "$dir/out"; fails=$((fails + 1)); }
 check explain-off 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --light 0,0,-1 --sigma-a 1
 grep -q "single scattering: off" "$dir/out" || { echo "FAIL: --explain without sigma_s"; fails=$((fails + 1)); }
-for opt in --sigma-s --g --light --env --shadow-cache --shadow-step --explain --dry-run --quality --error --strict --bounces --spp; do
+for opt in --sigma-s --g --light --env --shadow-cache --shadow-step --explain --dry-run --json --stats-json --quality --error --strict --bounces --spp; do
     "$brume" render --help | grep -q -- "$opt" || { echo "FAIL: render --help lacks $opt"; fails=$((fails + 1)); }
 done
 
@@ -135,6 +135,20 @@ grep -q "bad.json: camera.fov_deg" "$dir/err" || { echo "FAIL: scene error does 
 check info-missing 1 "$brume" info "$dir/nope.vdb"
 [ ! -e "$dir/x.exr" ] || { echo "FAIL: a failed render left x.exr"; fails=$((fails + 1)); }
 ls -a "$dir" | grep -q tmp && { echo "FAIL: temporary file left"; fails=$((fails + 1)); }
+
+# Machine-readable: --dry-run --json prints the plan as JSON (and renders nothing); --stats-json writes the
+# frame's counters, whose ray count is the pixel count; --json without --explain or --dry-run is a usage error.
+jcheck() {  # jcheck NAME FILE PYTHON_EXPR (on d, the parsed JSON)
+    python3 -c "import json,sys; d=json.load(open(sys.argv[1])); sys.exit(0 if ($3) else 1)" "$2" ||
+        { echo "FAIL $1: $(head -c 300 "$2")"; fails=$((fails + 1)); }
+}
+check dry-run-json 0 "$brume" render "$dir/cloud.vdb" -o "$dir/j.exr" --res 32x16 --light 0,-1,0,2,2,2 --sigma-s 1 --dry-run --json --quiet
+[ ! -e "$dir/j.exr" ] || { echo "FAIL: --dry-run wrote an image"; fails=$((fails + 1)); }
+jcheck dry-run-json "$dir/out" 'd["plan"]["scattering"] and d["plan"]["lights"] == 1 and len(d["camera"]["eye"]) == 3 and d["volume"]["grid"] == "density" and d["volume"]["load"]["child_process"]'
+check stats-json 0 "$brume" render "$dir/cloud.vdb" -o "$dir/j.exr" --res 32x16 --quiet --stats-json "$dir/stats.json"
+jcheck stats-json "$dir/stats.json" 'd["stats"]["rays"] == 32 * 16 and d["width"] == 32 and d["stats"]["seconds"] > 0 and d["output"].endswith("j.exr")'
+ls "$dir" | grep -q 'stats.json.tmp' && { echo "FAIL: stats temporary left"; fails=$((fails + 1)); }
+check json-alone 2 "$brume" render "$dir/cloud.vdb" -o "$dir/j2.exr" --json
 
 echo "$pass passed, $fails failed"
 [ "$fails" = 0 ]

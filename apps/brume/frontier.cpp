@@ -1,24 +1,22 @@
 #include "frontier.h"
 #include "brume/core/error.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cerrno>
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <sstream>
+#include <fstream>
 #include <sys/wait.h>
 #include <unistd.h>
 
 namespace brume {
 namespace {
 
-bool readTriple(std::istringstream& in, double* v)
-{
-    std::string t;
-    in >> t;
-    return std::sscanf(t.c_str(), "%lf,%lf,%lf", &v[0], &v[1], &v[2]) == 3;
-}
+using json = nlohmann::json;
+
 
 // "step 0.5" labels without trailing zeros.
 std::string num(double v)
@@ -71,25 +69,25 @@ double renderTimed(const std::string& input, const std::vector<std::string>& pas
                    const std::vector<std::string>& args, const std::string& res, const std::string& path,
                    double* fixedSeconds)
 {
-    std::vector<std::string> argv{selfExe(), "render", input, "-o", path, "--res", res};
+    const std::string statsPath = path + ".stats.json";
+    std::vector<std::string> argv{selfExe(), "render", input, "-o", path, "--res", res, "--quiet", "--stats-json", statsPath};
     argv.insert(argv.end(), passThrough.begin(), passThrough.end());
     argv.insert(argv.end(), args.begin(), args.end());
     std::string log;
-    int status = runProgram(argv, log);
-    // The last line is the summary: "brume: WxH in S s (...)".
-    size_t at = log.rfind(" in ");
-    double seconds = -1;
-    if (status == 0 && at != std::string::npos) seconds = std::atof(log.c_str() + at + 4);
-    if (status != 0 || seconds < 0) {
+    const int status = runProgram(argv, log);
+    json stats;
+    if (status == 0) {
+        std::ifstream in(statsPath);
+        stats = json::parse(in, nullptr, /*allow_exceptions=*/false);
+    }
+    std::remove(statsPath.c_str());
+    if (status != 0 || !stats.is_object() || !stats.contains("stats")) {
         std::string line = log.substr(0, log.find('\n'));
         throw IoError("render with" + [&] { std::string s; for (auto& a : args) s += " " + a; return s; }() +
                       " failed: " + (line.empty() ? "status " + std::to_string(status) : line));
     }
-    if (fixedSeconds) {
-        // "... building the transmittance cache in S s)"
-        size_t c = log.rfind("building the transmittance cache in ");
-        *fixedSeconds = c == std::string::npos ? 0.0 : std::min(seconds, std::atof(log.c_str() + c + 36));
-    }
+    const double seconds = stats["stats"].value("seconds", 0.0);
+    if (fixedSeconds) *fixedSeconds = std::min(seconds, stats["stats"].value("cache_seconds", 0.0));
     return seconds;
 }
 
@@ -97,49 +95,38 @@ SceneProbe probeScene(const std::string& input, const std::vector<std::string>& 
                       const std::string& dir)
 {
     // The same resolution as the renders: the automatic framing depends on the aspect ratio.
-    std::vector<std::string> argv{selfExe(), "render", input, "-o", dir + "/probe.exr", "--res", res, "--dry-run", "--quiet"};
+    std::vector<std::string> argv{selfExe(), "render", input, "-o", dir + "/probe.exr", "--res", res, "--dry-run", "--json", "--quiet"};
     argv.insert(argv.end(), passThrough.begin(), passThrough.end());
     std::string log;
     if (runProgram(argv, log) != 0) {
         std::string line = log.substr(0, log.find('\n'));
         throw IoError(line.rfind("brume: ", 0) == 0 ? line.substr(7) : line);
     }
+    const json j = json::parse(log, nullptr, /*allow_exceptions=*/false);
+    if (!j.is_object() || !j.contains("plan") || !j.contains("camera"))
+        throw IoError(input + ": brume render --dry-run --json printed no plan");
     SceneProbe p;
-    std::istringstream lines(log);
-    for (std::string line; std::getline(lines, line);) {
-        if (line.rfind("plan: single scattering: on", 0) == 0) p.scattering = true;
-        if (line.rfind("plan: multiple scattering: on", 0) == 0) p.multiple = true;
-        if (line.rfind("plan: emission: on", 0) == 0) p.emission = true;
-        std::istringstream in(line);
-        std::string key, word;
-        in >> key;
-        if (key == "camera:") {
-            in >> p.cameraType;
-            while (in >> word) {
-                if (word == "eye") readTriple(in, p.eye);
-                else if (word == "look_at") readTriple(in, p.lookAt);
-                else if (word == "up") readTriple(in, p.up);
-                else if (word == "fov") in >> p.fov;
-            }
-        } else if (key == "volume:") {
-            size_t q0 = line.find(" grid '"), q1 = line.find("' voxel size ");
-            p.volumeFile = line.substr(8, q0 - 8);
-            if (q0 != std::string::npos && q1 != std::string::npos) p.grid = line.substr(q0 + 7, q1 - q0 - 7);
-            std::istringstream rest(line.substr(q1 + 13));
-            double vs[3];
-            readTriple(rest, vs);
-            p.voxelSize = vs[0];
-            rest >> word >> p.volumes;
-        } else if (key == "medium:") {
-            while (in >> word) {
-                double v[3];
-                if (word == "sigma_a" && readTriple(in, v)) {
-                    p.sigmaA = v[0];
-                    p.greySigma = v[0] == v[1] && v[1] == v[2];
-                } else if (word == "density_scale") in >> p.densityScale;
-                else if (word == "g") in >> p.g;
-            }
-        }
+    p.scattering = j["plan"].value("scattering", false);
+    p.multiple = j["plan"].value("multiple_scattering", false);
+    p.emission = j["plan"].value("emission", false);
+    const json& c = j["camera"];
+    p.cameraType = c.value("type", "persp");
+    for (int k = 0; k < 3; ++k) {
+        p.eye[k] = c["eye"][k].get<double>();
+        p.lookAt[k] = c["look_at"][k].get<double>();
+        p.up[k] = c["up"][k].get<double>();
+    }
+    p.fov = c.value("fov", 40.0);
+    p.volumes = j.value("volumes", 0);
+    if (j.contains("volume")) {
+        p.volumeFile = j["volume"].value("file", "");
+        p.grid = j["volume"].value("grid", "");
+        p.voxelSize = j["volume"]["voxel_size"][0].get<double>();
+        const json& m = j["medium"];
+        p.sigmaA = m["sigma_a"][0].get<double>();
+        p.greySigma = m["sigma_a"][0] == m["sigma_a"][1] && m["sigma_a"][1] == m["sigma_a"][2];
+        p.densityScale = m.value("density_scale", 1.0);
+        p.g = m.value("g", 0.0);
     }
     return p;
 }

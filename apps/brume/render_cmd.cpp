@@ -8,6 +8,7 @@
 #include "brume/convert/convert.h"
 #include "commands.h"
 #include "input_options.h"
+#include "render_json.h"
 #include "frontier.h"
 
 #include <cstdio>
@@ -66,6 +67,7 @@ const char* kRenderHelp =
     "  --error E                pick the cheapest setting whose RMSE on a quarter-size proxy render,\n"
     "                           against a proxy reference, is at most E; prints what it chose\n"
     "  --dry-run                load and plan as for a render, print --explain's lines, render nothing\n"
+    "  --json                   with --explain or --dry-run: print the plan, view, volume and medium as JSON\n"
     "  --no-shadow-cache        exact shadow rays even where the scene asks for the cache\n"
     "  --shadow-step S          march shadow rays at S voxels (jittered) instead of integrating them exactly\n"
     "                           (faster; interpolation error instead of exact shadow rays)\n"
@@ -76,6 +78,7 @@ const char* kRenderHelp =
     "  --threads N              worker threads (default: all cores); the image is the same for any N\n"
     "  --strict                 refuse a grid with NaN, infinite or negative voxels (default: render them as 0)\n"
     "  --explain                print what each ray computes (the plan) and why, then render\n"
+    "  --stats-json FILE        also write the plan, counters and times of the frame as JSON to FILE\n"
     "  --quiet                  no progress bar, warnings or summary line\n"
     "  -h, --help               this text\n";
 
@@ -93,6 +96,7 @@ struct RenderArgs {
     bool noShadowCache = false;  // overrides a scene's shadow_cache: true
     bool strict = false;
     bool dryRun = false;  // load, plan and explain; render nothing
+    bool json = false;    // --explain's output as JSON
 };
 
 const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--res",        "--camera",
@@ -100,7 +104,8 @@ const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--r
                                "--sigma-a", "--emission",   "--density-scale", "--background", "--integrator",
                                "--filter",  "--step",       "--threads",    "--seed",       "--threshold",
                                "--sigma-s", "--g",          "--light",      "--env",        "--bounces",
-                               "--spp",     "--shadow-step", "--quality", "--error", "--shadow-cache-stride"};
+                               "--spp",     "--shadow-step", "--quality", "--error", "--shadow-cache-stride",
+                               "--stats-json"};
 
 bool takesValue(const std::string& name)
 {
@@ -128,6 +133,7 @@ RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
         if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
         if (a == "--explain") { ra.explain = true; continue; }
         if (a == "--dry-run") { ra.explain = ra.dryRun = true; continue; }
+        if (a == "--json") { ra.json = true; continue; }
         if (a == "--shadow-cache") { ra.shadowCache = true; continue; }
         if (a == "--no-shadow-cache") { ra.noShadowCache = true; continue; }
         if (a == "--strict") { ra.strict = true; continue; }
@@ -293,7 +299,7 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
         std::string name = a.substr(0, a.find('='));
         bool inlineValue = a.find('=') != std::string::npos && a.rfind("--", 0) == 0;
         if (a == ra.input) continue;
-        if (name == "-o" || name == "--output" || name == "--res" || name == "--error") {
+        if (name == "-o" || name == "--output" || name == "--res" || name == "--error" || name == "--stats-json") {
             if (name == "--res") {
                 auto r = parseResolution(inlineValue ? a.substr(a.find('=') + 1) : args[i + 1], "--res");
                 w = r[0];
@@ -302,7 +308,7 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
             if (!inlineValue) ++i;
             continue;
         }
-        if (a == "--quiet" || a == "-q" || a == "--explain" || a == "--dry-run") continue;
+        if (a == "--quiet" || a == "-q" || a == "--explain" || a == "--dry-run" || a == "--json") continue;
         rest.push_back(a);
     }
     if (!ra.values.count("--res") && endsWith(ra.input, ".json")) {
@@ -401,6 +407,7 @@ int renderCommand(const std::vector<std::string>& args)
         return 0;
     }
     setLibraryWarnings(!ra.quiet);
+    if (ra.json && !ra.explain) throw UsageError("--json goes with --explain or --dry-run");
     if (ra.values.count("--error")) return renderToErrorTarget(args, ra);
     SceneDesc scene;
     if (endsWith(ra.input, ".json")) {
@@ -571,7 +578,10 @@ int renderCommand(const std::vector<std::string>& args)
     if (bad.total() && !ra.quiet)
         std::fprintf(stderr, "brume: warning: %zu voxels are not a density (%zu NaN, %zu infinite, %zu negative) in %s; rendered as 0\n",
                      bad.total(), bad.nan, bad.infinite, bad.negative, badGrids.c_str());
-    if (ra.explain) {
+    FrameFacts facts{&cam, vol ? &*vol : nullptr, scene.volumes.size(), &medium, &plan, chosenLines};
+    if (ra.explain && ra.json) {
+        std::printf("%s\n", planJson(facts).c_str());
+    } else if (ra.explain) {
         for (const std::string& line : chosenLines) std::printf("plan: %s\n", line.c_str());
         for (const std::string& line : plan.explain) std::printf("plan: %s\n", line.c_str());
         // The view and the first volume's voxel, exactly, so that other tools (brume bench --peer) can match them.
@@ -596,8 +606,10 @@ int renderCommand(const std::vector<std::string>& args)
                     ? renderFrame(cam, vol ? &*vol : nullptr, medium, plan, scene.integrator, scene.film, opts, stats)
                     : renderFrameMulti(cam, layers, plan, scene.integrator, scene.film, opts, stats);
     writeImage(scene.film.output, img);
+    const int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    if (ra.values.count("--stats-json"))
+        writeStatsJson(ra.values.at("--stats-json"), facts, stats, img.width, img.height, nThreads, scene.film.output);
     if (!ra.quiet) {
-        int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
         std::string samples = scene.integrator.type == IntegratorType::March
                                   ? ", " + human(double(stats.samples)) + " samples"
                                   : std::string();
