@@ -45,7 +45,7 @@ add_library(brume_volume STATIC
   src/volume/tree.cpp
   src/volume/load.cpp
   src/volume/builder.cpp
-  src/volume/convert.cpp
+  src/volume/from_grid.cpp
   src/volume/isolate.cpp
   src/volume/handoff.cpp
   src/volume/vdb_layout.cpp

@@ -2,7 +2,7 @@
 #include "brume/core/error.h"
 #include "brume/core/sniff.h"
 #include "dense.h"
-#include "convert.h"
+#include "from_grid.h"
 #include "read_grids.h"
 #include "vdb_log.h"
 

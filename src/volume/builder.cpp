@@ -1,6 +1,6 @@
 #include "brume/volume/builder.h"
 #include "brume/core/error.h"
-#include "convert.h"
+#include "from_grid.h"
 
 #include <openvdb/io/File.h>
 #include <openvdb/tools/LevelSetSphere.h>

@@ -1,6 +1,6 @@
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
-#include "convert.h"
+#include "from_grid.h"
 #include "handoff.h"
 #include "isolate.h"
 #include "read_grids.h"

@@ -38,3 +38,13 @@ public:
     do {                                                                           \
         if (!(cond)) ::brume::checkFailed(#cond, __FILE__, __LINE__, (values));   \
     } while (0)
+
+// BRUME_CHECK_EQ(a, b): like pbrt's CHECK_EQ, always on, printing both values when they differ.
+#define BRUME_CHECK_EQ(a, b)                                                                                    \
+    do {                                                                                                        \
+        const auto& brumeA_ = (a);                                                                              \
+        const auto& brumeB_ = (b);                                                                              \
+        if (!(brumeA_ == brumeB_))                                                                              \
+            ::brume::checkFailed(#a " == " #b, __FILE__, __LINE__,                                             \
+                                 std::string(#a " = ") + std::to_string(brumeA_) + ", " #b " = " + std::to_string(brumeB_)); \
+    } while (0)

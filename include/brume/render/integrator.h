@@ -11,6 +11,7 @@
 // exact and the light's source interpolated exponentially between exact shadow rays: exact where the
 // shadow depth is linear along a piece of constant density, refined adaptively elsewhere (inscatter.h).
 #pragma once
+#include "brume/core/filter.h"
 #include "brume/render/light.h"
 #include "brume/traverse/hdda.h"
 #include "brume/volume/volume.h"
@@ -21,7 +22,28 @@
 
 namespace brume {
 
-enum class Filter { Nearest, Trilinear };
+// What a frame's rays count, per thread, summed at the end: the walk's own counts and the integrators'.
+struct WalkCounters : TraversalCounters {
+    uint64_t samples = 0;     // density samples taken by a marching visitor (not by the walk)
+    uint64_t shadowRays = 0;  // transmittance rays towards lights
+    uint64_t inscatter = 0;   // points where light scattered towards the camera was evaluated
+    uint64_t cacheLookups = 0;  // light transmittances read from a transmittance cache
+    uint64_t emissionLookups = 0;  // emission or temperature grid values read
+    uint64_t colorLookups = 0;     // colour grid values read
+    uint64_t inscatterLimited = 0; // in-scattering pieces accepted at the refinement limit
+    void add(const WalkCounters& o)
+    {
+        nodes += o.nodes;
+        cells += o.cells;
+        samples += o.samples;
+        shadowRays += o.shadowRays;
+        inscatter += o.inscatter;
+        cacheLookups += o.cacheLookups;
+        emissionLookups += o.emissionLookups;
+        colorLookups += o.colorLookups;
+        inscatterLimited += o.inscatterLimited;
+    }
+};
 
 struct RayResult {
     glm::dvec3 L{0.0};  // radiance added by the medium (associated colour)

@@ -1,6 +1,6 @@
 // What to render: a scene file's content, with the command line's overrides applied on top.
 #pragma once
-#include "brume/render/integrator.h"
+#include "brume/core/filter.h"
 #include "brume/scene/camera.h"
 #include "brume/volume/input.h"
 

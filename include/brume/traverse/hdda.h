@@ -30,28 +30,10 @@ struct CellRay {
     glm::dvec3 o, d;  // cell-space origin and direction (t is world distance, so d is not unit length)
 };
 
-struct WalkCounters {
+// What the walk itself counts; the integrators' counters (render/integrator.h) extend it.
+struct TraversalCounters {
     uint64_t nodes = 0;  // nodes and tiles entered
-    uint64_t cells = 0;    // segments handed to the visitor
-    uint64_t samples = 0;     // density samples taken by a marching visitor (not by the walk)
-    uint64_t shadowRays = 0;  // transmittance rays towards lights
-    uint64_t inscatter = 0;   // points where light scattered towards the camera was evaluated
-    uint64_t cacheLookups = 0;  // light transmittances read from a transmittance cache
-    uint64_t emissionLookups = 0;  // emission or temperature grid values read
-    uint64_t colorLookups = 0;     // colour grid values read
-    uint64_t inscatterLimited = 0; // in-scattering pieces accepted at the refinement limit
-    void add(const WalkCounters& o)
-    {
-        nodes += o.nodes;
-        cells += o.cells;
-        samples += o.samples;
-        shadowRays += o.shadowRays;
-        inscatter += o.inscatter;
-        cacheLookups += o.cacheLookups;
-        emissionLookups += o.emissionLookups;
-        colorLookups += o.colorLookups;
-        inscatterLimited += o.inscatterLimited;
-    }
+    uint64_t cells = 0;  // segments handed to the visitor
 };
 
 // Clips [ta, tb] to the half-open box [lo, hi) along each axis. Returns false when nothing is left.
@@ -119,7 +101,7 @@ template <class Visitor, bool Coarse = false>
 class TreeWalker {
 public:
     // `trilinear` picks dual cells and halo ranges; otherwise voxel cells and plain ranges.
-    TreeWalker(const DensityTree& tree, bool trilinear, Visitor& vis, WalkCounters& counters)
+    TreeWalker(const DensityTree& tree, bool trilinear, Visitor& vis, TraversalCounters& counters)
         : mTree(tree), mTrilinear(trilinear), mVis(vis), mCount(counters)
     {
     }
@@ -305,7 +287,7 @@ private:
     const DensityTree& mTree;
     bool mTrilinear;
     Visitor& mVis;
-    WalkCounters& mCount;
+    TraversalCounters& mCount;
 };
 
 } // namespace brume

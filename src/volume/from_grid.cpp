@@ -1,4 +1,4 @@
-#include "convert.h"
+#include "from_grid.h"
 #include "brume/core/error.h"
 
 #include <openvdb/tools/LevelSetUtil.h>
@@ -95,6 +95,8 @@ DensityTree copyTree(FloatTree& src, SanitizeReport& rep, const TreeBuilder::All
                 openvdb::tree::LeafBuffer<float, 3> none(openvdb::PartialCreate(), 0.f);
                 const_cast<Leaf*>(leaf)->buffer().swap(none);
             }
+            // The counting pass and this one must agree, or leaves would land in another node's place.
+            BRUME_CHECK_EQ(next - j.firstLeaf, size_t(j.node->getChildMask().countOn()));
         }
         std::lock_guard<std::mutex> lock(merge);
         rep.nan += local.nan;
