@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <malloc.h>
 #include <mutex>
 
 namespace brume {
@@ -97,6 +98,8 @@ DensityTree copyTree(FloatTree& src, SanitizeReport& rep, const TreeBuilder::All
             }
             // The counting pass and this one must agree, or leaves would land in another node's place.
             BRUME_CHECK_EQ(next - j.firstLeaf, size_t(j.node->getChildMask().countOn()));
+            // Give the released values back to the system now and then: glibc keeps freed small blocks.
+            if ((i & 255) == 255) malloc_trim(0);
         }
         std::lock_guard<std::mutex> lock(merge);
         rep.nan += local.nan;
