@@ -182,8 +182,8 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
     if (has("-o")) s.film.output = get("-o");
     if (has("--res")) {
         auto r = parseResolution(get("--res"), "--res");
-        s.film.width = r[0];
-        s.film.height = r[1];
+        s.camera.width = r[0];
+        s.camera.height = r[1];
     }
     if (has("--background")) {
         auto v = parseList(get("--background"), "--background");
@@ -313,8 +313,8 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
     }
     if (!ra.values.count("--res") && endsWith(ra.input, ".json")) {
         SceneDesc sd = parseSceneFile(ra.input);
-        w = sd.film.width;
-        h = sd.film.height;
+        w = sd.camera.width;
+        h = sd.camera.height;
     }
     const int pw = std::max(16, w / 4), ph = std::max(16, h / 4);
     const std::string proxy = std::to_string(pw) + "x" + std::to_string(ph);
@@ -480,7 +480,7 @@ int renderCommand(const std::vector<std::string>& args)
         lo = glm::min(lo, a);
         hi = glm::max(hi, b);
     }
-    cam = frameBox(lo, hi, cd.type, cd.fovDeg, scene.film.width, scene.film.height);
+    cam = frameBox(lo, hi, cd.type, cd.fovDeg, cd.width, cd.height);
     if (cd.lookAt) cam.lookAt = *cd.lookAt;
     if (cd.eye) cam.eye = *cd.eye;
     cam.up = cd.up;

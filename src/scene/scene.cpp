@@ -179,8 +179,8 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     if (root.contains("film")) {
         const json& f = root["film"];
         rd.checkKeys(f, "film", {"width", "height", "output", "background"});
-        if (f.contains("width")) s.film.width = int(rd.integer(f["width"], "film.width", 1, 32768));
-        if (f.contains("height")) s.film.height = int(rd.integer(f["height"], "film.height", 1, 32768));
+        if (f.contains("width")) s.camera.width = int(rd.integer(f["width"], "film.width", 1, 32768));
+        if (f.contains("height")) s.camera.height = int(rd.integer(f["height"], "film.height", 1, 32768));
         if (f.contains("output")) s.film.output = rd.string(f["output"], "film.output");
         if (f.contains("background")) s.film.background = rd.vec4(f["background"], "film.background");
     }
@@ -327,8 +327,8 @@ void validateScene(const SceneDesc& s)
     if (s.camera.orthoWidth && !(*s.camera.orthoWidth > 0.0)) throw ValueError("camera.ortho_width must be positive");
     if (s.camera.eye && s.camera.lookAt && *s.camera.eye == *s.camera.lookAt)
         throw ValueError("camera: eye and look_at are the same point");
-    if (long(s.film.width) * long(s.film.height) > 268435456L)
-        throw ValueError("film: " + std::to_string(s.film.width) + "x" + std::to_string(s.film.height) + " is larger than 256 megapixels");
+    if (long(s.camera.width) * long(s.camera.height) > 268435456L)
+        throw ValueError("film: " + std::to_string(s.camera.width) + "x" + std::to_string(s.camera.height) + " is larger than 256 megapixels");
     const glm::dvec4& b = s.film.background;
     if (!(b.x >= 0 && b.y >= 0 && b.z >= 0 && b.w >= 0 && b.w <= 1)) throw ValueError("film.background: colour must not be negative and alpha must be in [0, 1]");
 }

@@ -31,7 +31,7 @@ TEST(Scene, ReadsEveryKey)
     EXPECT_EQ(s.camera.up, glm::dvec3(0, 0, 1));
     EXPECT_EQ(s.camera.fovDeg, 30);
     EXPECT_EQ(*s.camera.orthoWidth, 4);
-    EXPECT_EQ(s.film.width, 64);
+    EXPECT_EQ(s.camera.width, 64);
     EXPECT_EQ(s.film.output, "o.exr");
     EXPECT_EQ(s.film.background.w, 1.0);
     ASSERT_EQ(s.volumes.size(), 1u);

@@ -52,6 +52,7 @@ struct CameraDesc {
     glm::dvec3 up{0, 1, 0};
     double fovDeg = 40.0;
     std::optional<double> orthoWidth;
+    int width = 1280, height = 720;  // the image, in pixels (the scene file's film.width and film.height)
 };
 
 enum class IntegratorType { Exact, March };
@@ -69,8 +70,8 @@ struct IntegratorDesc {
     int spp = 1;               // samples per pixel of the random walks
 };
 
+// Where the image goes and what lies behind everything; its size is the camera's (CameraDesc), stored once.
 struct FilmDesc {
-    int width = 1280, height = 720;
     std::string output;
     glm::dvec4 background{0.0};  // straight (not premultiplied) colour and alpha
 };
