@@ -1,5 +1,5 @@
 // lookup_bench FILE.vdb: the cost of the trilinear density lookups a traversal makes, through OpenVDB's
-// tree (ValueAccessor + BoxSampler, as vdb_render samples) and through brume's linear tree (leaf with
+// tree (ValueAccessor + BoxSampler, as vdb_render samples) and through brume's flat tree (leaf with
 // apron, the cell's eight corners read directly). Same points, same order: points every 0.5 voxel along
 // rays through the grid's bounding box. A benchmarking aid, not part of brume; it includes OpenVDB
 // because it measures OpenVDB.
@@ -77,7 +77,7 @@ int main(int argc, char** argv)
     }
     auto t2 = clock::now();
     double a = std::chrono::duration<double>(t1 - t0).count(), b = std::chrono::duration<double>(t2 - t1).count();
-    std::printf("%zu trilinear lookups: OpenVDB accessor+BoxSampler %.1f ns each, brume linear tree %.1f ns each "
+    std::printf("%zu trilinear lookups: OpenVDB accessor+BoxSampler %.1f ns each, brume flat tree %.1f ns each "
                 "(%.2fx); sums %.6g %.6g\n",
                 pts.size(), 1e9 * a / double(pts.size()), 1e9 * b / double(pts.size()), a / b, sumA, sumB);
     return 0;

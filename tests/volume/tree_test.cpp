@@ -1,4 +1,4 @@
-// The linear tree: values as OpenVDB stores them, sanitised densities, and value ranges that bound what the
+// The flat tree: values as OpenVDB stores them, sanitised densities, and value ranges that bound what the
 // traversal will read (plain ranges for nearest, +1 halo ranges for trilinear).
 #include "brume/volume/builder.h"
 #include "brume/volume/volume.h"

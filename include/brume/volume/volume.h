@@ -1,4 +1,4 @@
-// A density volume ready to render: the linear tree, its transforms and what loading found.
+// A density volume ready to render: the flat tree, its transforms and what loading found.
 #pragma once
 #include "brume/volume/input.h"
 #include "brume/volume/tree.h"
