@@ -238,7 +238,7 @@ std::vector<Volume> loadInChildProcess(const std::string& exe, HandoffKind kind,
     runIsolated(exe,
                 {"__load-vdb", std::to_string(fd), kind == HandoffKind::Density ? "density" : "components", path, gridName,
                  num(o.voxelSize), num(o.pointRadius), num(o.pointDensity), libraryWarnings() ? "warn" : "quiet"},
-                path, fd);
+                path);
     struct stat st{};
     if (fstat(fd, &st) != 0) throw IoError(path + ": cannot read shared memory: " + std::strerror(errno));
     const size_t size = size_t(st.st_size);

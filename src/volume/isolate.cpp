@@ -16,7 +16,7 @@
 
 namespace brume {
 
-void runIsolated(const std::string& exe, const std::vector<std::string>& args, const std::string& path, int keepFd)
+void runIsolated(const std::string& exe, const std::vector<std::string>& args, const std::string& path)
 {
     struct stat st{};
     double size = stat(path.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
@@ -47,7 +47,7 @@ void runIsolated(const std::string& exe, const std::vector<std::string>& args, c
         if (devnull >= 0) dup2(devnull, STDOUT_FILENO);
         close(fds[0]);
         close(fds[1]);
-        (void)keepFd;  // inherited: the parent made it without close-on-exec
+        // Descriptors the parent made without close-on-exec (the handoff's memfd) stay open across exec.
         execv(exe.c_str(), argv.data());
         _exit(127);
     }

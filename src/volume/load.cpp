@@ -137,7 +137,6 @@ openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
 
 void setIsolatedLoading(const std::string& exe) { gIsolationExe = exe; }
 
-
 openvdb::GridPtrVecPtr readGridsChecked(const std::string& path) { return readAllGrids(path); }
 
 int checkFileMain(const std::string& path)

@@ -444,5 +444,4 @@ double DensityTree::meanDensity() const
     return count > 0.0 ? sum / count : 0.0;
 }
 
-
 } // namespace brume
