@@ -99,8 +99,9 @@ add_library(brume_render STATIC
   src/render/shadow_cache.cpp
   src/render/blackbody.cpp
   src/render/pathtrace.cpp
-  src/render/emission.cpp
-  src/render/multi.cpp)
+  src/render/profile.cpp
+  src/render/medium.cpp
+  src/render/layered.cpp)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp

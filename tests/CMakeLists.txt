@@ -12,7 +12,7 @@ set(BRUME_TEST_SOURCES
   render/blackbody_test.cpp
   render/pathtrace_test.cpp
   render/emission_test.cpp
-  render/multi_test.cpp
+  render/layered_test.cpp
   render/numeric_test.cpp
   render/dense_scattering_test.cpp
   render/inscatter_test.cpp

@@ -63,7 +63,10 @@ JSON
 check two-volumes 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --explain
 grep -q "volumes: 2" "$dir/out" || { echo "FAIL: two volumes not explained"; fails=$((fails + 1)); }
 check two-volumes-bounces 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --bounces 2 --spp 2
-check two-volumes-march 2 "$brume" render "$dir/two.json" -o "$dir/two.exr" --integrator march
+# The march through several volumes, with single scattering: what it computes, said by --explain.
+check two-volumes-march 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --integrator march --explain
+grep -q "march integrator.*in-scattered light per sample" "$dir/out" || { echo "FAIL: the march through two volumes does not scatter"; cat "$dir/out"; fails=$((fails + 1)); }
+[ -s "$dir/two.exr" ] || { echo "FAIL: the march through two volumes wrote nothing"; fails=$((fails + 1)); }
 [ -s "$dir/override.exr" ] || { echo "FAIL: -o did not override the scene"; fails=$((fails + 1)); }
 
 check explain 0 "$brume" render "$dir/cloud.vdb" -o "$dir/l.exr" --res 16x16 --quiet --explain --sigma-s 2 --light 0,0,-1 --light -1,0,0,1,0.5,0.2 --env 0.1 --shadow-cache
@@ -99,7 +102,6 @@ check strict-second-volume 1 "$brume" render "$dir/twonan.json" -o "$dir/strict.
 # Usage errors: status 2.
 check bad-light 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --light 1,2
 check bad-g 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --g 1.5
-check march-scatter 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --integrator march --sigma-s 1 --light 0,0,-1
 check no-args 2 "$brume"
 check bad-command 2 "$brume" paint
 check bad-flag 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --frobnicate

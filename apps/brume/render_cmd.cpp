@@ -1,7 +1,6 @@
 #include "brume/core/error.h"
 #include "brume/core/parse.h"
 #include "brume/io/image.h"
-#include "brume/render/multi.h"
 #include "brume/render/renderer.h"
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
@@ -498,8 +497,7 @@ int renderCommand(const std::vector<std::string>& args)
                              scene.lights.empty();
     std::vector<std::string> chosenLines;
     if (defaultLook) {
-        // The march computes emission, not scattering: there the look is the sky fill alone.
-        if (scene.integrator.type == IntegratorType::Exact) scene.lights.push_back(defaultKeyLight(cam));
+        scene.lights.push_back(defaultKeyLight(cam));
         const bool shadowOption = ra.shadowCache || ra.noShadowCache || ra.values.count("--shadow-cache-stride") ||
                                   ra.values.count("--shadow-step") || ra.values.count("--quality");
         if (!shadowOption) {
@@ -533,45 +531,35 @@ int renderCommand(const std::vector<std::string>& args)
     RenderOptions opts;
     opts.threads = threads;
     opts.progress = !ra.quiet;
-    RenderPlan plan;
-    std::vector<VolumeLayer> layers;
-    try {
-        if (others.empty()) {
-            plan = makePlan(medium, scene.lights, scene.integrator, vol && vol->tree.hasDensity());
-        } else {
-            layers.push_back({&*vol, scene.volumes[0].medium});
-            for (size_t i = 0; i < others.size(); ++i) layers.push_back({&others[i], scene.volumes[i + 1].medium});
-            plan = makeMultiPlan(layers, scene.lights, scene.integrator);
+    // The grids each medium names live in that volume's file; each keeps its own tree and transform.
+    LoadedScene loaded;
+    loaded.lights = scene.lights;
+    loaded.integrator = scene.integrator;
+    std::deque<Volume> grids;
+    std::deque<ColorGrid> colors;
+    for (size_t i = 0; i < scene.volumes.size(); ++i) {
+        const VolumeDesc& vd = scene.volumes[i];
+        const MediumDesc& md = vd.medium;
+        SceneVolume sv{i == 0 ? &*vol : &others[i - 1], md};
+        const bool named = !md.emissionGrid.empty() || !md.temperatureGrid.empty() || !md.colorGrid.empty();
+        if (named && inputFormat(vd.file, vd.read.from) != "vdb")
+            throw UsageError("emission, temperature and colour grids are further grids of a .vdb file; " + vd.file + " is not one");
+        if (!md.emissionGrid.empty()) sv.emission = &grids.emplace_back(load(i, md.emissionGrid));
+        if (!md.temperatureGrid.empty()) sv.temperature = &grids.emplace_back(load(i, md.temperatureGrid));
+        const bool lit = !scene.lights.empty() && glm::any(glm::greaterThan(md.sigmaS, glm::dvec3(0.0)));
+        if (!md.colorGrid.empty() && lit) {
+            ColorGrid& cg = colors.emplace_back();
+            int k = 0;
+            for (Volume& c : loadVectorComponents(vd.file, md.colorGrid)) cg.component[k++] = &grids.emplace_back(screen(std::move(c)));
+            sv.color = &cg;
         }
+        loaded.volumes.push_back(sv);
+    }
+    RenderPlan plan;
+    try {
+        plan = makePlan(loaded);
     } catch (const ValueError& e) {
         throw UsageError(e.what());
-    }
-    // Emission grids live in the density's file; each keeps its own tree and transform.
-    std::deque<Volume> emitters;
-    ColorGrid colorGrid;
-    if (vol && (!medium.emissionGrid.empty() || !medium.temperatureGrid.empty() || !medium.colorGrid.empty()) &&
-        inputFormat(scene.volumes[0].file, scene.volumes[0].read.from) != "vdb")
-        throw UsageError("emission, temperature and colour grids are further grids of a .vdb file; " + scene.volumes[0].file +
-                         " is not one");
-    if (vol) {
-        glm::dvec3 colour = glm::any(glm::greaterThan(medium.emission, glm::dvec3(0.0))) ? medium.emission : glm::dvec3(1.0);
-        auto addGrid = [&](const std::string& name, bool temperature) {
-            emitters.push_back(load(0, name));
-            EmissionGrid eg;
-            eg.grid = &emitters.back();
-            eg.temperature = temperature;
-            eg.scale = temperature ? medium.temperatureScale : medium.emissionScale;
-            eg.offset = temperature ? medium.temperatureOffset : 0.0;
-            eg.color = temperature ? colour * medium.emissionScale : colour;
-            plan.emissionGrids.push_back(eg);
-        };
-        if (!medium.emissionGrid.empty()) addGrid(medium.emissionGrid, false);
-        if (!medium.colorGrid.empty() && (plan.scattering || plan.multipleScattering)) {
-            for (Volume& c : loadVectorComponents(scene.volumes[0].file, medium.colorGrid)) emitters.push_back(screen(std::move(c)));
-            for (int k = 0; k < 3; ++k) colorGrid.component[k] = &emitters[emitters.size() - 3 + size_t(k)];
-            plan.color = &colorGrid;
-        }
-        if (!medium.temperatureGrid.empty()) addGrid(medium.temperatureGrid, true);
     }
     if (!ra.quiet && !ra.explain)
         for (const std::string& line : chosenLines) std::fprintf(stderr, "brume: note: %s\n", line.c_str());
@@ -602,9 +590,7 @@ int renderCommand(const std::vector<std::string>& args)
     }
     if (ra.dryRun) return 0;
     RenderStats stats;
-    Image img = layers.empty()
-                    ? renderFrame(cam, vol ? &*vol : nullptr, medium, plan, scene.integrator, scene.film, opts, stats)
-                    : renderFrameMulti(cam, layers, plan, scene.integrator, scene.film, opts, stats);
+    Image img = renderFrame(cam, plan, scene.film, opts, stats);
     writeImage(scene.film.output, img);
     const int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
     if (ra.values.count("--stats-json"))

@@ -1,6 +1,8 @@
 #include "brume/render/blackbody.h"
 
 #include <cmath>
+#include <mutex>
+#include <vector>
 
 namespace brume {
 namespace {
@@ -61,5 +63,23 @@ glm::dvec3 xyzToLinearSrgb(const glm::dvec3& v)
 }
 
 glm::dvec3 blackbodyRgb(double kelvin) { return glm::max(xyzToLinearSrgb(blackbodyXyz(kelvin)), glm::dvec3(0.0)); }
+
+glm::dvec3 blackbodyRgbFast(double kelvin)
+{
+    // 10 K steps, linearly interpolated: the colour changes by under 0.1% between entries above 1000 K.
+    static std::vector<glm::dvec3> table;
+    static std::once_flag once;
+    const int kSteps = 5000;
+    const double kStep = 10.0;
+    std::call_once(once, [&] {
+        table.resize(kSteps + 1);
+        for (int k = 0; k <= kSteps; ++k) table[size_t(k)] = blackbodyRgb(k * kStep);
+    });
+    if (!(kelvin > 0.0)) return glm::dvec3(0.0);
+    double k = std::min(kelvin / kStep, double(kSteps));
+    int i = std::min(int(k), kSteps - 1);
+    double f = k - i;
+    return table[size_t(i)] * (1.0 - f) + table[size_t(i) + 1] * f;
+}
 
 } // namespace brume

@@ -341,15 +341,17 @@ ExactKernel chooseExactKernel(bool emission, bool scattering, bool colored)
     return emission ? &exactKernel<true, false, false> : &exactKernel<false, false, false>;
 }
 
-glm::dvec3 ColorGrid::at(const glm::dvec3& world, Filter filter) const
+RayContext layerContext(const Layer& layer, Filter filter, double threshold)
 {
-    glm::dvec3 c;
-    for (int k = 0; k < 3; ++k) {
-        const Volume& v = *component[k];
-        glm::dvec3 q = glm::dvec3(v.indexFromWorld * glm::dvec4(world, 1.0)) + (filter == Filter::Nearest ? 0.5 : 0.0);
-        c[k] = densityAtCell(v.tree, filter, q);
-    }
-    return c;
+    RayContext ctx;
+    ctx.vol = layer.vol;
+    ctx.medium = layer.medium;
+    ctx.color = layer.medium->color();
+    ctx.filter = filter;
+    ctx.threshold = threshold;
+    ctx.proportional = layer.medium->proportional(ctx.m);
+    if (!ctx.proportional) ctx.m = MediumCoeffs{glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0), 0.0};
+    return ctx;
 }
 
 glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,

@@ -1,4 +1,5 @@
 #include "brume/render/pathtrace.h"
+#include "brume/render/layered.h"
 #include "brume/render/phase.h"
 
 #include <cmath>
@@ -31,31 +32,34 @@ const double kInf = std::numeric_limits<double>::infinity();
 // Exponential free path with the given rate (> 0).
 inline double freePath(Rng& rng, double rate) { return -std::log1p(-rng.uniform()) / rate; }
 
+double pick(const glm::dvec3& v, int channel) { return channel < 0 ? v.x : v[channel]; }
+
+// Majorants come from the provider's bound over each node's values, never from one global maximum.
 struct DeltaVisitor {
     const RayContext& ctx;
     const CellRay& r;
-    double sigmaT;
+    int channel;
     Rng& rng;
     WalkCounters& counters;
-    double tHit = -1.0;
+    double tHit = -1.0, value = 0.0;
 
     bool constant(double t0, double t1, float v)
     {
         // A constant region needs no null collisions: the free path is exactly exponential.
-        double rate = sigmaT * double(v);
+        double rate = pick(extinctionAt(ctx, v), channel);
         if (rate <= 0.0) return true;
         double t = t0 + freePath(rng, rate);
-        if (t < t1) { tHit = t; return false; }
+        if (t < t1) { tHit = t; value = v; return false; }
         return true;
     }
     bool majorant(double t0, double t1, float maxDensity)
     {
-        double rate = sigmaT * double(maxDensity);
+        double rate = pick(maxExtinctionAt(ctx, maxDensity), channel);
         if (rate <= 0.0) return true;
         for (double t = t0 + freePath(rng, rate); t < t1; t += freePath(rng, rate)) {
             ++counters.samples;
             double rho = densityAtCell(ctx.vol->tree, ctx.filter, r.o + t * r.d);
-            if (rng.uniform() * double(maxDensity) < rho) { tHit = t; return false; }
+            if (rng.uniform() * rate < pick(extinctionAt(ctx, rho), channel)) { tHit = t; value = rho; return false; }
         }
         return true;
     }
@@ -65,42 +69,41 @@ struct DeltaVisitor {
 struct RatioVisitor {
     const RayContext& ctx;
     const CellRay& r;
-    double sigmaMax;  // largest channel of sigma_t
     Rng& rng;
     WalkCounters& counters;
     glm::dvec3 T{1.0};
 
     bool constant(double t0, double t1, float v)
     {
-        T *= glm::exp(-ctx.m.sigmaT * (double(v) * (t1 - t0)));  // exact where the density is constant
+        T *= glm::exp(-extinctionAt(ctx, v) * (t1 - t0));  // exact where the density is constant
         return T.x + T.y + T.z > 0.0;
     }
     bool majorant(double t0, double t1, float maxDensity)
     {
-        double rate = sigmaMax * double(maxDensity);
+        const glm::dvec3 bound = maxExtinctionAt(ctx, maxDensity);
+        double rate = std::max(bound.x, std::max(bound.y, bound.z));
         if (rate <= 0.0) return true;
         for (double t = t0 + freePath(rng, rate); t < t1; t += freePath(rng, rate)) {
             ++counters.samples;
             double rho = densityAtCell(ctx.vol->tree, ctx.filter, r.o + t * r.d);
-            T *= glm::dvec3(1.0) - ctx.m.sigmaT * rho / rate;
+            T *= glm::dvec3(1.0) - extinctionAt(ctx, rho) / rate;
         }
         return true;
     }
     bool cell(double, double, const Coord&, const float*) { return true; }
 };
 
-double pick(const glm::dvec3& v, int channel) { return channel < 0 ? v.x : v[channel]; }
-
 } // namespace
 
-bool deltaTrack(const RayContext& ctx, double sigmaT, const glm::dvec3& o, const glm::dvec3& d, double tmax, Rng& rng,
-                double& t, WalkCounters& counters)
+bool deltaTrack(const RayContext& ctx, int channel, const glm::dvec3& o, const glm::dvec3& d, double tmax, Rng& rng,
+                double& t, double& value, WalkCounters& counters)
 {
     CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
-    DeltaVisitor vis{ctx, r, sigmaT, rng, counters};
+    DeltaVisitor vis{ctx, r, channel, rng, counters};
     TreeWalker<DeltaVisitor, true> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
     walker.walk(r, 0.0, tmax);
     t = vis.tHit;
+    value = vis.value;
     return vis.tHit >= 0.0;
 }
 
@@ -108,48 +111,29 @@ glm::dvec3 ratioTracking(const RayContext& ctx, const glm::dvec3& o, const glm::
                          WalkCounters& counters)
 {
     CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
-    double sigmaMax = std::max(ctx.m.sigmaT.x, std::max(ctx.m.sigmaT.y, ctx.m.sigmaT.z));
-    RatioVisitor vis{ctx, r, sigmaMax, rng, counters};
+    RatioVisitor vis{ctx, r, rng, counters};
     TreeWalker<RatioVisitor, true> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
     walker.walk(r, 0.0, tmax);
     return vis.T;
 }
 
-glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d,
-                        Rng& rng, WalkCounters& counters)
-{
-    const RayContext* one = &ctx;
-    return walkRadiance(&one, 1, ws, o, d, rng, counters);
-}
-
-glm::dvec3 walkRadiance(const RayContext* const* layers, size_t count, const WalkSettings& ws, const glm::dvec3& o,
-                        const glm::dvec3& d, Rng& rng, WalkCounters& counters)
+glm::dvec3 walkRadiance(const LayeredContext& lc, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d, Rng& rng,
+                        WalkCounters& counters)
 {
     const bool env = ws.environment.x > 0 || ws.environment.y > 0 || ws.environment.z > 0;
-    // Light reaching x along toLight through every layer: the cache where there is one layer with one.
-    auto toLightThroughAll = [&](const Light& l, const glm::dvec3& x, const glm::dvec3& toLight, double dist) {
-        if (count == 1)
-            return lightTransmittance(*layers[0], l, x, glm::dvec3(layers[0]->vol->indexFromWorld * glm::dvec4(x, 1.0)),
-                                      toLight, dist, counters);
-        glm::dvec3 T(1.0);
-        for (size_t v = 0; v < count; ++v) {
-            ++counters.shadowRays;
-            T *= transmittance(*layers[v], x, toLight, dist, counters);
-        }
-        return T;
-    };
     glm::dvec3 L(0.0), x = o, w = d;
     glm::dvec3 beta(1.0);
     bool lastDelta = false;
     for (int bounce = 0; bounce < ws.bounces; ++bounce) {
         // The first collision in a sum of independent media is the nearest of each medium's first collision.
-        double t = kInf;
+        double t = kInf, value = 0.0;
         const RayContext* hit = nullptr;
-        for (size_t v = 0; v < count; ++v) {
-            double sigmaT = pick(layers[v]->m.sigmaT, ws.channel), tv;
-            if (sigmaT > 0.0 && deltaTrack(*layers[v], sigmaT, x, w, t, rng, tv, counters) && tv < t) {
+        for (const RayContext& c : lc.layers) {
+            double tv, vv;
+            if (c.medium->absorbs() && deltaTrack(c, ws.channel, x, w, t, rng, tv, vv, counters) && tv < t) {
                 t = tv;
-                hit = layers[v];
+                value = vv;
+                hit = &c;
             }
         }
         if (!hit) {
@@ -158,41 +142,40 @@ glm::dvec3 walkRadiance(const RayContext* const* layers, size_t count, const Wal
             if (lastDelta) L += beta * ws.environment;
             break;
         }
-        const RayContext& ctx = *hit;
+        const Medium& med = *hit->medium;
         x += t * w;
         ++counters.inscatter;
-        beta *= pick(ctx.m.sigmaS, ws.channel) / pick(ctx.m.sigmaT, ws.channel);
-        if (ctx.color) {  // per scattering event, not per sample
-            ++counters.colorLookups;
-            beta *= ctx.color->at(x, ctx.filter);
-        }
-        lastDelta = std::abs(ctx.m.g) >= 1.0;
+        // The albedo at the collision (a colour grid is read there, once per scattering event).
+        beta *= med.scattering(value, x, hit->filter, counters) / pick(med.extinction(value), ws.channel);
+        const double g = med.g();
+        lastDelta = std::abs(g) >= 1.0;
         if (lastDelta) {
-            w = ctx.m.g > 0 ? w : -w;
+            w = g > 0 ? w : -w;
             continue;
         }
         // Next-event estimation: light travels along -toLight, scatters into -w.
-        for (const Light& l : ctx.lights) {
+        for (size_t k = 0; k < lc.lights.size(); ++k) {
             glm::dvec3 toLight, radiance;
             double dist;
-            if (!lightGeometry(l, x, toLight, dist, radiance)) continue;
-            double phase = hgPhase(glm::dot(toLight, w), ctx.m.g);
+            if (!lightGeometry(lc.lights[k], x, toLight, dist, radiance)) continue;
+            double phase = hgPhase(glm::dot(toLight, w), g);
             if (phase <= 0.0) continue;
-            L += beta * phase * radiance * toLightThroughAll(l, x, toLight, dist);
+            L += beta * phase * radiance * transmittanceToLight(lc, k, x, toLight, dist, counters);
         }
         if (env) {
             // The environment is constant, so sampling its direction from the phase function makes the
             // estimate environment * transmittance (phase / pdf = 1).
-            glm::dvec3 wl = directionAround(w, hgSampleCos(ctx.m.g, rng.uniform()), rng.uniform());
+            glm::dvec3 wl = directionAround(w, hgSampleCos(g, rng.uniform()), rng.uniform());
             glm::dvec3 T(1.0);
-            for (size_t v = 0; v < count; ++v) {
+            for (const RayContext& c : lc.layers) {
+                if (!c.medium->absorbs()) continue;
                 ++counters.shadowRays;
-                T *= transmittance(*layers[v], x, wl, kInf, counters);
+                T *= transmittance(c, x, wl, kInf, counters);
             }
             L += beta * ws.environment * T;
         }
         // Continue: the new direction from the phase function around the current one.
-        w = directionAround(w, hgSampleCos(ctx.m.g, rng.uniform()), rng.uniform());
+        w = directionAround(w, hgSampleCos(g, rng.uniform()), rng.uniform());
         if (bounce >= 3) {  // Russian roulette on a path that carries little
             double q = std::min(1.0, std::max(beta.x, std::max(beta.y, beta.z)) * 4.0);
             if (rng.uniform() >= q) break;

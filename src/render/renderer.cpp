@@ -1,6 +1,7 @@
 #include "brume/render/renderer.h"
 #include "brume/core/error.h"
 #include "brume/core/progress.h"
+#include "brume/render/layered.h"
 #include "brume/render/pathtrace.h"
 #include "brume/render/shadow_cache.h"
 
@@ -63,13 +64,23 @@ LightDesc defaultKeyLight(const Camera& cam)
     return l;
 }
 
-RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& lights, const IntegratorDesc& integ,
-                    bool hasDensity)
+LoadedScene LoadedScene::single(const Volume* vol, const MediumDesc& medium, const std::vector<LightDesc>& lights,
+                                const IntegratorDesc& integ)
+{
+    LoadedScene s;
+    s.volumes.push_back(SceneVolume{vol, medium});
+    s.lights = lights;
+    s.integrator = integ;
+    return s;
+}
+
+RenderPlan makePlan(const LoadedScene& scene)
 {
     RenderPlan plan;
-    bool density = hasDensity && medium.densityScale > 0.0;
+    const IntegratorDesc& integ = scene.integrator;
+    plan.integrator = integ;
     int unused = 0;
-    for (const LightDesc& l : lights) {
+    for (const LightDesc& l : scene.lights) {
         glm::dvec3 radiance = l.color * l.intensity;
         if (!positive(radiance)) { ++unused; continue; }
         if (l.type == LightDesc::Type::Environment) { plan.environment += radiance; continue; }
@@ -80,45 +91,109 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
         out.radiance = radiance;
         plan.lights.push_back(out);
     }
-    const bool fromGrids = !medium.emissionGrid.empty() || !medium.temperatureGrid.empty();
-    plan.emission = density && positive(medium.emission) && !fromGrids;
-    bool scatters = density && positive(medium.sigmaS);
+    auto& x = plan.explain;
+    std::vector<std::string> perVolume;  // printed after the layers and the kernel
+    const size_t nVolumes = scene.volumes.size();
+    if (nVolumes > 1) x.push_back("volumes: " + std::to_string(nVolumes) + ", each walked with its own DDA, composited exactly over the merged intervals");
+    bool scatters = false;
+    for (size_t i = 0; i < nVolumes; ++i) {
+        const SceneVolume& sv = scene.volumes[i];
+        const MediumDesc& md = sv.medium;
+        const std::string tag = nVolumes > 1 ? "volume[" + std::to_string(i) + "] " : "";
+        const bool density = sv.density && sv.density->tree.hasDensity() && md.densityScale > 0.0;
+        const bool fromGrids = !md.emissionGrid.empty() || !md.temperatureGrid.empty();
+        const bool layerScatters = density && positive(md.sigmaS);
+        scatters = scatters || layerScatters;
+        MediumCoeffs c;
+        c.sigmaS = md.sigmaS * md.densityScale;
+        c.sigmaT = md.sigmaA * md.densityScale + c.sigmaS;
+        c.emission = fromGrids ? glm::dvec3(0.0) : md.emission * md.densityScale;
+        c.g = md.g;
+        const bool lit = layerScatters && (!plan.lights.empty() || (integ.bounces > 0 && positive(plan.environment)));
+        const ColorGrid* color = nullptr;
+        if (!md.colorGrid.empty() && lit) {
+            if (!sv.color) throw UsageError(tag + "colour grid '" + md.colorGrid + "' was not loaded");
+            color = sv.color;
+        }
+        if (density) plan.layers.push_back({sv.density, densityMedium(c, color), tag + "density '" + sv.density->gridName + "'"});
+        if (!density)
+            perVolume.push_back(tag + "volume: off (no density, or density_scale 0): " + (fromGrids ? "only its grids' emission is seen" : "every ray sees the background"));
+        if (fromGrids) {
+            const glm::dvec3 colour = positive(md.emission) ? md.emission : glm::dvec3(1.0);
+            auto add = [&](const std::string& name, const Volume* grid, bool temperature) {
+                if (name.empty()) return;
+                if (!grid) throw UsageError(tag + (temperature ? "temperature" : "emission") + " grid '" + name + "' was not loaded");
+                plan.layers.push_back({grid, temperature ? blackbodyMedium(md.temperatureScale, md.temperatureOffset, colour * md.emissionScale)
+                                                         : emissionGridMedium(md.emissionScale, colour),
+                                       tag + (temperature ? "temperature" : "emission") + " grid '" + name + "'"});
+            };
+            add(md.emissionGrid, sv.emission, false);
+            add(md.temperatureGrid, sv.temperature, true);
+            perVolume.push_back(tag + "emission: from the grids (emission proportional to density is off), 2-point Gauss-Legendre per cell against the exact transmittance");
+        } else {
+            perVolume.push_back(tag + (density && positive(c.emission) ? "emission: on (emission " + rgb(md.emission) + ", proportional to density)"
+                                                               : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms"));
+        }
+        if (!md.colorGrid.empty())
+            perVolume.push_back(tag + "colour: sigma_s multiplied by vec3 grid '" + md.colorGrid + "'" + (color ? "" : " (unused: nothing scatters)"));
+        plan.colored = plan.colored || color;
+    }
+    for (const Layer& l : plan.layers) plan.emission = plan.emission || l.medium->emits();
     plan.scattering = scatters && !plan.lights.empty();
     plan.multipleScattering = scatters && integ.bounces > 0 && (!plan.lights.empty() || positive(plan.environment));
-    auto& x = plan.explain;
-    if (!density) x.push_back("volume: off (no density, or density_scale 0): every ray sees the background");
-    else x.push_back(std::string("volume: on, ") + (integ.type == IntegratorType::Exact ? "exact" : "march") + " integrator, " +
-                     (integ.filter == Filter::Trilinear ? "trilinear" : "nearest") + " filter");
-    if (fromGrids)
-        x.push_back("emission: from " +
-                    (medium.emissionGrid.empty() ? std::string() : "emission grid '" + medium.emissionGrid + "'") +
-                    (!medium.emissionGrid.empty() && !medium.temperatureGrid.empty() ? " and " : "") +
-                    (medium.temperatureGrid.empty() ? std::string() : "temperature grid '" + medium.temperatureGrid + "' (blackbody)") +
-                    ": each walked with its own DDA, 2-point Gauss-Legendre per cell against the exact transmittance");
-    else
-        x.push_back(plan.emission ? "emission: on (emission " + rgb(medium.emission) + ", proportional to density)"
-                                  : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms");
+    plan.shadowCache = integ.shadowCache && plan.scattering;
+    MediumCoeffs unusedCoeffs;
+    const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs);
+    const bool march = integ.type == IntegratorType::March;
+    if (plan.layers.empty()) plan.kernel = RayKernel::Background;
+    else if (march) plan.kernel = oneProportional && !plan.scattering && !plan.multipleScattering ? RayKernel::March : RayKernel::LayeredMarch;
+    else plan.kernel = oneProportional ? RayKernel::ClosedForm : RayKernel::Layered;
+
+    for (size_t i = 0; i < plan.layers.size(); ++i)
+        x.push_back("layer[" + std::to_string(i) + "]: " + plan.layers[i].name + ": " + plan.layers[i].medium->describe());
+    const std::string filter = integ.filter == Filter::Trilinear ? "trilinear" : "nearest";
+    switch (plan.kernel) {
+    case RayKernel::Background: break;
+    case RayKernel::ClosedForm:
+        x.push_back("volume: on, exact integrator, " + filter + " filter: closed form per cell (one layer, extinction and emission proportional to density)");
+        break;
+    case RayKernel::Layered:
+        x.push_back("volume: on, exact integrator, " + filter + " filter: layered (" + std::to_string(plan.layers.size()) +
+                    " layers cut where any layer's segments end; optical depth exact, emission from grids by 2-point Gauss-Legendre)");
+        break;
+    case RayKernel::March:
+        x.push_back("volume: on, march integrator, " + filter + " filter, step " + std::to_string(integ.step) + " voxels (one layer)");
+        break;
+    case RayKernel::LayeredMarch:
+        x.push_back("volume: on, march integrator, " + filter + " filter, step " + std::to_string(integ.step) + " voxels of the finest of " +
+                    std::to_string(plan.layers.size()) + " layers, every provider sampled at each step" +
+                    (plan.scattering ? ", in-scattered light per sample" : ""));
+        break;
+    }
+    x.insert(x.end(), perVolume.begin(), perVolume.end());
     if (plan.multipleScattering)
         x.push_back("multiple scattering: on (" + std::to_string(integ.bounces) + " bounces, " + std::to_string(integ.spp) +
-                    " samples per pixel): delta-tracked random walks with per-node majorants, next-event estimation "
-                    "with exact shadow rays to every light and the environment");
+                    " samples per pixel): delta-tracked random walks with majorants from the providers' bounds per node, "
+                    "next-event estimation to every light and the environment");
     else
         x.push_back(std::string("multiple scattering: off (") +
                     (integ.bounces == 0 ? "--bounces 0" : !scatters ? "sigma_s is 0 or no density" : "no light") +
                     "): no random walks");
+    const std::string shadows =
+        plan.shadowCache ? "directional lights from a transmittance cache per absorbing layer" +
+                               (integ.shadowCacheStride > 1 ? " at every " + std::to_string(integ.shadowCacheStride) + "th voxel" : std::string()) +
+                               ", point lights by " + std::string(integ.shadowStep > 0 ? "marched" : "exact") + " shadow rays"
+        : integ.shadowStep > 0 ? "shadow rays marched at " + std::to_string(integ.shadowStep) + " voxels"
+                               : std::string("exact shadow rays");
     if (plan.multipleScattering)
-        x.push_back("single scattering: part of the random walks");
+        x.push_back("single scattering: part of the random walks (" + shadows + ")");
+    else if (plan.scattering && march)
+        x.push_back("single scattering: on (" + std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
+                    "): the source at each march sample, " + shadows);
     else if (plan.scattering)
-        x.push_back("single scattering: on (sigma_s " + rgb(medium.sigmaS) + ", g " + std::to_string(medium.g) + ", " +
-                    std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
+        x.push_back("single scattering: on (" + std::to_string(plan.lights.size()) + " light" + (plan.lights.size() == 1 ? "" : "s") +
                     "): in-scattering per cell exact in the camera's optical depth, the light's source exponential "
-                    "between shadow rays, halved where it is not (to 1e-3 in its log), " +
-                    (integ.shadowCache ? "directional lights from a transmittance cache" +
-                                             (integ.shadowCacheStride > 1 ? " at every " + std::to_string(integ.shadowCacheStride) + "th voxel" : std::string()) +
-                                             ", point lights by " +
-                                             std::string(integ.shadowStep > 0 ? "marched" : "exact") + " shadow rays"
-                     : integ.shadowStep > 0 ? "shadow rays marched at " + std::to_string(integ.shadowStep) + " voxels"
-                                            : std::string("exact shadow rays")));
+                    "between shadow rays, halved where it is not (to 1e-3 in its log), " + shadows);
     else
         x.push_back(std::string("single scattering: off (") +
                     (!scatters ? "sigma_s is 0 or no density" : "no directional or point light delivers light") +
@@ -128,95 +203,97 @@ RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& ligh
                           (plan.multipleScattering ? ", and scattered by the random walks"
                                                    : "; light scattered from it needs --bounces 1 or more")
                     : "environment: off (none): the film background is seen behind the volume");
-    if (!medium.colorGrid.empty())
-        x.push_back("colour: sigma_s multiplied by vec3 grid '" + medium.colorGrid + "'" +
-                    (plan.scattering || plan.multipleScattering ? "" : " (unused: nothing scatters)"));
     if (unused) x.push_back("lights: " + std::to_string(unused) + " with zero colour or intensity ignored");
-    if (fromGrids && integ.type == IntegratorType::March)
-        throw UsageError("emission from grids is computed by the exact integrator only (use --integrator exact)");
-    if ((plan.scattering || plan.multipleScattering) && integ.type == IntegratorType::March)
-        throw UsageError("single scattering is computed by the exact integrator only (use --integrator exact)");
     return plan;
 }
 
-Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const IntegratorDesc& integ,
-                  const FilmDesc& film, const RenderOptions& opts, RenderStats& stats)
+Image renderFrame(const Camera& camera, const LoadedScene& scene, const FilmDesc& film, const RenderOptions& opts,
+                  RenderStats& stats)
 {
-    RenderPlan plan = makePlan(medium, {}, integ, vol && vol->tree.hasDensity());
-    return renderFrame(camera, vol, medium, plan, integ, film, opts, stats);
+    return renderFrame(camera, makePlan(scene), film, opts, stats);
 }
 
-Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const RenderPlan& plan,
-                  const IntegratorDesc& integ, const FilmDesc& film, const RenderOptions& opts, RenderStats& stats)
+LayeredContext frameContext(const RenderPlan& plan)
 {
-    RayContext ctx;
-    ctx.vol = vol;
-    ctx.filter = integ.filter;
-    ctx.threshold = integ.threshold;
-    ctx.shadowStep = integ.shadowStep;
-    ctx.lights = plan.lights;
-    MediumCoeffs& m = ctx.m;
-    m.sigmaS = medium.sigmaS * medium.densityScale;
-    m.sigmaT = medium.sigmaA * medium.densityScale + m.sigmaS;
-    m.emission = plan.emission ? medium.emission * medium.densityScale : glm::dvec3(0.0);
-    m.g = medium.g;
-    ctx.color = plan.color;
-    const ExactKernel kernel =
-        chooseExactKernel(plan.emission, plan.scattering && !plan.multipleScattering, plan.color != nullptr);
+    const IntegratorDesc& integ = plan.integrator;
+    LayeredContext lc;
+    lc.lights = plan.lights;
+    lc.filter = integ.filter;
+    lc.threshold = integ.threshold;
+    for (const Layer& layer : plan.layers) {
+        RayContext c = layerContext(layer, integ.filter, integ.threshold);
+        c.shadowStep = integ.shadowStep;
+        c.lights = plan.lights;
+        lc.layers.push_back(c);
+    }
+    return lc;
+}
+
+Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& film, const RenderOptions& opts,
+                  RenderStats& stats)
+{
+    const IntegratorDesc& integ = plan.integrator;
+    LayeredContext lc = frameContext(plan);
+    // One transmittance cache per directional light and absorbing layer.
     std::vector<std::unique_ptr<ShadowCache>> caches;
-    if (vol && plan.scattering && integ.shadowCache) {
+    if (plan.shadowCache) {
         auto cacheStart = std::chrono::steady_clock::now();
         WalkCounters built;
-        for (Light& l : ctx.lights) {
-            if (l.type != Light::Type::Directional) continue;
-            caches.push_back(std::make_unique<ShadowCache>(ctx, l.direction, integ.shadowCacheStride, built));
-            l.cache = caches.back().get();
+        for (RayContext& c : lc.layers) {
+            if (!c.medium->absorbs()) continue;
+            for (Light& l : c.lights) {
+                if (l.type != Light::Type::Directional) continue;
+                caches.push_back(std::make_unique<ShadowCache>(c, l.direction, integ.shadowCacheStride, built));
+                l.cache = caches.back().get();
+            }
         }
         stats.cacheRays += built.shadowRays;
         stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
+    const RayContext* one = lc.layers.size() == 1 ? &lc.layers[0] : nullptr;
+    const bool singleScatter = plan.scattering && !plan.multipleScattering;
+    const ExactKernel kernel = plan.kernel == RayKernel::ClosedForm
+                                   ? chooseExactKernel(plan.emission, singleScatter, plan.colored)
+                                   : nullptr;
+    const double inf = std::numeric_limits<double>::infinity();
+    // Emission, transmittance and (without random walks) single scattering along one camera ray.
+    auto camera1 = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, double jitter, WalkCounters& counters) {
+        switch (plan.kernel) {
+        case RayKernel::Background: return RayResult{};
+        case RayKernel::ClosedForm: return kernel(*one, o, d, 0.0, inf, counters);
+        case RayKernel::Layered: return traceLayers(lc, o, d, scatter, counters);
+        case RayKernel::March:
+            return integrateMarch(*one->vol, integ.filter, one->m, o, d, 0.0, inf, integ.threshold, integ.step, jitter, counters);
+        case RayKernel::LayeredMarch: return marchLayers(lc, o, d, integ.step, jitter, scatter, counters);
+        }
+        return RayResult{};
+    };
     // Multiple scattering: spp stratified samples per pixel; each takes the emission and the transmittance
-    // from the exact kernel and the scattered light from one random walk.
-    const bool grey = m.sigmaT.x == m.sigmaT.y && m.sigmaT.x == m.sigmaT.z && m.sigmaS.x == m.sigmaS.y &&
-                      m.sigmaS.x == m.sigmaS.z;
+    // from the camera kernel and the scattered light from one random walk.
+    bool grey = true;
+    for (const RayContext& c : lc.layers) {
+        if (!c.medium->absorbs()) continue;
+        const glm::dvec3 &t = c.m.sigmaT, &s = c.m.sigmaS;
+        grey = grey && t.x == t.y && t.x == t.z && s.x == s.y && s.x == s.z;
+    }
     WalkSettings walk;
     walk.bounces = integ.bounces;
     walk.environment = plan.environment;
-    auto emissionFromGrids = [&](const glm::dvec3& o, const glm::dvec3& d, OpticalDepthProfile& profile,
-                                 WalkCounters& counters) {
-        glm::dvec3 L(0.0);
-        if (plan.emissionGrids.empty()) return L;
-        CellRay dr = toCellRay(*vol, integ.filter, o, d);
-        recordProfile(ctx, dr, profile, counters);
-        for (const EmissionGrid& eg : plan.emissionGrids)
-            L += gridEmission(eg, integ.filter, m.sigmaT, profile, dr, o, d, std::numeric_limits<double>::infinity(), counters);
-        return L;
-    };
-    auto pathPixel = [&](int x, int y, OpticalDepthProfile& profile, WalkCounters& counters) {
-        return stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& o, const glm::dvec3& d, Rng& rng) {
-            RayResult ea = kernel(ctx, o, d, 0.0, std::numeric_limits<double>::infinity(), counters);
-            ea.L += emissionFromGrids(o, d, profile, counters);
-            WalkSettings ws = walk;
-            ws.channel = grey ? -1 : int(rng.next() % 3u);
-            ea.L += walkRadiance(ctx, ws, o, d, rng, counters);
-            return ea;
-        });
-    };
-
     Image img = renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
-                            [&](int x, int y, WalkCounters& counters, OpticalDepthProfile& profile) {
-        RayResult res;
-        if (!vol) return res;
-        if (plan.multipleScattering) return pathPixel(x, y, profile, counters);
+                            [&](int x, int y, WalkCounters& counters) {
+        const bool marched = plan.kernel == RayKernel::March || plan.kernel == RayKernel::LayeredMarch;
+        const double jitter = marched ? pixelJitter(integ.seed, x, y) : 0.0;
+        if (plan.multipleScattering)
+            return stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& o, const glm::dvec3& d, Rng& rng) {
+                RayResult ea = camera1(o, d, false, jitter, counters);
+                WalkSettings ws = walk;
+                ws.channel = grey ? -1 : int(rng.next() % 3u);
+                ea.L += walkRadiance(lc, ws, o, d, rng, counters);
+                return ea;
+            });
         glm::dvec3 o, d;
         camera.ray(x + 0.5, y + 0.5, o, d);
-        const double inf = std::numeric_limits<double>::infinity();
-        if (integ.type == IntegratorType::March)
-            return integrateMarch(*vol, integ.filter, m, o, d, 0.0, inf, integ.threshold, integ.step,
-                                  pixelJitter(integ.seed, x, y), counters);
-        res = kernel(ctx, o, d, 0.0, inf, counters);
-        res.L += emissionFromGrids(o, d, profile, counters);
-        return res;
+        return camera1(o, d, singleScatter, jitter, counters);
     });
     stats.seconds += stats.cacheSeconds;
     return img;
@@ -255,12 +332,11 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
     std::mutex totalMutex;
     auto body = [&](const tbb::blocked_range2d<int>& r) {
         WalkCounters counters;
-        OpticalDepthProfile profile;  // reused by every ray of this task
         for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty) {
             for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
                 for (int y = ty * tile; y < std::min(height, (ty + 1) * tile); ++y) {
                     for (int x = tx * tile; x < std::min(width, (tx + 1) * tile); ++x) {
-                        RayResult res = pixel(x, y, counters, profile);
+                        RayResult res = pixel(x, y, counters);
                         float* p = img.pixel(x, y);
                         double tAvg = (res.T.x + res.T.y + res.T.z) / 3.0;
                         for (int c = 0; c < 3; ++c) p[c] = float(res.L[c] + res.T[c] * (environment[c] + bg[c] * bg.w));

@@ -178,11 +178,11 @@ TEST(DenseScattering, ObliqueSunInAConstantBoxMatchesTheClosedForm)
         IntegratorDesc integ;
         integ.filter = filter;
         integ.threshold = 0.0;
-        RenderPlan plan = makePlan(m, {sun}, integ, true);
+        RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {sun}, integ));
         const int size = 24;
         Camera cam = camera(size);
         RenderStats stats;
-        Image img = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, stats);
+        Image img = renderFrame(cam, plan, FilmDesc{}, {2, false}, stats);
         double worst = 0;
         for (int py = 0; py < size; ++py)
             for (int px = 0; px < size; ++px) {
@@ -229,7 +229,7 @@ TEST(DenseScattering, OneBounceRandomWalksAverageToExactSingleScattering)
     cam.width = cam.height = 4;
     cam.prepare();
     RenderStats s0;
-    Image exact = renderFrame(cam, &vol, m, makePlan(m, {sun}, integ, true), integ, FilmDesc{}, {2, false}, s0);
+    Image exact = renderFrame(cam, makePlan(LoadedScene::single(&vol, m, {sun}, integ)), FilmDesc{}, {2, false}, s0);
     integ.bounces = 1;
     integ.spp = 64;
     const int runs = 32;
@@ -237,7 +237,7 @@ TEST(DenseScattering, OneBounceRandomWalksAverageToExactSingleScattering)
     for (int r = 0; r < runs; ++r) {
         integ.seed = uint64_t(r) + 1;
         RenderStats s;
-        Image walk = renderFrame(cam, &vol, m, makePlan(m, {sun}, integ, true), integ, FilmDesc{}, {2, false}, s);
+        Image walk = renderFrame(cam, makePlan(LoadedScene::single(&vol, m, {sun}, integ)), FilmDesc{}, {2, false}, s);
         for (int i = 0; i < 16; ++i) {
             double v = walk.pixel(i % 4, i / 4)[0];
             sum[size_t(i)] += v;
@@ -268,12 +268,11 @@ TEST(DenseScattering, TransmittanceCacheErrorInADenseBox)
         IntegratorDesc integ;
         integ.filter = filter;
         integ.threshold = 0.0;
-        RenderPlan plan = makePlan(m, {sun}, integ, true);
         Camera cam = camera(24);
         RenderStats a, b;
-        Image exact = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, a);
+        Image exact = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, a);
         integ.shadowCache = true;
-        Image cached = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, b);
+        Image cached = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, b);
         double worst = 0, sum = 0;
         int n = 0;
         for (int i = 0; i < 24 * 24; ++i) {

@@ -1,7 +1,7 @@
 // Emission from other grids against closed forms: an emission grid that reaches past the density, and a
 // temperature grid through blackbody colour.
 #include "brume/render/blackbody.h"
-#include "brume/render/emission.h"
+#include "brume/render/profile.h"
 #include "brume/render/renderer.h"
 #include "brume/volume/builder.h"
 
@@ -46,17 +46,19 @@ TEST(GridEmission, EmissionBeyondTheDensityIsAttenuatedExactly)
     IntegratorDesc integ;
     integ.filter = Filter::Nearest;  // constant voxels: closed forms apply
     integ.threshold = 0.0;
-    RenderPlan plan = makePlan(m, {}, integ, true);
-    EXPECT_FALSE(plan.emission);  // emission proportional to density is off
-    EmissionGrid eg;
-    eg.grid = &emitter;
-    eg.scale = m.emissionScale;
-    eg.color = {1.0, 2.0, 3.0};
-    plan.emissionGrids.push_back(eg);
+    m.emission = {1.0, 2.0, 3.0};  // the emission grid's colour
+    LoadedScene scene = LoadedScene::single(&density, m, {}, integ);
+    scene.volumes[0].emission = &emitter;
+    RenderPlan plan = makePlan(scene);
+    ASSERT_EQ(plan.layers.size(), 2u);
+    EXPECT_EQ(plan.kernel, RayKernel::Layered);
+    MediumCoeffs densityCoeffs;
+    ASSERT_TRUE(plan.layers[0].medium->proportional(densityCoeffs));
+    EXPECT_EQ(densityCoeffs.emission, glm::dvec3(0.0));  // emission proportional to density is off
     RenderStats stats;
-    Image img = renderFrame(orthoAlongZ(), &density, m, plan, integ, FilmDesc{}, {1, false}, stats);
+    Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, stats);
     for (int c = 0; c < 3; ++c) {
-        double e = 2.0 * 0.5 * eg.color[c], s = m.sigmaA[c];
+        double e = 2.0 * 0.5 * m.emission[c], s = m.sigmaA[c];
         double expected = e / s * -std::expm1(-10 * s) + std::exp(-10 * s) * e * 10;
         // 2-point Gauss-Legendre per voxel on exp(-sigma t): relative error ~ sigma^4 / 4320 < 1e-6.
         EXPECT_NEAR(img.pixel(0, 0)[c], expected, 1e-5 * expected) << c;
@@ -76,15 +78,10 @@ TEST(GridEmission, TemperatureGridGlowsWithBlackbodyColour)
     IntegratorDesc integ;
     integ.filter = Filter::Nearest;
     integ.threshold = 0.0;
-    RenderPlan plan = makePlan(m, {}, integ, true);
-    EmissionGrid eg;
-    eg.grid = &temperature;
-    eg.temperature = true;
-    eg.scale = 2.0;
-    eg.color = glm::dvec3(0.25);
-    plan.emissionGrids.push_back(eg);
+    LoadedScene scene = LoadedScene::single(&density, m, {}, integ);
+    scene.volumes[0].temperature = &temperature;
     RenderStats stats;
-    Image img = renderFrame(orthoAlongZ(), &density, m, plan, integ, FilmDesc{}, {1, false}, stats);
+    Image img = renderFrame(orthoAlongZ(), scene, FilmDesc{}, {1, false}, stats);
     // Published values, not the code under test: the pixel's chromaticity is the CIE 1931 Planckian
     // locus at 3000 K (x 0.4369, y 0.4041; Wyszecki and Stiles), and its luminance is 0.25 * 20 voxels
     // times Y(3000 K) / Y(6500 K), Planck's law integrated against the CIE 1931 y-bar table at 10 nm.
@@ -130,14 +127,13 @@ TEST(GridEmission, ProfileGivesTheExactDensityIntegral)
         for (int y = 0; y < 6; ++y)
             for (int z = 0; z < 6; ++z) b.setVoxel({x, y, z}, float(1 + x + 2 * y + 3 * z));
     Volume vol = b.build();
-    RayContext ctx;
-    ctx.vol = &vol;
-    ctx.threshold = 0.0;
     glm::dvec3 o(-2, 1.3, 2.2), d = glm::normalize(glm::dvec3(1, 0.2, 0.1));
     CellRay r = toCellRay(vol, Filter::Trilinear, o, d);
-    OpticalDepthProfile profile;
+    RayProfile profile;
     WalkCounters c;
-    recordProfile(ctx, r, profile, c);
-    for (double t : {0.0, 1.5, 3.7, 5.2, 9.0, 100.0})
-        EXPECT_NEAR(profile.to(t, r), densityIntegral(vol, Filter::Trilinear, o, d, 0.0, t), 1e-9) << t;
+    recordProfile(vol, Filter::Trilinear, r, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                  profile, c);
+    size_t cursor = 0;  // moved forwards and back: the lookups do not depend on where it was
+    for (double t : {0.0, 1.5, 3.7, 5.2, 9.0, 100.0, 3.7, 0.0, 5.2})
+        EXPECT_NEAR(profile.to(t, r, cursor), densityIntegral(vol, Filter::Trilinear, o, d, 0.0, t), 1e-9) << t;
 }

@@ -96,7 +96,7 @@ TEST(Integrator, ConstantBoxAlphaIsOneMinusExpSigmaL)
         integ.filter = filter;
         FilmDesc film;
         RenderStats stats;
-        Image img = renderFrame(cam, &vol, m, integ, film, {1, false}, stats);
+        Image img = renderFrame(cam, LoadedScene::single(&vol, m, {}, integ), film, {1, false}, stats);
         int hit = 0;
         for (int y = 0; y < cam.height; ++y)
             for (int x = 0; x < cam.width; ++x) {

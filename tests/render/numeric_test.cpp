@@ -45,7 +45,7 @@ Image render(const Volume& vol, double sigma, glm::dvec3 eyeOffset, double vs)
     m.emission = glm::dvec3(sigma * 0.5);
     IntegratorDesc integ;
     RenderStats stats;
-    return renderFrame(cam, &vol, m, integ, FilmDesc{}, {2, false}, stats);
+    return renderFrame(cam, LoadedScene::single(&vol, m, {}, integ), FilmDesc{}, {2, false}, stats);
 }
 
 double maxRelDiff(const Image& a, const Image& b)
@@ -108,7 +108,7 @@ TEST(Numeric, SingleVoxelAndCameraInside)
     cam.width = cam.height = 1;
     cam.prepare();
     RenderStats stats;
-    Image img = renderFrame(cam, &one, m, integ, FilmDesc{}, {1, false}, stats);
+    Image img = renderFrame(cam, LoadedScene::single(&one, m, {}, integ), FilmDesc{}, {1, false}, stats);
     EXPECT_NEAR(img.pixel(0, 0)[3], 1.0 - std::exp(-0.7 * 2.0), 1e-7);
 
     // Inside a constant box, looking along +x from x = 3.25: the ray crosses 20 - 3.25 - 0.5 + 1 = 16.25... of
@@ -124,7 +124,7 @@ TEST(Numeric, SingleVoxelAndCameraInside)
     in.orthoWidth = 0.01;
     in.width = in.height = 1;
     in.prepare();
-    Image inside = renderFrame(in, &box, m, integ, FilmDesc{}, {1, false}, stats);
+    Image inside = renderFrame(in, LoadedScene::single(&box, m, {}, integ), FilmDesc{}, {1, false}, stats);
     EXPECT_NEAR(inside.pixel(0, 0)[3], 1.0 - std::exp(-0.7 * (19.5 - 3.25)), 1e-7);
 }
 

@@ -33,6 +33,8 @@ RayContext contextFor(const Volume& vol, glm::dvec3 sigmaT, glm::dvec3 sigmaS, d
     ctx.m.sigmaT = sigmaT;
     ctx.m.sigmaS = sigmaS;
     ctx.m.g = g;
+    ctx.medium = densityMedium(ctx.m);
+    ctx.proportional = true;
     ctx.threshold = 0.0;
     return ctx;
 }
@@ -76,8 +78,8 @@ TEST(RandomWalk, DeltaTrackingEscapesWithTheExactTransmittance)
     const int n = 40000;
     int escaped = 0;
     for (int i = 0; i < n; ++i) {
-        double t;
-        escaped += !deltaTrack(ctx, 0.15, o, d, kInf, rng, t, c);
+        double t, value;
+        escaped += !deltaTrack(ctx, -1, o, d, kInf, rng, t, value, c);
     }
     double p = double(escaped) / n;
     // Binomial: 4.5 standard errors.
@@ -98,6 +100,9 @@ TEST(RandomWalk, FurnaceReturnsTheEnvironment)
     Volume vol = b.build();
     for (double g : {0.0, 0.7, -1.0, 1.0}) {
         RayContext ctx = contextFor(vol, glm::dvec3(0.4), glm::dvec3(0.4), g, Filter::Nearest);
+        LayeredContext lc;
+        lc.layers = {ctx};
+        lc.threshold = 0.0;
         WalkSettings ws;
         ws.bounces = 1000;
         ws.environment = glm::dvec3(1.0);
@@ -107,7 +112,7 @@ TEST(RandomWalk, FurnaceReturnsTheEnvironment)
         WalkCounters c;
         for (int i = 0; i < n; ++i) {
             glm::dvec3 o(rng.uniform() * 8 - 4, rng.uniform() * 8 - 4, -30), d(0, 0, 1);
-            double v = walkRadiance(ctx, ws, o, d, rng, c).x + transmittance(ctx, o, d, kInf, c).x;
+            double v = walkRadiance(lc, ws, o, d, rng, c).x + transmittance(ctx, o, d, kInf, c).x;
             ASSERT_TRUE(std::isfinite(v));
             sum += v;
             sum2 += v * v;
@@ -128,15 +133,15 @@ TEST(RandomWalk, ImageIsTheSameForAnyThreadCount)
     IntegratorDesc integ;
     integ.bounces = 4;
     integ.spp = 4;
-    RenderPlan plan = makePlan(m, {sun}, integ, true);
+    RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {sun}, integ));
     ASSERT_TRUE(plan.multipleScattering);
     glm::dvec3 lo, hi;
     vol.densityBoundsWorld(true, lo, hi);
     Camera cam = frameBox(lo, hi, CameraType::Perspective, 40, 24, 16);
     cam.prepare();
     RenderStats s1, s2;
-    Image a = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {1, false}, s1);
-    Image b2 = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, s2);
+    Image a = renderFrame(cam, plan, FilmDesc{}, {1, false}, s1);
+    Image b2 = renderFrame(cam, plan, FilmDesc{}, {2, false}, s2);
     EXPECT_EQ(a.rgba, b2.rgba);
     EXPECT_GT(s1.shadowRays, 0u);
     for (float v : a.rgba) ASSERT_TRUE(std::isfinite(v));

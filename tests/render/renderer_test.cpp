@@ -50,7 +50,7 @@ Image renderWith(const Volume& vol, int threads, IntegratorType type)
     integ.seed = 9;
     FilmDesc film;
     RenderStats stats;
-    return renderFrame(cam, &vol, m, integ, film, {threads, false}, stats);
+    return renderFrame(cam, LoadedScene::single(&vol, m, {}, integ), film, {threads, false}, stats);
 }
 
 } // namespace
@@ -88,7 +88,7 @@ TEST(Renderer, EmptyGridRendersExactlyTheBackground)
     for (IntegratorType type : {IntegratorType::Exact, IntegratorType::March}) {
         IntegratorDesc integ;
         integ.type = type;
-        Image img = renderFrame(cam, &vol, MediumDesc{}, integ, film, {2, false}, stats);
+        Image img = renderFrame(cam, LoadedScene::single(&vol, MediumDesc{}, {}, integ), film, {2, false}, stats);
         for (int y = 0; y < img.height; ++y)
             for (int x = 0; x < img.width; ++x) {
                 const float* p = img.pixel(x, y);
@@ -117,7 +117,7 @@ TEST(Renderer, DefaultSampleMatchesStoredReference)
     if (scene.camera.lookAt) cam.lookAt = *scene.camera.lookAt;
     cam.prepare();
     RenderStats stats;
-    Image img = renderFrame(cam, &vol, scene.volumes.at(0).medium, scene.integrator, scene.film, {2, false}, stats);
+    Image img = renderFrame(cam, LoadedScene::single(&vol, scene.volumes.at(0).medium, {}, scene.integrator), scene.film, {2, false}, stats);
     // A regression lock, not an independent reference: cloud_ref.exr is brume's own output, stored so that
     // any change to the image is seen. BRUME_UPDATE_REFERENCE=1 rewrites it and fails this run, so that a
     // run which rewrote the file can never pass by comparing the image with itself.

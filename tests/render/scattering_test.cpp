@@ -109,10 +109,10 @@ TEST(SingleScattering, ConstantSlabLitHeadOnMatchesClosedForm)
     IntegratorDesc integ;
     integ.filter = Filter::Nearest;  // density exactly constant inside the slab
     integ.threshold = 0.0;
-    RenderPlan plan = makePlan(m, {light}, integ, true);
+    RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {light}, integ));
     ASSERT_TRUE(plan.scattering);
     RenderStats stats;
-    Image img = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, stats);
+    Image img = renderFrame(orthoDown(4), plan, FilmDesc{}, {2, false}, stats);
     for (int c = 0; c < 3; ++c) {
         double st = (m.sigmaA[c] + m.sigmaS[c]) * rho;
         double expected = m.sigmaS[c] * rho * hgPhase(-1.0, m.g) * light.color[c] * light.intensity *
@@ -132,8 +132,8 @@ TEST(Plan, EffectsNotCalledForCostNothingAndChangeNothing)
     m.emission = glm::dvec3(0.2);
     IntegratorDesc integ;
     auto render = [&](const std::vector<LightDesc>& lights, const MediumDesc& med, RenderStats& st) {
-        RenderPlan plan = makePlan(med, lights, integ, true);
-        return renderFrame(orthoDown(8), &vol, med, plan, integ, FilmDesc{}, {2, false}, st);
+        RenderPlan plan = makePlan(LoadedScene::single(&vol, med, lights, integ));
+        return renderFrame(orthoDown(8), plan, FilmDesc{}, {2, false}, st);
     };
     RenderStats none, dark, lit, noScatter;
     Image a = render({}, m, none);
@@ -184,15 +184,6 @@ TEST(Plan, EffectsNotCalledForCostNothingAndChangeNothing)
     EXPECT_GT(d.pixel(4, 4)[0], e.pixel(4, 4)[0] + 1e-3);
 }
 
-TEST(Plan, SingleScatteringWithTheMarchIsRefused)
-{
-    MediumDesc m;
-    m.sigmaS = glm::dvec3(1.0);
-    LightDesc on;
-    IntegratorDesc integ;
-    integ.type = IntegratorType::March;
-    EXPECT_THROW(makePlan(m, {on}, integ, true), Error);
-}
 
 TEST(SingleScattering, ColourGridMultipliesTheScattering)
 {
@@ -213,11 +204,12 @@ TEST(SingleScattering, ColourGridMultipliesTheScattering)
     IntegratorDesc integ;
     integ.filter = Filter::Nearest;
     integ.threshold = 0.0;
-    RenderPlan plain = makePlan(m, {light}, integ, true), coloured = plain;
-    coloured.color = &colour;
+    LoadedScene plain = LoadedScene::single(&vol, m, {light}, integ), coloured = plain;
+    plain.volumes[0].medium.colorGrid.clear();
+    coloured.volumes[0].color = &colour;
     RenderStats s1, s2;
-    Image a = renderFrame(orthoDown(4), &vol, m, plain, integ, FilmDesc{}, {1, false}, s1);
-    Image b = renderFrame(orthoDown(4), &vol, m, coloured, integ, FilmDesc{}, {1, false}, s2);
+    Image a = renderFrame(orthoDown(4), plain, FilmDesc{}, {1, false}, s1);
+    Image b = renderFrame(orthoDown(4), coloured, FilmDesc{}, {1, false}, s2);
     const float c[3] = {0.5f, 1.0f, 0.25f};
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.pixel(1, 1)[k], a.pixel(1, 1)[k] * c[k], 1e-6 * a.pixel(1, 1)[k]) << k;
     EXPECT_EQ(a.pixel(1, 1)[3], b.pixel(1, 1)[3]);  // colour changes scattering, not extinction
@@ -243,11 +235,10 @@ TEST(SingleScattering, TransmittanceCacheMatchesExactShadows)
     IntegratorDesc integ;
     integ.filter = Filter::Nearest;
     integ.threshold = 0.0;
-    RenderPlan plan = makePlan(m, {sun}, integ, true);
     RenderStats exactStats, cacheStats;
-    Image exact = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, exactStats);
+    Image exact = renderFrame(orthoDown(4), LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, exactStats);
     integ.shadowCache = true;
-    Image cached = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, cacheStats);
+    Image cached = renderFrame(orthoDown(4), LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, cacheStats);
     EXPECT_GT(cacheStats.cacheRays, 0u);
     EXPECT_LT(cacheStats.shadowRays * 20, exactStats.shadowRays);  // all but points at the slab's edge
     for (int c = 0; c < 3; ++c) {
@@ -258,7 +249,7 @@ TEST(SingleScattering, TransmittanceCacheMatchesExactShadows)
     // Marched shadow rays do not leak into the cache's build: the cached image is unchanged.
     integ.shadowStep = 4.0;
     RenderStats marchedStats;
-    Image cachedMarched = renderFrame(orthoDown(4), &vol, m, plan, integ, FilmDesc{}, {2, false}, marchedStats);
+    Image cachedMarched = renderFrame(orthoDown(4), LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, marchedStats);
     for (int c = 0; c < 3; ++c) EXPECT_EQ(cachedMarched.pixel(1, 1)[c], cached.pixel(1, 1)[c]) << c;
 }
 
@@ -292,11 +283,10 @@ TEST(SingleScattering, TransmittanceCacheIsExactWhereTheShadowDepthIsTrilinear)
     cam.orthoWidth = 18;  // x and z from 2.5 to 20.5: inside the box's constant part in z
     cam.width = cam.height = 12;
     cam.prepare();
-    RenderPlan plan = makePlan(m, {sun}, integ, true);
     RenderStats exactStats, cacheStats;
-    Image exact = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, exactStats);
+    Image exact = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, exactStats);
     integ.shadowCache = true;
-    Image cached = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, cacheStats);
+    Image cached = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, cacheStats);
     EXPECT_GT(cacheStats.cacheLookups, cacheStats.shadowRays);  // exact rays only below y = 0, outside the leaves
     for (size_t i = 0; i < exact.rgba.size(); ++i) {
         if (i % 4 == 3) continue;
@@ -333,7 +323,7 @@ TEST(SingleScattering, PointLightFallsOffAsTheInverseSquare)
     cam.width = cam.height = 1;
     cam.prepare();
     RenderStats stats;
-    Image img = renderFrame(cam, &vol, m, makePlan(m, {bulb}, integ, true), integ, FilmDesc{}, {1, false}, stats);
+    Image img = renderFrame(cam, makePlan(LoadedScene::single(&vol, m, {bulb}, integ)), FilmDesc{}, {1, false}, stats);
     const double rho = 0.4, st = 0.25 * rho, top = 20.5;
     auto f = [&](double z) {
         glm::dvec3 x(0, 0, z), toLight = bulb.position - x;

@@ -82,7 +82,7 @@ TEST(RealFiles, EveryFloatGridRendersFinitePixels)
             IntegratorDesc integ;
             integ.filter = filter;
             RenderStats stats;
-            Image img = renderFrame(cam, &vol, m, integ, FilmDesc{}, {2, false}, stats);
+            Image img = renderFrame(cam, LoadedScene::single(&vol, m, {}, integ), FilmDesc{}, {2, false}, stats);
             double alpha = 0;
             for (size_t i = 0; i < img.rgba.size(); ++i) ASSERT_TRUE(std::isfinite(img.rgba[i])) << f;
             for (size_t i = 3; i < img.rgba.size(); i += 4) alpha += img.rgba[i];
@@ -104,9 +104,9 @@ TEST(RealFiles, EveryFloatGridRendersFinitePixels)
             IntegratorDesc integ;
             integ.shadowCache = true;
             integ.bounces = bounces;
-            RenderPlan plan = makePlan(m, {sun, sky}, integ, vol.tree.hasDensity());
+            RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {sun, sky}, integ));
             RenderStats stats;
-            Image img = renderFrame(cam, &vol, m, plan, integ, FilmDesc{}, {2, false}, stats);
+            Image img = renderFrame(cam, plan, FilmDesc{}, {2, false}, stats);
             for (float v : img.rgba) ASSERT_TRUE(std::isfinite(v)) << f << " bounces " << bounces;
         }
         ++rendered;

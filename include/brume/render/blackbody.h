@@ -13,5 +13,7 @@ glm::dvec3 blackbodyXyz(double kelvin);
 // The same in linear sRGB (may have small negative components for very hot or cold colours: clamped to 0).
 glm::dvec3 blackbodyRgb(double kelvin);
 glm::dvec3 xyzToLinearSrgb(const glm::dvec3& xyz);
+// blackbodyRgb from a table (10 K steps to 50000 K, linearly interpolated), for per-sample use.
+glm::dvec3 blackbodyRgbFast(double kelvin);
 
 } // namespace brume

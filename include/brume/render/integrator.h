@@ -13,11 +13,13 @@
 #pragma once
 #include "brume/core/filter.h"
 #include "brume/render/light.h"
+#include "brume/render/medium.h"
 #include "brume/traverse/hdda.h"
 #include "brume/volume/volume.h"
 
 #include <glm/glm.hpp>
 
+#include <memory>
 #include <vector>
 
 namespace brume {
@@ -50,14 +52,6 @@ struct RayResult {
     glm::dvec3 T{1.0};  // transmittance through the medium
 };
 
-// Coefficients per unit of the grid's value: already multiplied by the density scale.
-struct MediumCoeffs {
-    glm::dvec3 sigmaT{1.0};    // extinction, sigma_a + sigma_s
-    glm::dvec3 sigmaS{0.0};    // scattering
-    glm::dvec3 emission{0.0};
-    double g = 0.0;            // Henyey-Greenstein asymmetry
-};
-
 // How finely single scattering refines a piece of a camera ray where its closed form does not hold
 // (src/render/inscatter.h).
 struct InscatterSettings {
@@ -65,23 +59,33 @@ struct InscatterSettings {
     int maxLevel = 12;        // halvings of a one-cell piece at most
 };
 
-// Everything one kernel needs besides the ray, fixed for a frame.
-// A colour field from a vec3 grid: one volume per component, sampled with the frame's filter.
-struct ColorGrid {
-    const Volume* component[3] = {nullptr, nullptr, nullptr};
-    glm::dvec3 at(const glm::dvec3& world, Filter filter) const;
-};
-
+// Everything one kernel needs besides the ray, fixed for a frame: one layer (a grid and its provider).
 struct RayContext {
     const Volume* vol = nullptr;
-    const ColorGrid* color = nullptr;  // multiplies sigma_s where the medium has a colour grid
+    std::shared_ptr<const Medium> medium;
+    const ColorGrid* color = nullptr;  // the provider's colour grid, which multiplies sigma_s
     Filter filter = Filter::Trilinear;
-    MediumCoeffs m;
+    MediumCoeffs m;  // the provider's coefficients where it is proportional (the closed-form kernels use them)
+    bool proportional = false;
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;
     double shadowStep = 0.0;  // voxels: shadow rays by a jittered fixed-step march; 0: exact
     InscatterSettings inscatter;
 };
+
+// The context of one layer: vol, medium, its colour grid and (for a proportional provider) coefficients.
+RayContext layerContext(const Layer& layer, Filter filter, double threshold);
+
+// The provider's extinction at value v and its bound over [0, hi], without a virtual call where it is
+// proportional (the per-sample path of delta and ratio tracking).
+inline glm::dvec3 extinctionAt(const RayContext& ctx, double v)
+{
+    return ctx.proportional ? ctx.m.sigmaT * v : ctx.medium->extinction(v);
+}
+inline glm::dvec3 maxExtinctionAt(const RayContext& ctx, double hi)
+{
+    return ctx.proportional ? ctx.m.sigmaT * hi : ctx.medium->maxExtinction(0.0, hi);
+}
 
 // An exact kernel specialised for the effects a frame needs (see chooseExactKernel).
 using ExactKernel = RayResult (*)(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmin,

@@ -1,8 +1,8 @@
 // Multiple scattering by random walk: delta tracking for free paths and ratio tracking for transmittance,
-// both with majorants from the per-node maxima the traversal keeps (a majorant per leaf-sized slot, never
-// one global maximum), next-event estimation to every light with exact shadow transmittance.
+// both with majorants from the providers' bounds over the per-node maxima the traversal keeps (a majorant
+// per leaf-sized slot, never one global maximum), next-event estimation to every light with exact shadow transmittance.
 #pragma once
-#include "brume/render/integrator.h"
+#include "brume/render/layered.h"
 
 #include <cstdint>
 
@@ -25,22 +25,19 @@ struct WalkSettings {
     int channel = -1;               // -1: grey medium, all channels at once; else the channel this path carries
 };
 
-// Light scattered towards the camera along o + t d (one sample): up to `bounces` scattering events, each
-// with next-event estimation to the lights and the environment. What is seen through the medium (the
-// background times the transmittance) is not included: the caller adds it from the exact transmittance.
-glm::dvec3 walkRadiance(const RayContext& ctx, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d,
-                        Rng& rng, WalkCounters& counters);
+// Light scattered towards the camera along o + t d (one sample) through every absorbing layer: up to
+// `bounces` scattering events, the first collision the nearest of each layer's own, each with next-event
+// estimation to the lights (through each layer's cache or shadow rays) and the environment. What is seen
+// through the medium (the background times the transmittance) is not included: the caller adds it from
+// the exact transmittance.
+glm::dvec3 walkRadiance(const LayeredContext& lc, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d, Rng& rng,
+                        WalkCounters& counters);
 
-// The same through several volumes (layers), each with its own medium: the first collision is the nearest
-// of each medium's own, and next-event estimation goes through all of them. Lights come from each layer's
-// context (the same list in each).
-glm::dvec3 walkRadiance(const RayContext* const* layers, size_t count, const WalkSettings& ws, const glm::dvec3& o,
-                        const glm::dvec3& d, Rng& rng, WalkCounters& counters);
-
-// Delta tracking: samples the distance to the first real collision along o + t d, t in [0, tmax], with
-// extinction sigmaT per unit density. Returns false when the ray leaves without one.
-bool deltaTrack(const RayContext& ctx, double sigmaT, const glm::dvec3& o, const glm::dvec3& d, double tmax, Rng& rng,
-                double& t, WalkCounters& counters);
+// Delta tracking: samples the distance to the first real collision along o + t d, t in [0, tmax], in
+// `channel` of the provider's extinction (-1: a grey medium, the first), and the grid value there. Returns
+// false when the ray leaves without one.
+bool deltaTrack(const RayContext& ctx, int channel, const glm::dvec3& o, const glm::dvec3& d, double tmax, Rng& rng,
+                double& t, double& value, WalkCounters& counters);
 
 // Ratio tracking: an unbiased estimate of the transmittance along o + t d over [0, tmax], per channel.
 glm::dvec3 ratioTracking(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax, Rng& rng,

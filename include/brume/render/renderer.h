@@ -1,8 +1,9 @@
 // Renders a frame: one ray per pixel centre, tiles in parallel; the image depends on nothing but the scene.
 #pragma once
 #include "brume/io/image.h"
-#include "brume/render/emission.h"
 #include "brume/render/integrator.h"
+#include "brume/render/layered.h"
+#include "brume/render/medium.h"
 #include "brume/render/pathtrace.h"
 #include "brume/scene/camera.h"
 #include "brume/scene/scene.h"
@@ -20,22 +21,56 @@ struct RenderOptions {
     bool progress = false;  // draw a progress bar (only on a terminal)
 };
 
-// What each ray computes, decided once per frame from the scene: effects that contribute nothing are off
-// and cost nothing (the kernel is compiled without them).
+// One volume of a scene, loaded: its density grid and the further grids its medium names (each with its
+// own tree and transform), which outlive the plan.
+struct SceneVolume {
+    const Volume* density = nullptr;
+    MediumDesc medium;
+    const Volume* emission = nullptr;     // medium.emissionGrid
+    const Volume* temperature = nullptr;  // medium.temperatureGrid
+    const ColorGrid* color = nullptr;     // medium.colorGrid
+};
+
+// What makePlan takes: the scene with every grid loaded.
+struct LoadedScene {
+    std::vector<SceneVolume> volumes;
+    std::vector<LightDesc> lights;
+    IntegratorDesc integrator;
+    // One density volume, its medium and lights: what tests and tools build most.
+    static LoadedScene single(const Volume* vol, const MediumDesc& medium, const std::vector<LightDesc>& lights,
+                              const IntegratorDesc& integ);
+};
+
+// How the camera rays are integrated.
+enum class RayKernel {
+    Background,  // nothing absorbs or emits: every ray sees the background
+    ClosedForm,  // one layer, proportional: the closed-form kernels (integrator.h), specialised per effect
+    Layered,     // any layers and providers: the layered exact integrator (layered.h)
+    March,       // one layer, proportional, emission and absorption only: the classic march (integrator.h)
+    LayeredMarch // the march through any layers and providers, with single scattering (layered.h)
+};
+
+// The whole plan of a frame, decided once from the loaded scene: effects that contribute nothing are off
+// and cost nothing (the closed-form kernel is compiled without them).
 struct RenderPlan {
-    bool emission = false;     // e > 0 somewhere
-    bool scattering = false;   // sigma_s > 0 and a light that delivers something
+    IntegratorDesc integrator;
+    std::vector<Layer> layers;   // every grid the rays walk, with its provider
+    RayKernel kernel = RayKernel::Background;
+    bool emission = false;       // some layer emits
+    bool scattering = false;     // single scattering: sigma_s > 0 and a light that delivers something
     bool multipleScattering = false;  // bounces > 0, sigma_s > 0 and a light or an environment
-    std::vector<Light> lights; // the lights that contribute to single scattering
-    glm::dvec3 environment{0.0};  // radiance seen behind the volume
-    std::vector<EmissionGrid> emissionGrids;  // filled by the caller, who loads the grids the medium names
-    const ColorGrid* color = nullptr;         // likewise, for the medium's colour grid
+    bool colored = false;        // a colour grid multiplies sigma_s
+    bool shadowCache = false;    // directional lights read a transmittance cache per absorbing layer
+    std::vector<Light> lights;   // the lights that contribute to scattering
+    glm::dvec3 environment{0.0}; // radiance seen behind the volume
     std::vector<std::string> explain;  // one line per effect: on or off, and why
 };
 
-// Throws UsageError for combinations brume does not compute (single scattering with the march).
-RenderPlan makePlan(const MediumDesc& medium, const std::vector<LightDesc>& lights, const IntegratorDesc& integ,
-                    bool hasDensity);
+// Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with
+// multiple scattering).
+RenderPlan makePlan(const LoadedScene& scene);
+// Every layer's context for the plan's integrator and lights (no transmittance caches: renderFrame adds them).
+LayeredContext frameContext(const RenderPlan& plan);
 
 // The coefficients chosen for a volume whose medium gives none (docs/scene-format.md, "Units"): an
 // optical depth of kChosenDepth across the volume's box (the mean of its three sides) at the volume's mean
@@ -70,16 +105,15 @@ struct RenderStats {
     double seconds = 0.0;
 };
 
-// `vol` may be null (a scene with no volume renders the background).
-Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const RenderPlan& plan,
-                  const IntegratorDesc& integ, const FilmDesc& film, const RenderOptions& opts, RenderStats& stats);
-// The same without lights.
-Image renderFrame(const Camera& camera, const Volume* vol, const MediumDesc& medium, const IntegratorDesc& integ,
-                  const FilmDesc& film, const RenderOptions& opts, RenderStats& stats);
+Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& film, const RenderOptions& opts,
+                  RenderStats& stats);
+// makePlan, then renderFrame.
+Image renderFrame(const Camera& camera, const LoadedScene& scene, const FilmDesc& film, const RenderOptions& opts,
+                  RenderStats& stats);
 
 // The frame loop every renderer shares: 16x16 tiles in parallel, one result per pixel from `pixel`, which
 // is composited over the environment and the film background. Adds rays, counters and time to stats.
-using PixelFn = std::function<RayResult(int x, int y, WalkCounters& counters, OpticalDepthProfile& profile)>;
+using PixelFn = std::function<RayResult(int x, int y, WalkCounters& counters)>;
 Image renderTiles(int width, int height, const glm::dvec3& environment, const FilmDesc& film, const RenderOptions& opts,
                   RenderStats& stats, const PixelFn& pixel);
 

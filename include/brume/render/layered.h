@@ -1,0 +1,44 @@
+// Any number of layers along one ray (density volumes, overlapping or not, and the emission and temperature
+// grids their media name), each with its own provider, tree and transform. Each layer's values along the
+// camera ray are recorded with its own hierarchical DDA (profile.h); the ends of every layer's segments cut
+// the ray into intervals inside which every layer's value is one cubic (or constant).
+//
+// Exact (traceLayers): per interval, cut into pieces of at most one cell of the finest layer where light
+// scatters or a grid emits, the optical depth sum_v sigma_t,v I_v is exact (absorbing providers are
+// proportional to their value). Emission proportional to density adds E (1 - exp(-tau)) / tau with
+// E = sum_v e_v I_v: exact where one volume is present or the volumes' e / sigma_t agree. Emission from a
+// grid is integrated by 2-point Gauss-Legendre per piece against the exact transmittance: fourth order in
+// the piece length. Single scattering per piece as in the one-volume kernel (inscatter.h), with the
+// mixture's albedo at each point and the light's transmittance through every absorbing layer (from that
+// layer's transmittance cache, or a shadow ray: exact or marched).
+//
+// March (marchLayers): samples at t = (k + jitter) h inside the intervals where some layer has a segment,
+// each standing for one step: the sum of the layers' extinction, emission and in-scattered light at the
+// sample, composited in closed form over the step, as a classic ray marcher does.
+#pragma once
+#include "brume/render/integrator.h"
+
+#include <vector>
+
+namespace brume {
+
+struct LayeredContext {
+    std::vector<RayContext> layers;  // one per layer; each holds the frame's lights with its own caches
+    std::vector<Light> lights;       // the lights that contribute (no caches)
+    Filter filter = Filter::Trilinear;
+    double threshold = 1e-6;
+    InscatterSettings inscatter;
+};
+
+// The exact composite of every layer along o + t d, t >= 0; in-scattering only when `scatter`.
+RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters);
+
+// The fixed-step march through every layer, step `stepVoxels` cells of the finest layer, jitter in [0, 1).
+RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
+                      bool scatter, WalkCounters& counters);
+
+// The transmittance from world point x to light k through every absorbing layer.
+glm::dvec3 transmittanceToLight(const LayeredContext& lc, size_t k, const glm::dvec3& x, const glm::dvec3& toLight,
+                                double dist, WalkCounters& counters);
+
+} // namespace brume

@@ -1,0 +1,241 @@
+#include "brume/render/layered.h"
+#include "brume/render/phase.h"
+#include "brume/render/profile.h"
+#include "inscatter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace brume {
+namespace {
+
+const double kInf = std::numeric_limits<double>::infinity();
+
+bool positive(const glm::dvec3& v) { return v.x > 0.0 || v.y > 0.0 || v.z > 0.0; }
+
+struct LayerRay {  // one camera ray through one layer
+    CellRay r;
+    RayProfile profile;
+    bool absorbs = false, gridEmits = false;  // the provider's answers, asked once per ray
+    mutable size_t cursor = 0;                // where the last lookup was (profile.h)
+    double at(double t) const { return profile.to(t, r, cursor); }
+    double value(double t) const { return profile.value(t, r, cursor); }
+};
+
+// Every layer's profile along one ray, and where the ray cuts: per-thread scratch, reused by every ray.
+struct Walk {
+    std::vector<LayerRay> rays;
+    std::vector<double> ts;
+    double cellsPerT = 0.0;
+    double tEnd = kInf;  // past it the ray is below the threshold
+
+    void record(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, WalkCounters& counters)
+    {
+        const size_t n = lc.layers.size();
+        rays.resize(n);
+        ts.clear();
+        cellsPerT = 0.0;
+        tEnd = kInf;
+        // Absorbing layers first: each stops once its own transmittance is below the threshold in every
+        // channel, which bounds the product; the others are walked only that far.
+        for (int pass = 0; pass < 2; ++pass) {
+            for (size_t v = 0; v < n; ++v) {
+                const RayContext& c = lc.layers[v];
+                const bool absorbs = c.medium->absorbs();
+                if (absorbs != (pass == 0)) continue;
+                LayerRay& lr = rays[v];
+                lr.absorbs = absorbs;
+                lr.gridEmits = !absorbs && c.medium->emits();
+                lr.cursor = 0;
+                lr.r = toCellRay(*c.vol, c.filter, o, d);
+                const double sigmaMin = std::min(c.m.sigmaT.x, std::min(c.m.sigmaT.y, c.m.sigmaT.z));
+                const double stopAt = absorbs && lc.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(lc.threshold) / sigmaMin : kInf;
+                tEnd = std::min(tEnd, recordProfile(*c.vol, c.filter, lr.r, stopAt, tEnd, lr.profile, counters));
+                lr.profile.boundaries(ts);
+                cellsPerT = std::max(cellsPerT, glm::length(lr.r.d));
+            }
+        }
+        std::sort(ts.begin(), ts.end());
+        ts.erase(std::unique(ts.begin(), ts.end()), ts.end());
+        while (!ts.empty() && ts.back() > tEnd) ts.pop_back();
+    }
+
+    // Optical depth of every absorbing layer together over [a, b].
+    glm::dvec3 depth(const LayeredContext& lc, double a, double b) const
+    {
+        glm::dvec3 tau(0.0);
+        for (size_t v = 0; v < rays.size(); ++v)
+            if (rays[v].absorbs) tau += lc.layers[v].m.sigmaT * (rays[v].at(b) - rays[v].at(a));
+        return tau;
+    }
+};
+
+Walk& scratch()
+{
+    thread_local Walk w;
+    return w;
+}
+
+// The light scattered towards the camera at t per unit extinction: the mixture's albedo at t (each layer's
+// scattering weighted by its phase function) times the light's radiance and transmittance. A shadow ray
+// that would run inside a cell face of any layer is taken from a point moved by `side` into the piece
+// being integrated, as in the one-volume kernel.
+glm::dvec3 sourceAt(const LayeredContext& lc, const Walk& w, size_t k, const glm::dvec3& o, const glm::dvec3& d, double t,
+                    double side, bool* onFace, WalkCounters& counters)
+{
+    ++counters.inscatter;
+    glm::dvec3 x = o + t * d, toLight, radiance;
+    double dist;
+    if (!lightGeometry(lc.lights[k], x, toLight, dist, radiance)) return glm::dvec3(0.0);
+    for (size_t v = 0; v < w.rays.size(); ++v) {
+        const CellRay& cr = w.rays[v].r;
+        if (!w.rays[v].absorbs ||
+            !grazesFace(cr.o + t * cr.d, glm::dmat3(lc.layers[v].vol->indexFromWorld) * toLight))
+            continue;
+        if (onFace) *onFace = true;
+        t += side;
+        x = o + t * d;
+        break;
+    }
+    glm::dvec3 scatter(0.0), extinction(0.0);
+    for (size_t v = 0; v < w.rays.size(); ++v) {
+        if (!w.rays[v].absorbs) continue;
+        const Medium& med = *lc.layers[v].medium;
+        const double value = w.rays[v].value(t);
+        if (value <= 0.0) continue;
+        extinction += med.extinction(value);
+        if (med.scatters()) scatter += med.scattering(value, x, lc.filter, counters) * hgPhase(glm::dot(-toLight, -d), med.g());
+    }
+    if (!positive(scatter)) return glm::dvec3(0.0);
+    glm::dvec3 albedo(extinction.x > 0 ? scatter.x / extinction.x : 0.0, extinction.y > 0 ? scatter.y / extinction.y : 0.0,
+                      extinction.z > 0 ? scatter.z / extinction.z : 0.0);
+    return albedo * radiance * transmittanceToLight(lc, k, x, toLight, dist, counters);
+}
+
+} // namespace
+
+glm::dvec3 transmittanceToLight(const LayeredContext& lc, size_t k, const glm::dvec3& x, const glm::dvec3& toLight,
+                                double dist, WalkCounters& counters)
+{
+    glm::dvec3 T(1.0);
+    for (const RayContext& c : lc.layers) {
+        if (!c.medium->absorbs()) continue;
+        glm::dvec3 index(c.vol->indexFromWorld * glm::dvec4(x, 1.0));
+        T *= lightTransmittance(c, c.lights[k], x, index, toLight, dist, counters);
+    }
+    return T;
+}
+
+RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters)
+{
+    Walk& w = scratch();
+    w.record(lc, o, d, counters);
+    const size_t n = lc.layers.size();
+    bool gridEmission = false;
+    for (const LayerRay& lr : w.rays) gridEmission = gridEmission || lr.gridEmits;
+    RayResult res;
+    auto depth = [&](double a, double b) { return w.depth(lc, a, b); };
+    const double nudge = 1e-6 / std::max(w.cellsPerT, 1e-300);
+    const double kNode = 0.5 / 1.7320508075688772;  // half of 1 / sqrt(3): 2-point Gauss-Legendre
+    thread_local std::vector<SourceSample> last;
+    thread_local std::vector<double> start, end;  // each absorbing layer's integral up to the piece's ends
+    if (scatter) last.assign(lc.lights.size(), SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)});
+    start.assign(n, 0.0);
+    end.assign(n, 0.0);
+    for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
+        const double a = w.ts[k], b = w.ts[k + 1];
+        const int pieces = scatter || gridEmission ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * w.cellsPerT)))) : 1;
+        for (int i = 0; i < pieces; ++i) {
+            const double pa = a + (b - a) * i / pieces, pb = i + 1 == pieces ? b : a + (b - a) * (i + 1) / pieces;
+            glm::dvec3 tau(0.0), E(0.0);
+            for (size_t v = 0; v < n; ++v) {
+                if (!w.rays[v].absorbs) continue;
+                start[v] = end[v];
+                end[v] = w.rays[v].at(pb);
+                const double I = end[v] - start[v];
+                tau += lc.layers[v].m.sigmaT * I;
+                E += lc.layers[v].m.emission * I;
+            }
+            if (gridEmission) {
+                const double mid = 0.5 * (pa + pb), off = kNode * (pb - pa), weight = 0.5 * (pb - pa);
+                for (double tn : {mid - off, mid + off}) {
+                    glm::dvec3 e(0.0);
+                    for (size_t v = 0; v < n; ++v) {
+                        if (!w.rays[v].gridEmits) continue;
+                        const double value = w.rays[v].value(tn);
+                        if (value <= 0.0) continue;
+                        ++counters.emissionLookups;
+                        e += lc.layers[v].medium->emission(value);
+                    }
+                    if (!positive(e)) continue;
+                    glm::dvec3 toNode(0.0);  // optical depth from the piece's start to the node
+                    for (size_t v = 0; v < n; ++v)
+                        if (w.rays[v].absorbs) toNode += lc.layers[v].m.sigmaT * (w.rays[v].at(tn) - start[v]);
+                    res.L += res.T * weight * glm::exp(-toNode) * e;
+                }
+            }
+            if (scatter && positive(tau))
+                for (size_t l = 0; l < lc.lights.size(); ++l) {
+                    auto src = [&](double t) { return sourceAt(lc, w, l, o, d, t, nudge, nullptr, counters); };
+                    SourceSample& sa = last[l];
+                    if (sa.t != pa) sa = {pa, src(pa)};
+                    bool onFace = false;
+                    SourceSample sb{pb, sourceAt(lc, w, l, o, d, pb, -nudge, &onFace, counters)};
+                    res.L += res.T * inscatterPiece(sa, sb, tau, src, depth, lc.inscatter, 0, counters.inscatterLimited);
+                    sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
+                }
+            // Emission distributed like the extinction inside the piece: exact for one volume.
+            for (int c = 0; c < 3; ++c) res.L[c] += res.T[c] * E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
+            res.T *= glm::exp(-tau);
+        }
+        if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) break;
+    }
+    return res;
+}
+
+RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
+                      bool scatter, WalkCounters& counters)
+{
+    Walk& w = scratch();
+    w.record(lc, o, d, counters);
+    RayResult res;
+    if (w.ts.size() < 2) return res;
+    const double h = stepVoxels / w.cellsPerT;
+    const size_t n = lc.layers.size();
+    for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
+        const double a = w.ts[k], b = w.ts[k + 1], mid = 0.5 * (a + b);
+        bool any = false;  // the intervals between every layer's segments hold nothing
+        for (size_t v = 0; v < n && !any; ++v) any = w.rays[v].profile.covers(mid, w.rays[v].cursor);
+        if (!any) continue;
+        double j = std::ceil(a / h - jitter);
+        double t = (j + jitter) * h;
+        if (t < a) t = (++j + jitter) * h;
+        for (; t < b; t = (++j + jitter) * h) {
+            ++counters.samples;
+            const glm::dvec3 x = o + t * d;
+            glm::dvec3 sigmaT(0.0), source(0.0);
+            for (size_t v = 0; v < n; ++v) {
+                const Medium& med = *lc.layers[v].medium;
+                const double value = w.rays[v].value(t);
+                if (value <= 0.0) continue;
+                sigmaT += med.extinction(value);
+                if (med.emits()) {
+                    if (!med.absorbs()) ++counters.emissionLookups;
+                    source += med.emission(value);
+                }
+            }
+            if (scatter)
+                for (size_t l = 0; l < lc.lights.size(); ++l) source += sigmaT * sourceAt(lc, w, l, o, d, t, 0.0, nullptr, counters);
+            for (int c = 0; c < 3; ++c) {
+                const double tau = sigmaT[c] * h;
+                res.L[c] += res.T[c] * (sigmaT[c] > 0.0 ? source[c] / sigmaT[c] * -std::expm1(-tau) : source[c] * h);
+                res.T[c] *= std::exp(-tau);
+            }
+            if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+        }
+    }
+    return res;
+}
+
+} // namespace brume
