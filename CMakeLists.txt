@@ -17,6 +17,7 @@ find_package(Imath REQUIRED)
 find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED CONFIG)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
@@ -105,8 +106,8 @@ add_library(brume_render STATIC
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
-  apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/render_json.cpp)
-target_link_libraries(brume PRIVATE brume_render brume_convert nlohmann_json::nlohmann_json)
+  apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/render_json.cpp apps/brume/cli.cpp)
+target_link_libraries(brume PRIVATE brume_render brume_convert nlohmann_json::nlohmann_json CLI11::CLI11)
 
 add_executable(brume_samples samples/make_samples.cpp)
 target_link_libraries(brume_samples PRIVATE brume_volume TBB::tbb)

@@ -147,3 +147,6 @@ set_tests_properties(render_inputs PROPERTIES FIXTURES_REQUIRED convert_files TI
 add_test(NAME convert_real COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/convert_real.sh $<TARGET_FILE:brume> $<TARGET_FILE:exr_diff>
                                     ${CMAKE_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/realdata)
 set_tests_properties(convert_real PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+
+# docs/cli.md lists exactly the options each command's generated --help lists.
+add_test(NAME cli_docs_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_docs_test.sh $<TARGET_FILE:brume> ${CMAKE_SOURCE_DIR}/docs/cli.md)

@@ -3,6 +3,7 @@
 // --peer adds OpenVDB's vdb_render; --scaling measures how time grows with image size, occupancy, grid
 // size and threads.
 #include "commands.h"
+#include "cli.h"
 #include "frontier.h"
 #include "svg_plot.h"
 #include "brume/core/error.h"
@@ -22,9 +23,10 @@
 
 namespace brume {
 
-const char* kBenchHelp =
-    "Usage: brume bench FILE.vdb|SCENE.json [options] [render options]\n"
-    "\n"
+
+namespace {
+
+const char* kBenchAbout =
     "Renders the scene with every method and setting its effects call for, times each render (as brume\n"
     "render reports it, without loading), and measures its error against a converged reference. Writes\n"
     "frontier.csv, frontier.md and frontier.svg (error against time, both logarithmic) into the output folder.\n"
@@ -36,19 +38,8 @@ const char* kBenchHelp =
     "  samples as two independent halves, whose difference estimates the reference's own error.\n"
     "  Errors: RMSE and largest absolute error over RGBA, share of pixels off by more than 1/255.\n"
     "\n"
-    "Options:\n"
-    "  --out DIR          output folder (default out/bench)\n"
-    "  --res WxH          image size of every render (default 320x180)\n"
-    "  --max-spp N        largest spp on the random-walk curve (default 1024)\n"
-    "  --peer             add OpenVDB's vdb_render (when on PATH) at steps 4 to 0.25, matched camera and\n"
-    "                     absorption, its alpha measured against the same reference (scenes without lights)\n"
-    "  --scaling          instead: time against image size (4 sizes), occupancy (sparse blobs at 4 fill\n"
-    "                     ratios), grid size at constant occupancy (4 sizes) and threads (1 and 2); writes\n"
-    "                     scaling.csv, scaling.md and scaling-*.svg\n"
-    "  --quiet            no progress lines\n"
-    "  Any other option is passed to every render (for example --sigma-a 4, --light ..., --threads 2).\n";
-
-namespace {
+    "Any option that is not bench's own is passed to every render (for example --sigma-a 4, --light ...,\n"
+    "--threads 2); see brume render --help.\n";
 
 struct BenchArgs {
     std::string input, out = "out/bench", res = "320x180";
@@ -57,29 +48,50 @@ struct BenchArgs {
     std::vector<std::string> pass;
 };
 
-BenchArgs parseBenchArgs(const std::vector<std::string>& args, bool& help)
+// FILE comes first; what follows is bench's own options and, passed to every render as given, the rest.
+bool parseBenchArgs(const std::vector<std::string>& args, BenchArgs& b)
 {
-    BenchArgs b;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= args.size()) throw UsageError("bench: option " + a + " needs a value");
-            return args[++i];
-        };
-        if (a == "-h" || a == "--help") { help = true; return b; }
-        if (a == "--out") b.out = value();
-        else if (a == "--res") { b.res = value(); parseResolution(b.res, "--res"); }
-        else if (a == "--max-spp") b.maxSpp = int(parseInteger(value(), "--max-spp", 1, 1 << 16));
-        else if (a == "--peer") b.peer = true;
-        else if (a == "--scaling") b.scaling = true;
-        else if (a == "--quiet" || a == "-q") b.quiet = true;
-        else if (a == "-o" || a == "--output" || a == "--explain")
-            throw UsageError("bench: " + a + " is not a bench option (use --out DIR)");
-        else if (b.input.empty() && a[0] != '-') b.input = a;
-        else b.pass.push_back(a);
+    CLI::App app(kBenchAbout, "brume bench");
+    setUpCommand(app);
+    app.allow_extras();
+    const char* g = "Options";
+    app.add_option("--out", b.out, "output folder")->type_name("DIR")->default_str("out/bench")->group(g);
+    app.add_option_function<std::string>("--res", [&b](const std::string& v) {
+           parseResolution(v, "--res");
+           b.res = v;
+       }, "image size of every render")
+        ->type_name("WxH")
+        ->default_str("320x180")
+        ->group(g);
+    app.add_option("--max-spp", b.maxSpp, "largest spp on the random-walk curve")
+        ->type_name("N")
+        ->check(CLI::Range(1, 1 << 16))
+        ->default_str("1024")
+        ->group(g);
+    app.add_flag("--peer", b.peer,
+                 "add OpenVDB's vdb_render (when on PATH) at steps 4 to 0.25, matched camera and absorption, its alpha measured "
+                 "against the same reference (scenes without lights)")
+        ->group(g);
+    app.add_flag("--scaling", b.scaling,
+                 "instead: time against image size (4 sizes), occupancy (sparse blobs at 4 fill ratios), grid size at constant "
+                 "occupancy (4 sizes) and threads (1 and 2); writes scaling.csv, scaling.md and scaling-*.svg")
+        ->group(g);
+    app.add_flag("-q,--quiet", b.quiet, "no progress lines")->group(g);
+    std::vector<std::string> rest = args;
+    const bool wantsHelp = !args.empty() && (args[0] == "-h" || args[0] == "--help");
+    if (!wantsHelp) {
+        if (args.empty() || args[0].empty() || args[0][0] == '-') throw UsageError("bench: FILE.vdb or SCENE.json comes first");
+        b.input = args[0];
+        rest.erase(rest.begin());
     }
-    if (b.input.empty()) throw UsageError("bench: missing input FILE.vdb or SCENE.json");
-    return b;
+    if (!parseCommand(app, "bench", rest)) return false;
+    b.pass = app.remaining();
+    for (const std::string& a : b.pass) {
+        const std::string name = a.substr(0, a.find('='));
+        if (name == "-o" || name == "--output" || name == "--explain")
+            throw UsageError("bench: " + a + " is not a bench option (use --out DIR)");
+    }
+    return true;
 }
 
 void makeFolder(const std::string& dir)
@@ -344,12 +356,8 @@ int scaling(const BenchArgs& b)
 
 int benchCommand(const std::vector<std::string>& args)
 {
-    bool help = false;
-    BenchArgs b = parseBenchArgs(args, help);
-    if (help) {
-        std::fputs(kBenchHelp, stdout);
-        return 0;
-    }
+    BenchArgs b;
+    if (!parseBenchArgs(args, b)) return 0;
     makeFolder(b.out);
     return b.scaling ? scaling(b) : frontier(b);
 }

@@ -9,9 +9,5 @@ int renderCommand(const std::vector<std::string>& args);
 int infoCommand(const std::vector<std::string>& args);
 int benchCommand(const std::vector<std::string>& args);
 int convertCommand(const std::vector<std::string>& args);
-extern const char* kRenderHelp;
-extern const char* kInfoHelp;
-extern const char* kBenchHelp;
-extern const char* kConvertHelp;
 
 } // namespace brume

@@ -5,6 +5,10 @@
 #include "brume/volume/volume.h"
 #include "commands.h"
 #include "input_options.h"
+#include "cli.h"
+
+#include <functional>
+#include <map>
 
 #include <chrono>
 #include <cmath>
@@ -14,9 +18,9 @@
 
 namespace brume {
 
-const char* kConvertHelp =
-    "Usage: brume convert IN [IN...] OUT.vdb|OUT.nvdb [options] [operations]\n"
-    "\n"
+namespace {
+
+const char* kConvertAbout =
     "Inputs, by extension (or --from FORMAT):\n"
     "  .vdb                           OpenVDB grids: float; double, int32, int64, bool (read as float); point\n"
     "                                 grids (rasterised as density)\n"
@@ -31,26 +35,8 @@ const char* kConvertHelp =
     "  .cube                          Gaussian cube (quantum chemistry), tilted axes, Bohr or Angstrom\n"
     "  .raw (with --dims and --type)  a raw array, x fastest, after --header-bytes\n"
     "  .obj, .ply, .off, .stl         triangle meshes: a narrow-band level set (or --fog, a fog volume)\n"
-    "\n"
-    "%INPUT%\n"
-    "Options:\n"
-    "  --grid NAME            the .vdb/.nvdb grid to convert (default: the first float grid)\n"
-    "  --compression C        blosc, zip or none (default blosc), for .vdb and .nvdb\n"
-    "  --half                 .vdb: store 16-bit floats\n"
-    "  --name NAME            the output grid's name (default density; surface for level sets)\n"
-    "  --quiet                no summary line\n"
-    "\n"
-    "Operations, applied in the order given:\n"
-    "  --threshold T          voxels at or below T become inactive background: makes a dense scan sparse\n"
-    "  --window LO,HI         remap active values to (v - LO) / (HI - LO), clamped to 0..1\n"
-    "  --clip X0,Y0,Z0,X1,Y1,Z1  keep the voxels inside this world box\n"
-    "  --resample S           resample (trilinear) to voxel size S, world axes\n"
-    "  --prune                collapse constant regions into tiles\n"
-    "  --set-background V     make V the background: the value outside the tree and of inactive voxels that\n"
-    "                         held the old one (brume renders grids whose background is 0)\n"
-    "  --stats                print what the grid holds at this point\n";
+    "\n";
 
-namespace {
 
 std::vector<double> numbers(const std::string& s, size_t n, const std::string& what)
 {
@@ -68,49 +54,69 @@ int convertCommand(const std::vector<std::string>& args)
 {
     ConvertOptions o;
     std::vector<std::string> files;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= args.size()) throw UsageError("convert: option " + a + " needs a value");
-            return args[++i];
-        };
-        using K = ConvertOp::Kind;
-        if (a == "-h" || a == "--help") {
-            std::string help = kConvertHelp;
-            help.replace(help.find("%INPUT%\n"), 8, kInputOptionsHelp);
-            std::fputs(help.c_str(), stdout);
-            return 0;
+    CLI::App app(kConvertAbout, "brume convert");
+    setUpCommand(app);
+    app.add_option("IN... OUT", files, "the input (several: the files of one DICOM series) and the .vdb or .nvdb to write")
+        ->required()
+        ->type_name("");
+    addInputOptions(app, o.input);
+    const char* options = "Options";
+    app.add_option("--grid", o.grid, "the .vdb/.nvdb grid to convert (default: the first float grid)")->type_name("NAME")->group(options);
+    app.add_option("--compression", o.compression, "blosc, zip or none, for .vdb and .nvdb")
+        ->type_name("C")
+        ->default_str("blosc")
+        ->group(options);
+    app.add_flag("--half", o.half, ".vdb: store 16-bit floats")->group(options);
+    app.add_option("--name", o.name, "the output grid's name (default density; surface for level sets)")->type_name("NAME")->group(options);
+    app.add_flag("-q,--quiet", o.quiet, "no summary line")->group(options);
+    // Operations run in the order given: each is read back from CLI11's parse order.
+    const char* ops = "Operations, applied in the order given";
+    using K = ConvertOp::Kind;
+    struct OpOption {
+        CLI::Option* option;
+        std::function<ConvertOp(const std::string&)> make;
+    };
+    std::vector<OpOption> opOptions;
+    auto op = [&](const char* name, const char* value, const char* help, std::function<ConvertOp(const std::string&)> make) {
+        CLI::Option* added = *value ? app.add_option(name)->type_name(value)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+                                    : app.add_flag(name)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+        added->description(help)->group(ops);
+        opOptions.push_back({added, std::move(make)});
+    };
+    op("--threshold", "T", "voxels at or below T become inactive background: makes a dense scan sparse",
+       [](const std::string& v) { return ConvertOp{K::Threshold, {parseNumber(v, "--threshold")}}; });
+    op("--window", "LO,HI", "remap active values to (v - LO) / (HI - LO), clamped to 0..1", [](const std::string& v) {
+        auto w = numbers(v, 2, "--window");
+        if (!(w[1] > w[0])) throw UsageError("convert: --window needs LO < HI");
+        return ConvertOp{K::Window, {w[0], w[1]}};
+    });
+    op("--clip", "X0,Y0,Z0,X1,Y1,Z1", "keep the voxels inside this world box", [](const std::string& v) {
+        auto c = numbers(v, 6, "--clip");
+        if (!(c[0] < c[3] && c[1] < c[4] && c[2] < c[5])) throw UsageError("convert: --clip needs X0 < X1, Y0 < Y1, Z0 < Z1");
+        ConvertOp r{K::Clip, {}};
+        for (int k = 0; k < 6; ++k) r.v[k] = c[size_t(k)];
+        return r;
+    });
+    op("--resample", "S", "resample (trilinear) to voxel size S, world axes", [](const std::string& v) {
+        double sz = parseNumber(v, "--resample");
+        if (!(sz > 0)) throw UsageError("convert: --resample must be a positive voxel size");
+        return ConvertOp{K::Resample, {sz}};
+    });
+    op("--prune", "", "collapse constant regions into tiles", [](const std::string&) { return ConvertOp{K::Prune, {}}; });
+    op("--set-background", "V",
+       "make V the background: the value outside the tree and of inactive voxels that held the old one (brume renders grids "
+       "whose background is 0)",
+       [](const std::string& v) { return ConvertOp{K::SetBackground, {parseNumber(v, "--set-background")}}; });
+    op("--stats", "", "print what the grid holds at this point", [](const std::string&) { return ConvertOp{K::Stats, {}}; });
+    if (!parseCommand(app, "convert", args)) return 0;
+    std::map<const CLI::Option*, size_t> seen;  // occurrences of each operation read so far
+    for (const CLI::Option* parsed : app.parse_order())
+        for (const OpOption& oo : opOptions) {
+            if (oo.option != parsed) continue;
+            const size_t k = seen[parsed]++;
+            const std::vector<std::string>& results = parsed->results();
+            o.ops.push_back(oo.make(k < results.size() ? results[k] : std::string()));
         }
-        if (parseInputOption(args, i, o.input)) {
-            --i;  // the loop steps past the option
-            continue;
-        }
-        if (a == "--grid") o.grid = value();
-        else if (a == "--compression") o.compression = value();
-        else if (a == "--half") o.half = true;
-        else if (a == "--name") o.name = value();
-        else if (a == "--quiet" || a == "-q") o.quiet = true;
-        else if (a == "--threshold") o.ops.push_back({K::Threshold, {parseNumber(value(), "--threshold")}});
-        else if (a == "--window") {
-            auto w = numbers(value(), 2, "--window");
-            if (!(w[1] > w[0])) throw UsageError("convert: --window needs LO < HI");
-            o.ops.push_back({K::Window, {w[0], w[1]}});
-        } else if (a == "--clip") {
-            auto c = numbers(value(), 6, "--clip");
-            if (!(c[0] < c[3] && c[1] < c[4] && c[2] < c[5])) throw UsageError("convert: --clip needs X0 < X1, Y0 < Y1, Z0 < Z1");
-            ConvertOp op{K::Clip, {}};
-            for (int k = 0; k < 6; ++k) op.v[k] = c[size_t(k)];
-            o.ops.push_back(op);
-        } else if (a == "--resample") {
-            double s = parseNumber(value(), "--resample");
-            if (!(s > 0)) throw UsageError("convert: --resample must be a positive voxel size");
-            o.ops.push_back({K::Resample, {s}});
-        } else if (a == "--prune") o.ops.push_back({K::Prune, {}});
-        else if (a == "--set-background") o.ops.push_back({K::SetBackground, {parseNumber(value(), "--set-background")}});
-        else if (a == "--stats") o.ops.push_back({K::Stats, {}});
-        else if (a.size() > 1 && a[0] == '-') throw UsageError("convert: unknown option '" + a + "' (try 'brume convert --help')");
-        else files.push_back(a);
-    }
     setLibraryWarnings(!o.quiet);
     if (files.size() < 2) throw UsageError("convert: expected IN and OUT (try 'brume convert --help')");
     const std::string in = files.front(), out = files.back();

@@ -3,36 +3,31 @@
 #include "brume/volume/volume.h"
 #include "commands.h"
 #include "input_options.h"
+#include "cli.h"
 
 #include <cstdio>
 
 namespace brume {
 
-const char* kInfoHelp =
-    "Usage: brume info FILE [options]\n"
-    "\n"
+namespace {
+
+const char* kInfoAbout =
     "A .vdb file: each grid's name, value type, class, active voxel count, index and world bounding boxes\n"
     "of the active voxels, value range (magnitude for vector grids), voxel size, leaf count and memory.\n"
     "Any other input of brume convert (.nvdb, NIfTI, NRRD, MRC/CCP4, meshes): what the converter reads from\n"
     "it, with the voxel-to-world placement. The options below say how to read it.\n";
 
+} // namespace
+
 int infoCommand(const std::vector<std::string>& args)
 {
     std::string file;
     ConvertOptions o;
-    for (size_t i = 0; i < args.size();) {
-        const std::string& a = args[i];
-        if (a == "--help" || a == "-h") {
-            std::printf("%s\n%s", kInfoHelp, kInputOptionsHelp);
-            return 0;
-        }
-        if (parseInputOption(args, i, o.input)) continue;
-        if (!a.empty() && a[0] == '-') throw UsageError("info: unknown option '" + a + "'");
-        if (!file.empty()) throw UsageError("info: expected one file, got '" + file + "' and '" + a + "'");
-        file = a;
-        ++i;
-    }
-    if (file.empty()) throw UsageError("info: missing FILE");
+    CLI::App app(kInfoAbout, "brume info");
+    setUpCommand(app);
+    app.add_option("FILE", file, "a .vdb file, a DICOM folder or any input of brume convert")->required()->type_name("");
+    addInputOptions(app, o.input);
+    if (!parseCommand(app, "info", args)) return 0;
     std::string format = "vdb";
     try {
         format = inputFormat(file, o.input.from);

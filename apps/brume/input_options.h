@@ -2,16 +2,11 @@
 #pragma once
 #include "brume/volume/input.h"
 
-#include <string>
-#include <vector>
+#include <CLI/CLI.hpp>
 
 namespace brume {
 
-// The help lines for these options.
-extern const char* kInputOptionsHelp;
-
-// When args[i] is one of these options ("--name value" or "--name=value"), reads it (and its value) into
-// `in`, advances i past it and returns true. Throws UsageError for a bad value.
-bool parseInputOption(const std::vector<std::string>& args, size_t& i, InputOptions& in);
+// Declares them on `app`, reading into `in`; *given (when not null) becomes true once any is given.
+void addInputOptions(CLI::App& app, InputOptions& in, bool* given = nullptr);
 
 } // namespace brume

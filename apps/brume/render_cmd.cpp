@@ -9,6 +9,7 @@
 #include "input_options.h"
 #include "render_json.h"
 #include "frontier.h"
+#include "cli.h"
 
 #include <cstdio>
 #include <cstdlib>
@@ -20,97 +21,258 @@
 
 namespace brume {
 
-const char* kRenderHelp =
-    "Usage: brume render FILE|SCENE.json -o OUT.exr|OUT.png [options]\n"
-    "\n"
+namespace {
+
+const char* kRenderAbout =
     "Renders FILE with a camera that frames it, or the scene described by SCENE.json; options given here\n"
     "override the scene file. FILE is a .vdb file (its first float grid, or --grid NAME; other scalar\n"
     "grids and point grids are read as density) or anything brume convert reads (NanoVDB, NIfTI, NRRD,\n"
     "MRC/CCP4, raw arrays, meshes), converted in memory with the placement convert gives it. .exr is\n"
-    "linear RGBA float (premultiplied alpha), .png is 8-bit sRGB with straight alpha.\n"
-    "\n"
-    "Output and volume:\n"
-    "  -o, --output FILE        image to write (.exr or .png); required unless the scene names one\n"
-    "  --grid NAME              grid to render (default: the first float grid)\n"
-    "  --res WxH                image size in pixels (default 1280x720)\n"
-    "  --background R,G,B,A     colour behind the volume, straight alpha (default 0,0,0,0)\n"
-    "Camera (default: perspective on +z of the volume's centre, looking at it, whole volume in view):\n"
-    "  --camera persp|ortho     projection (default persp)\n"
-    "  --eye X,Y,Z              camera position (world units)\n"
-    "  --look-at X,Y,Z          point the camera looks at (default: the volume's centre)\n"
-    "  --up X,Y,Z               up direction (default 0,1,0)\n"
-    "  --fov DEG                horizontal field of view, perspective (default 40)\n"
-    "  --ortho-width W          horizontal extent of the view in world units, orthographic\n"
-    "Medium:\n"
-    "  --sigma-a R,G,B          absorption per unit density per world unit; one number means grey (default 1)\n"
-    "  --emission R,G,B         emitted radiance per unit density per world unit (default 0)\n"
-    "  --density-scale S        multiplies the grid's values (default 1)\n"
-    "  --sigma-s R,G,B          scattering per unit density per world unit (default 0)\n"
-    "  --g G                    Henyey-Greenstein asymmetry in [-1, 1] (default 0: isotropic)\n"
-    "Lights (given here, they replace the scene file's lights of that kind):\n"
-    "  --light DX,DY,DZ[,R,G,B] a directional light shining along D with irradiance R,G,B (default 1);\n"
-    "                           repeatable\n"
-    "  --env R,G,B              a constant environment of radiance R,G,B, seen behind the volume\n"
-    "Integration:\n"
-    "  --integrator exact|march exact: closed form per cell along a hierarchical DDA (default);\n"
-    "                           march: fixed steps with a jittered start, for comparison\n"
-    "  --filter nearest|trilinear  density reconstruction (default trilinear)\n"
-    "  --step S                 march step in voxels (default 1)\n"
-    "  --bounces N              multiple scattering: scattering events per path (default 0: none)\n"
-    "  --spp N                  samples per pixel of the random walks (default 1), stratified\n"
-    "  --shadow-cache           directional lights read a per-voxel transmittance cache built once\n"
-    "  --shadow-cache-stride S  the cache holds every S-th voxel (1, 2, 4 or 8; default 1), S^3 times cheaper to\n"
-    "                           build, interpolated between (implies --shadow-cache)\n"
-    "  --quality Q              draft | preview | final | reference: presets from the measured frontier\n"
-    "                           (docs/accuracy.md); options given explicitly override them\n"
-    "  --error E                pick the cheapest setting whose RMSE on a quarter-size proxy render,\n"
-    "                           against a proxy reference, is at most E; prints what it chose\n"
-    "  --dry-run                load and plan as for a render, print --explain's lines, render nothing\n"
-    "  --json                   with --explain or --dry-run: print the plan, view, volume and medium as JSON\n"
-    "  --no-shadow-cache        exact shadow rays even where the scene asks for the cache\n"
-    "  --shadow-step S          march shadow rays at S voxels (jittered) instead of integrating them exactly\n"
-    "                           (faster; interpolation error instead of exact shadow rays)\n"
-    "  --threshold T            stop a ray once its transmittance is below T in every channel (default 1e-6)\n"
-    "  --seed N                 seed of the march's jitter (default 0)\n"
-    "%INPUT%"
-    "Running:\n"
-    "  --threads N              worker threads (default: all cores); the image is the same for any N\n"
-    "  --strict                 refuse a grid with NaN, infinite or negative voxels (default: render them as 0)\n"
-    "  --explain                print what each ray computes (the plan) and why, then render\n"
-    "  --stats-json FILE        also write the plan, counters and times of the frame as JSON to FILE\n"
-    "  --quiet                  no progress bar, warnings or summary line\n"
-    "  -h, --help               this text\n";
+    "linear RGBA float (premultiplied alpha), .png is 8-bit sRGB with straight alpha. Options take their\n"
+    "value as the next argument or after '=' (--res=640x360).\n";
 
-namespace {
+glm::dvec3 toVec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
-struct RenderArgs {
-    std::string input;
-    InputOptions read;       // how FILE (or every volume of a scene, when given) is read
-    bool readGiven = false;
-    std::map<std::string, std::string> values;  // option name -> text, as given
-    std::vector<std::string> lights;             // every --light, in order
-    bool quiet = false;
-    bool explain = false;
-    bool shadowCache = false;
-    bool noShadowCache = false;  // overrides a scene's shadow_cache: true
-    bool strict = false;
-    bool dryRun = false;  // load, plan and explain; render nothing
-    bool json = false;    // --explain's output as JSON
+// Every volume of the scene, or a usage error when it has none.
+std::vector<VolumeDesc>& volumesFor(SceneDesc& s, const char* option)
+{
+    if (s.volumes.empty()) throw UsageError(std::string("render: the scene has no volume for ") + option);
+    return s.volumes;
+}
+
+void replaceLights(SceneDesc& s, bool environment)
+{
+    std::vector<LightDesc> kept;
+    for (const LightDesc& l : s.lights)
+        if ((l.type == LightDesc::Type::Environment) != environment) kept.push_back(l);
+    s.lights = kept;
+}
+
+// One option that sets part of the scene: declared once, with its name, value, help, default and what it
+// sets (applied over the scene file's values, after a --quality preset).
+struct SceneOption {
+    const char* names;  // CLI11 names: "-o,--output"
+    const char* value;  // shown in --help
+    const char* group;
+    const char* help;
+    const char* def;    // shown in --help; empty: none
+    bool repeatable;    // every value is applied; otherwise the last
+    void (*apply)(const std::vector<std::string>& values, SceneDesc& s);
 };
 
-const char* kValueOptions[] = {"-o",        "--output",     "--grid",       "--res",        "--camera",
-                               "--eye",     "--look-at",    "--up",         "--fov",        "--ortho-width",
-                               "--sigma-a", "--emission",   "--density-scale", "--background", "--integrator",
-                               "--filter",  "--step",       "--threads",    "--seed",       "--threshold",
-                               "--sigma-s", "--g",          "--light",      "--env",        "--bounces",
-                               "--spp",     "--shadow-step", "--quality", "--error", "--shadow-cache-stride",
-                               "--stats-json"};
+const char* kOutput = "Output and volume";
+const char* kCamera = "Camera (default: perspective on +z of the volume's centre, looking at it, whole volume in view)";
+const char* kMedium = "Medium (applied to every volume of a scene)";
+const char* kLights = "Lights (given here, they replace the scene file's lights of that kind)";
+const char* kIntegration = "Integration";
 
-bool takesValue(const std::string& name)
+const SceneOption kSceneOptions[] = {
+    {"-o,--output", "FILE", kOutput, "image to write (.exr or .png); required unless the scene names one", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.film.output = v.back(); }},
+    {"--grid", "NAME", kOutput, "grid to render", "the first float grid", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { for (VolumeDesc& d : volumesFor(s, "--grid")) d.grid = v.back(); }},
+    {"--res", "WxH", kOutput, "image size in pixels", "1280x720", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         auto r = parseResolution(v.back(), "--res");
+         s.camera.width = r[0];
+         s.camera.height = r[1];
+     }},
+    {"--background", "R,G,B,A", kOutput, "colour behind the volume, straight alpha", "0,0,0,0", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         auto b = parseList(v.back(), "--background");
+         if (b.size() != 4) throw UsageError("--background: expected R,G,B,A");
+         s.film.background = {b[0], b[1], b[2], b[3]};
+     }},
+    {"--camera", "persp|ortho", kCamera, "projection", "persp", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& c = v.back();
+         if (c == "persp" || c == "perspective") s.camera.type = CameraType::Perspective;
+         else if (c == "ortho" || c == "orthographic") s.camera.type = CameraType::Orthographic;
+         else throw UsageError("--camera: expected persp or ortho, got '" + c + "'");
+     }},
+    {"--eye", "X,Y,Z", kCamera, "camera position (world units)", "framed", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.eye = toVec(parseVec3(v.back(), "--eye")); }},
+    {"--look-at", "X,Y,Z", kCamera, "point the camera looks at", "the volume's centre", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.lookAt = toVec(parseVec3(v.back(), "--look-at")); }},
+    {"--up", "X,Y,Z", kCamera, "up direction", "0,1,0", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.up = toVec(parseVec3(v.back(), "--up")); }},
+    {"--fov", "DEG", kCamera, "horizontal field of view, perspective", "40", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.fovDeg = parseNumber(v.back(), "--fov"); }},
+    {"--ortho-width", "W", kCamera, "horizontal extent of the view in world units, orthographic", "framed", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.orthoWidth = parseNumber(v.back(), "--ortho-width"); }},
+    {"--sigma-a", "R,G,B", kMedium, "absorption per unit density per world unit; one number means grey", "chosen from the volume", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         for (VolumeDesc& d : volumesFor(s, "--sigma-a")) {
+             d.medium.sigmaA = toVec(parseColor(v.back(), "--sigma-a"));
+             d.medium.coefficientsGiven = true;
+         }
+     }},
+    {"--emission", "R,G,B", kMedium, "emitted radiance per unit density per world unit", "0", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         for (VolumeDesc& d : volumesFor(s, "--emission")) {
+             d.medium.emission = toVec(parseColor(v.back(), "--emission"));
+             d.medium.coefficientsGiven = true;
+         }
+     }},
+    {"--density-scale", "S", kMedium, "multiplies the grid's values", "1", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         for (VolumeDesc& d : volumesFor(s, "--density-scale")) {
+             d.medium.densityScale = parseNumber(v.back(), "--density-scale");
+             d.medium.coefficientsGiven = true;
+         }
+     }},
+    {"--sigma-s", "R,G,B", kMedium, "scattering per unit density per world unit", "chosen from the volume", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         for (VolumeDesc& d : volumesFor(s, "--sigma-s")) {
+             d.medium.sigmaS = toVec(parseColor(v.back(), "--sigma-s"));
+             d.medium.coefficientsGiven = true;
+         }
+     }},
+    {"--g", "G", kMedium, "Henyey-Greenstein asymmetry in [-1, 1] (0: isotropic)", "0", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         for (VolumeDesc& d : volumesFor(s, "--g")) d.medium.g = parseNumber(v.back(), "--g");
+     }},
+    {"--light", "DX,DY,DZ[,R,G,B]", kLights, "a directional light travelling along D with irradiance R,G,B (default 1); repeatable", "", true,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         replaceLights(s, false);
+         for (const std::string& text : v) {
+             auto n = parseList(text, "--light");
+             if (n.size() != 3 && n.size() != 6) throw UsageError("--light: expected DX,DY,DZ or DX,DY,DZ,R,G,B, got '" + text + "'");
+             LightDesc l;
+             l.direction = {n[0], n[1], n[2]};
+             if (n.size() == 6) l.color = {n[3], n[4], n[5]};
+             s.lights.push_back(l);
+         }
+     }},
+    {"--env", "R,G,B", kLights, "a constant environment of radiance R,G,B, seen behind the volume", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         replaceLights(s, true);
+         LightDesc l;
+         l.type = LightDesc::Type::Environment;
+         l.color = toVec(parseColor(v.back(), "--env"));
+         s.lights.push_back(l);
+     }},
+    {"--integrator", "exact|march", kIntegration,
+     "exact: closed form per cell along a hierarchical DDA; march: fixed steps with a jittered start, for comparison", "exact", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& t = v.back();
+         if (t == "exact") s.integrator.type = IntegratorType::Exact;
+         else if (t == "march") s.integrator.type = IntegratorType::March;
+         else throw UsageError("--integrator: expected exact or march, got '" + t + "'");
+     }},
+    {"--filter", "nearest|trilinear", kIntegration, "density reconstruction", "trilinear", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& f = v.back();
+         if (f == "nearest") s.integrator.filter = Filter::Nearest;
+         else if (f == "trilinear") s.integrator.filter = Filter::Trilinear;
+         else throw UsageError("--filter: expected nearest or trilinear, got '" + f + "'");
+     }},
+    {"--step", "S", kIntegration, "march step in voxels", "1", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.step = parseNumber(v.back(), "--step"); }},
+    {"--bounces", "N", kIntegration, "multiple scattering: scattering events per path (0: none)", "0", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.bounces = int(parseInteger(v.back(), "--bounces", 0, 1000)); }},
+    {"--spp", "N", kIntegration, "samples per pixel of the random walks, stratified", "1", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.spp = int(parseInteger(v.back(), "--spp", 1, 1 << 20)); }},
+    {"--shadow-cache-stride", "S", kIntegration,
+     "the transmittance cache holds every S-th voxel (1, 2, 4 or 8), S^3 times cheaper to build, interpolated between (implies --shadow-cache)",
+     "1", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         long st = parseInteger(v.back(), "--shadow-cache-stride", 1, 8);
+         if (8 % st) throw UsageError("--shadow-cache-stride: expected 1, 2, 4 or 8, got " + std::to_string(st));
+         s.integrator.shadowCache = true;
+         s.integrator.shadowCacheStride = int(st);
+     }},
+    {"--shadow-step", "S", kIntegration,
+     "march shadow rays at S voxels (jittered) instead of integrating them exactly (faster; interpolation error instead of exact shadow rays)",
+     "0: exact", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.shadowStep = parseNumber(v.back(), "--shadow-step"); }},
+    {"--threshold", "T", kIntegration, "stop a ray once its transmittance is below T in every channel", "1e-6", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.threshold = parseNumber(v.back(), "--threshold"); }},
+    {"--seed", "N", kIntegration, "seed of the march's jitter and the random walks", "0", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.seed = uint64_t(parseInteger(v.back(), "--seed", 0, 9007199254740991L)); }},
+};
+
+const SceneOption* findSceneOption(const std::string& name)
 {
-    for (const char* o : kValueOptions)
-        if (name == o) return true;
-    return false;
+    for (const SceneOption& o : kSceneOptions) {
+        std::string names = o.names;
+        size_t at = names.find(name);
+        if (at != std::string::npos && (at + name.size() == names.size() || names[at + name.size()] == ',') &&
+            (at == 0 || names[at - 1] == ','))
+            return &o;
+    }
+    return nullptr;
+}
+
+// What the command line asked for.
+struct RenderArgs {
+    std::string input;
+    InputOptions read;  // how FILE (or every volume of a scene, when given) is read
+    bool readGiven = false;
+    std::vector<std::pair<const SceneOption*, std::vector<std::string>>> values;  // as given, in declaration order
+    std::string quality, error, statsJson;
+    int threads = 0;
+    bool quiet = false, explain = false, shadowCache = false, noShadowCache = false, strict = false, dryRun = false, json = false;
+
+    bool given(const char* name) const
+    {
+        const SceneOption* o = findSceneOption(name);
+        for (const auto& [opt, v] : values)
+            if (opt == o) return true;
+        return false;
+    }
+    // Sets option o as if it had been given last: the choice of --error.
+    void set(const SceneOption* o, const std::string& value)
+    {
+        for (auto& [opt, v] : values)
+            if (opt == o) { v = {value}; return; }
+        values.push_back({o, {value}});
+    }
+};
+
+// Declares every render option on `app`, reading into `ra`.
+void declareRenderOptions(CLI::App& app, RenderArgs& ra)
+{
+    app.add_option("FILE", ra.input, "a volume file or SCENE.json")->required()->type_name("");
+    for (const SceneOption& o : kSceneOptions) {
+        const SceneOption* opt = &o;
+        CLI::Option* added = app.add_option_function<std::vector<std::string>>(
+                                   o.names, [&ra, opt](const std::vector<std::string>& v) {
+                                       ra.values.push_back({opt, opt->repeatable ? v : std::vector<std::string>{v.back()}});
+                                   },
+                                   o.help)
+                                 ->type_name(o.value)
+                                 ->group(o.group)
+                                 ->allow_extra_args(false);
+        if (*o.def) added->default_str(o.def);
+    }
+    const char* integration = kIntegration;
+    app.add_flag("--shadow-cache", ra.shadowCache, "directional lights read a per-voxel transmittance cache built once")->group(integration);
+    app.add_flag("--no-shadow-cache", ra.noShadowCache, "exact shadow rays even where the scene asks for the cache")->group(integration);
+    app.add_option("--quality", ra.quality,
+                   "draft | preview | final | reference: presets from the measured frontier (docs/accuracy.md); options given "
+                   "explicitly override them")
+        ->type_name("Q")
+        ->group(integration);
+    app.add_option("--error", ra.error,
+                   "pick the cheapest setting whose RMSE on a quarter-size proxy render, against a proxy reference, is at "
+                   "most E; prints what it chose")
+        ->type_name("E")
+        ->group(integration);
+    addInputOptions(app, ra.read, &ra.readGiven);
+    const char* running = "Running";
+    app.add_option("--threads", ra.threads, "worker threads (default: all cores); the image is the same for any N")
+        ->type_name("N")
+        ->check(CLI::Range(1, 1024))
+        ->group(running);
+    app.add_flag("--strict", ra.strict, "refuse a grid with NaN, infinite or negative voxels (default: render them as 0)")->group(running);
+    app.add_flag("--explain", ra.explain, "print what each ray computes (the plan) and why, then render")->group(running);
+    app.add_flag("--dry-run", ra.dryRun, "load and plan as for a render, print --explain's lines, render nothing")->group(running);
+    app.add_flag("--json", ra.json, "with --explain or --dry-run: print the plan, view, volume and medium as JSON")->group(running);
+    app.add_option("--stats-json", ra.statsJson, "also write the plan, counters and times of the frame as JSON to FILE")
+        ->type_name("FILE")
+        ->group(running);
+    app.add_flag("-q,--quiet", ra.quiet, "no progress bar, warnings or summary line")->group(running);
 }
 
 bool endsWith(const std::string& s, const std::string& tail)
@@ -118,57 +280,13 @@ bool endsWith(const std::string& s, const std::string& tail)
     return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
 
-RenderArgs parseArgs(const std::vector<std::string>& args, bool& help)
+// Applies command-line values over the scene's: a --quality preset first, so that explicit options
+// override it. Each preset sets every knob; a scene only pays for the knobs its effects use (see
+// docs/accuracy.md for the measured frontier behind them).
+void applyOverrides(const RenderArgs& ra, SceneDesc& s)
 {
-    RenderArgs ra;
-    for (size_t i = 0; i < args.size(); ++i) {
-        std::string a = args[i];
-        if (a == "-h" || a == "--help") { help = true; return ra; }
-        if (parseInputOption(args, i, ra.read)) {
-            ra.readGiven = true;
-            --i;  // the loop steps past the option
-            continue;
-        }
-        if (a == "--quiet" || a == "-q") { ra.quiet = true; continue; }
-        if (a == "--explain") { ra.explain = true; continue; }
-        if (a == "--dry-run") { ra.explain = ra.dryRun = true; continue; }
-        if (a == "--json") { ra.json = true; continue; }
-        if (a == "--shadow-cache") { ra.shadowCache = true; continue; }
-        if (a == "--no-shadow-cache") { ra.noShadowCache = true; continue; }
-        if (a == "--strict") { ra.strict = true; continue; }
-        if (a.size() > 1 && a[0] == '-') {
-            std::string name = a, value;
-            size_t eq = a.find('=');
-            bool inline_ = eq != std::string::npos && a.rfind("--", 0) == 0;
-            if (inline_) { name = a.substr(0, eq); value = a.substr(eq + 1); }
-            if (!takesValue(name)) throw UsageError("render: unknown option '" + name + "' (try 'brume render --help')");
-            if (!inline_) {
-                if (i + 1 >= args.size()) throw UsageError("render: option " + name + " needs a value");
-                value = args[++i];
-            }
-            if (name == "--output") name = "-o";
-            if (name == "--light") ra.lights.push_back(value);
-            else ra.values[name] = value;
-            continue;
-        }
-        if (!ra.input.empty()) throw UsageError("render: expected one input, got '" + ra.input + "' and '" + a + "'");
-        ra.input = a;
-    }
-    if (ra.input.empty()) throw UsageError("render: missing input FILE.vdb or SCENE.json");
-    return ra;
-}
-
-glm::dvec3 toVec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
-
-// Applies command-line values over the scene's.
-void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
-{
-    auto has = [&](const char* k) { return ra.values.count(k) > 0; };
-    auto get = [&](const char* k) { return ra.values.at(k); };
-    // A preset first, so that explicit options below override it. Each sets every knob; a scene only
-    // pays for the knobs its effects use (see docs/accuracy.md for the measured frontier behind them).
-    if (has("--quality")) {
-        const std::string q = get("--quality");
+    if (!ra.quality.empty()) {
+        const std::string& q = ra.quality;
         IntegratorDesc& g = s.integrator;
         g.type = IntegratorType::Exact;
         g.shadowCacheStride = 1;
@@ -178,94 +296,14 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s, int& threads)
         else if (q == "reference") { g.filter = Filter::Trilinear; g.threshold = 0; g.shadowCache = false; g.spp = 1024; }
         else throw UsageError("--quality: expected draft, preview, final or reference, got '" + q + "'");
     }
-    if (has("-o")) s.film.output = get("-o");
-    if (has("--res")) {
-        auto r = parseResolution(get("--res"), "--res");
-        s.camera.width = r[0];
-        s.camera.height = r[1];
-    }
-    if (has("--background")) {
-        auto v = parseList(get("--background"), "--background");
-        if (v.size() != 4) throw UsageError("--background: expected R,G,B,A");
-        s.film.background = {v[0], v[1], v[2], v[3]};
-    }
-    if (has("--camera")) {
-        std::string c = get("--camera");
-        if (c == "persp" || c == "perspective") s.camera.type = CameraType::Perspective;
-        else if (c == "ortho" || c == "orthographic") s.camera.type = CameraType::Orthographic;
-        else throw UsageError("--camera: expected persp or ortho, got '" + c + "'");
-    }
-    if (has("--eye")) s.camera.eye = toVec(parseVec3(get("--eye"), "--eye"));
-    if (has("--look-at")) s.camera.lookAt = toVec(parseVec3(get("--look-at"), "--look-at"));
-    if (has("--up")) s.camera.up = toVec(parseVec3(get("--up"), "--up"));
-    if (has("--fov")) s.camera.fovDeg = parseNumber(get("--fov"), "--fov");
-    if (has("--ortho-width")) s.camera.orthoWidth = parseNumber(get("--ortho-width"), "--ortho-width");
-    if (s.volumes.empty() && (has("--grid") || has("--sigma-a") || has("--emission") || has("--density-scale") ||
-                              has("--sigma-s") || has("--g")))
-        throw UsageError("render: the scene has no volume for the medium options");
-    for (VolumeDesc& v : s.volumes) {
-        if (ra.readGiven) v.read = ra.read;
-        if (has("--grid")) v.grid = get("--grid");
-        if (has("--sigma-a")) v.medium.sigmaA = toVec(parseColor(get("--sigma-a"), "--sigma-a"));
-        if (has("--emission")) v.medium.emission = toVec(parseColor(get("--emission"), "--emission"));
-        if (has("--density-scale")) v.medium.densityScale = parseNumber(get("--density-scale"), "--density-scale");
-        if (has("--sigma-s")) v.medium.sigmaS = toVec(parseColor(get("--sigma-s"), "--sigma-s"));
-        if (has("--g")) v.medium.g = parseNumber(get("--g"), "--g");
-        if (has("--sigma-a") || has("--emission") || has("--density-scale") || has("--sigma-s")) v.medium.coefficientsGiven = true;
-    }
-    auto replaceLights = [&](bool environment) {
-        std::vector<LightDesc> kept;
-        for (const LightDesc& l : s.lights)
-            if ((l.type == LightDesc::Type::Environment) != environment) kept.push_back(l);
-        s.lights = kept;
-    };
-    if (!ra.lights.empty()) {
-        replaceLights(false);
-        for (const std::string& text : ra.lights) {
-            auto v = parseList(text, "--light");
-            if (v.size() != 3 && v.size() != 6) throw UsageError("--light: expected DX,DY,DZ or DX,DY,DZ,R,G,B, got '" + text + "'");
-            LightDesc l;
-            l.direction = {v[0], v[1], v[2]};
-            if (v.size() == 6) l.color = {v[3], v[4], v[5]};
-            s.lights.push_back(l);
-        }
-    }
-    if (has("--env")) {
-        replaceLights(true);
-        LightDesc l;
-        l.type = LightDesc::Type::Environment;
-        l.color = toVec(parseColor(get("--env"), "--env"));
-        s.lights.push_back(l);
-    }
-    if (has("--integrator")) {
-        std::string t = get("--integrator");
-        if (t == "exact") s.integrator.type = IntegratorType::Exact;
-        else if (t == "march") s.integrator.type = IntegratorType::March;
-        else throw UsageError("--integrator: expected exact or march, got '" + t + "'");
-    }
-    if (has("--filter")) {
-        std::string f = get("--filter");
-        if (f == "nearest") s.integrator.filter = Filter::Nearest;
-        else if (f == "trilinear") s.integrator.filter = Filter::Trilinear;
-        else throw UsageError("--filter: expected nearest or trilinear, got '" + f + "'");
-    }
-    if (has("--step")) s.integrator.step = parseNumber(get("--step"), "--step");
-    if (has("--threshold")) s.integrator.threshold = parseNumber(get("--threshold"), "--threshold");
-    if (has("--seed")) s.integrator.seed = uint64_t(parseInteger(get("--seed"), "--seed", 0, 9007199254740991L));
+    if (ra.readGiven)
+        for (VolumeDesc& v : s.volumes) v.read = ra.read;
     if (ra.shadowCache && ra.noShadowCache) throw UsageError("--shadow-cache and --no-shadow-cache contradict each other");
+    if (ra.noShadowCache && ra.given("--shadow-cache-stride"))
+        throw UsageError("--shadow-cache-stride and --no-shadow-cache contradict each other");
+    for (const auto& [o, v] : ra.values) o->apply(v, s);
     if (ra.shadowCache) s.integrator.shadowCache = true;
     if (ra.noShadowCache) s.integrator.shadowCache = false;
-    if (has("--shadow-cache-stride")) {
-        long st = parseInteger(get("--shadow-cache-stride"), "--shadow-cache-stride", 1, 8);
-        if (8 % st) throw UsageError("--shadow-cache-stride: expected 1, 2, 4 or 8, got " + std::to_string(st));
-        if (ra.noShadowCache) throw UsageError("--shadow-cache-stride and --no-shadow-cache contradict each other");
-        s.integrator.shadowCache = true;
-        s.integrator.shadowCacheStride = int(st);
-    }
-    if (has("--shadow-step")) s.integrator.shadowStep = parseNumber(get("--shadow-step"), "--shadow-step");
-    if (has("--bounces")) s.integrator.bounces = int(parseInteger(get("--bounces"), "--bounces", 0, 1000));
-    if (has("--spp")) s.integrator.spp = int(parseInteger(get("--spp"), "--spp", 1, 1 << 20));
-    if (has("--threads")) threads = int(parseInteger(get("--threads"), "--threads", 1, 1024));
     try {
         validateScene(s);
     } catch (const ValueError& e) {
@@ -286,11 +324,26 @@ std::string human(double v)
 // --error TARGET: measures the frontier's settings on a proxy (a quarter of the width and height, at
 // least 16 pixels) against a proxy reference, picks the cheapest whose RMSE is at or below TARGET, and
 // renders the frame with it. When none is, the reference's own settings are used.
+int renderWith(const RenderArgs& ra);
+
+// The setting `args` (render options) parsed by the same declarations as the command line.
+RenderArgs parseSetting(const std::string& input, const std::vector<std::string>& args)
+{
+    RenderArgs r;
+    CLI::App app;
+    setUpCommand(app);
+    declareRenderOptions(app, r);
+    std::vector<std::string> all{input};
+    all.insert(all.end(), args.begin(), args.end());
+    parseCommand(app, "render", all);
+    return r;
+}
+
 int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& ra)
 {
-    double target = parseNumber(ra.values.at("--error"), "--error");
-    if (!(target > 0)) throw UsageError("--error: expected a positive RMSE, got '" + ra.values.at("--error") + "'");
-    if (ra.values.count("--quality")) throw UsageError("--error and --quality choose the same settings; give one");
+    double target = parseNumber(ra.error, "--error");
+    if (!(target > 0)) throw UsageError("--error: expected a positive RMSE, got '" + ra.error + "'");
+    if (!ra.quality.empty()) throw UsageError("--error and --quality choose the same settings; give one");
     std::vector<std::string> rest;  // the user's options without the input, -o, --res and --error
     int w = 1280, h = 720;
     for (size_t i = 0; i < args.size(); ++i) {
@@ -310,7 +363,7 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
         if (a == "--quiet" || a == "-q" || a == "--explain" || a == "--dry-run" || a == "--json") continue;
         rest.push_back(a);
     }
-    if (!ra.values.count("--res") && endsWith(ra.input, ".json")) {
+    if (!ra.given("--res") && endsWith(ra.input, ".json")) {
         SceneDesc sd = parseSceneFile(ra.input);
         w = sd.camera.width;
         h = sd.camera.height;
@@ -376,38 +429,43 @@ int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& 
         why += "; " + std::to_string(settings.size()) + " settings measured)";
         if (chosen.empty()) {
             chosen = {"--quality", "reference"};
-            why = "the reference's settings: no setting reached RMSE " + ra.values.at("--error") + " on the proxy " + proxy;
+            why = "the reference's settings: no setting reached RMSE " + ra.error + " on the proxy " + proxy;
         }
     }
-    if (!ra.quiet) std::fprintf(stderr, "brume: --error %s: %s\n", ra.values.at("--error").c_str(), why.c_str());
-    std::vector<std::string> again;
-    for (size_t i = 0; i < args.size(); ++i) {
-        std::string name = args[i].substr(0, args[i].find('='));
-        if (name == "--error") {
-            if (args[i].find('=') == std::string::npos) ++i;
-            continue;
-        }
-        again.push_back(args[i]);
+    if (!ra.quiet) std::fprintf(stderr, "brume: --error %s: %s\n", ra.error.c_str(), why.c_str());
+    // The frame itself, in this process: the user's options with the chosen setting over them.
+    RenderArgs final = ra;
+    final.error.clear();
+    const RenderArgs choice = parseSetting(ra.input, chosen);
+    for (const auto& [o, v] : choice.values) final.set(o, v.back());
+    if (!choice.quality.empty()) final.quality = choice.quality;
+    if (choice.shadowCache || choice.noShadowCache) {
+        final.shadowCache = choice.shadowCache;
+        final.noShadowCache = choice.noShadowCache;
     }
-    again.insert(again.end(), chosen.begin(), chosen.end());
-    return renderCommand(again);
+    return renderWith(final);
 }
 
 } // namespace
 
 int renderCommand(const std::vector<std::string>& args)
 {
-    bool help = false;
-    RenderArgs ra = parseArgs(args, help);
-    if (help) {
-        std::string text = kRenderHelp;
-        text.replace(text.find("%INPUT%"), 7, kInputOptionsHelp);
-        std::fputs(text.c_str(), stdout);
-        return 0;
-    }
+    RenderArgs ra;
+    CLI::App app(kRenderAbout, "brume render");
+    setUpCommand(app);
+    declareRenderOptions(app, ra);
+    if (!parseCommand(app, "render", args)) return 0;
+    if (ra.dryRun) ra.explain = true;
     setLibraryWarnings(!ra.quiet);
     if (ra.json && !ra.explain) throw UsageError("--json goes with --explain or --dry-run");
-    if (ra.values.count("--error")) return renderToErrorTarget(args, ra);
+    if (!ra.error.empty()) return renderToErrorTarget(args, ra);
+    return renderWith(ra);
+}
+
+namespace {
+
+int renderWith(const RenderArgs& ra)
+{
     SceneDesc scene;
     if (endsWith(ra.input, ".json")) {
         scene = parseSceneFile(ra.input);
@@ -416,8 +474,8 @@ int renderCommand(const std::vector<std::string>& args)
         v.file = ra.input;
         scene.volumes.push_back(v);
     }
-    int threads = 0;
-    applyOverrides(ra, scene, threads);
+    const int threads = ra.threads;
+    applyOverrides(ra, scene);
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
     checkWritable(scene.film.output);
 
@@ -493,13 +551,13 @@ int renderCommand(const std::vector<std::string>& args)
     // A file with no medium, light or scene: the default look (a key light and a sky fill, with the
     // transmittance cache at every 4th voxel unless a shadow option says otherwise). A medium that gives no
     // coefficient: coefficients chosen from the volume. Both are said by --explain and in a note.
-    const bool defaultLook = !fromScene && vol && !medium.coefficientsGiven && !ra.values.count("--g") &&
+    const bool defaultLook = !fromScene && vol && !medium.coefficientsGiven && !ra.given("--g") &&
                              scene.lights.empty();
     std::vector<std::string> chosenLines;
     if (defaultLook) {
         scene.lights.push_back(defaultKeyLight(cam));
-        const bool shadowOption = ra.shadowCache || ra.noShadowCache || ra.values.count("--shadow-cache-stride") ||
-                                  ra.values.count("--shadow-step") || ra.values.count("--quality");
+        const bool shadowOption = ra.shadowCache || ra.noShadowCache || ra.given("--shadow-cache-stride") ||
+                                  ra.given("--shadow-step") || !ra.quality.empty();
         if (!shadowOption) {
             scene.integrator.shadowCache = true;
             scene.integrator.shadowCacheStride = 4;
@@ -593,8 +651,8 @@ int renderCommand(const std::vector<std::string>& args)
     Image img = renderFrame(cam, plan, scene.film, opts, stats);
     writeImage(scene.film.output, img);
     const int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
-    if (ra.values.count("--stats-json"))
-        writeStatsJson(ra.values.at("--stats-json"), facts, stats, img.width, img.height, nThreads, scene.film.output);
+    if (!ra.statsJson.empty())
+        writeStatsJson(ra.statsJson, facts, stats, img.width, img.height, nThreads, scene.film.output);
     if (!ra.quiet) {
         std::string samples = scene.integrator.type == IntegratorType::March
                                   ? ", " + human(double(stats.samples)) + " samples"
@@ -614,5 +672,7 @@ int renderCommand(const std::vector<std::string>& args)
     }
     return 0;
 }
+
+} // namespace
 
 } // namespace brume
