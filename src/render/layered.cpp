@@ -1,4 +1,5 @@
 #include "brume/render/layered.h"
+#include "describe.h"
 #include "brume/render/phase.h"
 #include "brume/render/profile.h"
 #include "inscatter.h"
@@ -12,7 +13,13 @@ namespace {
 
 const double kInf = std::numeric_limits<double>::infinity();
 
-bool positive(const glm::dvec3& v) { return v.x > 0.0 || v.y > 0.0 || v.z > 0.0; }
+
+// exp(-tau) per channel, one exp where the channels agree (a grey medium, the common case).
+inline glm::dvec3 expNeg(const glm::dvec3& tau)
+{
+    if (tau.x == tau.y && tau.x == tau.z) return glm::dvec3(std::exp(-tau.x));
+    return {std::exp(-tau.x), std::exp(-tau.y), std::exp(-tau.z)};
+}
 
 struct LayerRay {  // one camera ray through one layer
     CellRay r;
@@ -172,7 +179,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                     glm::dvec3 toNode(0.0);  // optical depth from the piece's start to the node
                     for (size_t v = 0; v < n; ++v)
                         if (w.rays[v].absorbs) toNode += lc.layers[v].m.sigmaT * (w.rays[v].at(tn) - start[v]);
-                    res.L += res.T * weight * glm::exp(-toNode) * e;
+                    res.L += res.T * weight * expNeg(toNode) * e;
                 }
             }
             if (scatter && positive(tau))
@@ -186,8 +193,9 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                     sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
                 }
             // Emission distributed like the extinction inside the piece: exact for one volume.
-            for (int c = 0; c < 3; ++c) res.L[c] += res.T[c] * E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
-            res.T *= glm::exp(-tau);
+            if (positive(E))
+                for (int c = 0; c < 3; ++c) res.L[c] += res.T[c] * E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
+            res.T *= expNeg(tau);
         }
         if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) break;
     }
@@ -213,7 +221,6 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
         if (t < a) t = (++j + jitter) * h;
         for (; t < b; t = (++j + jitter) * h) {
             ++counters.samples;
-            const glm::dvec3 x = o + t * d;
             glm::dvec3 sigmaT(0.0), source(0.0);
             for (size_t v = 0; v < n; ++v) {
                 const Medium& med = *lc.layers[v].medium;

@@ -1,4 +1,5 @@
 #include "brume/render/medium.h"
+#include "describe.h"
 #include "brume/render/blackbody.h"
 #include "brume/render/integrator.h"
 
@@ -6,15 +7,6 @@
 
 namespace brume {
 namespace {
-
-bool positive(const glm::dvec3& v) { return v.x > 0.0 || v.y > 0.0 || v.z > 0.0; }
-
-std::string rgb(const glm::dvec3& v)
-{
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "%g,%g,%g", v.x, v.y, v.z);
-    return buf;
-}
 
 class DensityMedium final : public Medium {
 public:

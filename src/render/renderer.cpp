@@ -1,4 +1,5 @@
 #include "brume/render/renderer.h"
+#include "describe.h"
 #include "brume/core/error.h"
 #include "brume/core/progress.h"
 #include "brume/render/layered.h"
@@ -26,16 +27,6 @@ double pixelJitter(uint64_t seed, int x, int y)
     z ^= z >> 31;
     return double(z >> 11) * 0x1.0p-53;
 }
-
-namespace {
-bool positive(const glm::dvec3& v) { return v.x > 0.0 || v.y > 0.0 || v.z > 0.0; }
-std::string rgb(const glm::dvec3& v)
-{
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "%g,%g,%g", v.x, v.y, v.z);
-    return buf;
-}
-} // namespace
 
 ChosenCoefficients chooseCoefficients(const Volume& vol, bool trilinear, bool lit)
 {

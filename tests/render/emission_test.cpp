@@ -4,41 +4,21 @@
 #include "brume/render/profile.h"
 #include "brume/render/renderer.h"
 #include "brume/volume/builder.h"
+#include "scenes.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 using namespace brume;
+using namespace brume::test;
 
-namespace {
-
-Camera orthoAlongZ()
-{
-    Camera cam;
-    cam.type = CameraType::Orthographic;
-    cam.eye = {4.3, 4.6, -20};
-    cam.lookAt = {4.3, 4.6, 0};
-    cam.orthoWidth = 2;
-    cam.width = cam.height = 2;
-    cam.prepare();
-    return cam;
-}
-
-Volume box(int zLast, float v)
-{
-    GridBuilder b(1.0);
-    b.fillBox({0, 0, 0}, {9, 9, zLast}, v);
-    return b.build();
-}
-
-} // namespace
 
 TEST(GridEmission, EmissionBeyondTheDensityIsAttenuatedExactly)
 {
     // Along +z: 10 voxels of density 1 and emission e, then 10 voxels of emission e alone:
     //   L = e / sigma (1 - exp(-10 sigma)) + exp(-10 sigma) e 10.
-    Volume density = box(9, 1.0f), emitter = box(19, 2.0f);
+    Volume density = zBox(0, 9, 1.0f), emitter = zBox(0, 19, 2.0f);
     MediumDesc m;
     m.sigmaA = glm::dvec3(0.2, 0.1, 0.05);
     m.emissionGrid = "emission";
@@ -69,7 +49,7 @@ TEST(GridEmission, EmissionBeyondTheDensityIsAttenuatedExactly)
 
 TEST(GridEmission, TemperatureGridGlowsWithBlackbodyColour)
 {
-    Volume density = box(0, 1e-6f), temperature = box(19, 1500.0f);  // 20 voxels at 1500 * 2 = 3000 K
+    Volume density = zBox(0, 0, 1e-6f), temperature = zBox(0, 19, 1500.0f);  // 20 voxels at 1500 * 2 = 3000 K
     MediumDesc m;
     m.sigmaA = glm::dvec3(1.0);
     m.temperatureGrid = "temperature";

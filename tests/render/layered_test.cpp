@@ -7,10 +7,12 @@
 #include "brume/render/phase.h"
 #include "brume/render/renderer.h"
 #include "brume/volume/builder.h"
+#include "scenes.h"
 
 #include <gtest/gtest.h>
 
 using namespace brume;
+using namespace brume::test;
 
 namespace {
 
@@ -196,12 +198,7 @@ TEST(SeveralVolumes, OverlappingMediaWithDifferentPhaseFunctionsMatchTheClosedFo
 {
     const float rho = 0.5f;
     const int L = 30;
-    auto slab = [&] {
-        GridBuilder b(1.0);
-        b.fillBox({-60, -60, 0}, {59, 59, L - 1}, rho);
-        return b.build();
-    };
-    Volume a = slab(), b = slab();
+    Volume a = slab(rho, L), b = slab(rho, L);
     MediumDesc ma, mb;
     ma.sigmaA = glm::dvec3(0.02);
     ma.sigmaS = glm::dvec3(0.10, 0.05, 0.02);
@@ -232,49 +229,6 @@ TEST(SeveralVolumes, OverlappingMediaWithDifferentPhaseFunctionsMatchTheClosedFo
     }
 }
 
-namespace {
-
-// Along +z through x, y in [0, 10).
-Camera orthoAlongZ()
-{
-    Camera cam;
-    cam.type = CameraType::Orthographic;
-    cam.eye = {4.3, 4.6, -20};
-    cam.lookAt = {4.3, 4.6, 0};
-    cam.orthoWidth = 2;
-    cam.width = cam.height = 2;
-    cam.prepare();
-    return cam;
-}
-
-Volume zBox(int z0, int z1, float v)
-{
-    GridBuilder b(1.0);
-    b.fillBox({0, 0, z0}, {9, 9, z1}, v);
-    return b.build();
-}
-
-// Looking down -z at a slab lit head-on.
-Camera orthoDown()
-{
-    Camera cam;
-    cam.type = CameraType::Orthographic;
-    cam.eye = {0.3, 0.2, 60};
-    cam.lookAt = {0.3, 0.2, 0};
-    cam.orthoWidth = 4;
-    cam.width = cam.height = 4;
-    cam.prepare();
-    return cam;
-}
-
-Volume slab(float rho, int L)
-{
-    GridBuilder b(1.0);
-    b.fillBox({-40, -40, 0}, {39, 39, L - 1}, rho);
-    return b.build();
-}
-
-} // namespace
 
 // An emission grid named by the second of two density volumes (the density cut in two along the ray): the
 // closed form of the one-volume test, L = e / sigma (1 - exp(-10 sigma)) + exp(-10 sigma) e 10.
@@ -360,7 +314,7 @@ TEST(SingleScattering, MarchMatchesTheClosedForm)
     RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {light}, integ));
     EXPECT_EQ(plan.kernel, RayKernel::LayeredMarch);
     RenderStats stats;
-    Image img = renderFrame(orthoDown(), plan, FilmDesc{}, {2, false}, stats);
+    Image img = renderFrame(orthoDown(4), plan, FilmDesc{}, {2, false}, stats);
     for (int c = 0; c < 3; ++c) {
         double sg = (m.sigmaA[c] + m.sigmaS[c]) * rho;
         double expected = m.sigmaS[c] * rho * hgPhase(-1.0, m.g) * light.intensity * -std::expm1(-2.0 * sg * L) / (2.0 * sg);
@@ -395,8 +349,8 @@ TEST(SeveralVolumes, ColourGridsColourTheirOwnScattering)
     LoadedScene one = LoadedScene::single(&vol, whole, {light}, integ), two = scene({{&vol, half}, {&vol, half}}, {light}, integ);
     one.volumes[0].color = two.volumes[0].color = two.volumes[1].color = &colour;
     RenderStats s1, s2;
-    Image a = renderFrame(orthoDown(), one, FilmDesc{}, {1, false}, s1);
-    Image b = renderFrame(orthoDown(), two, FilmDesc{}, {1, false}, s2);
+    Image a = renderFrame(orthoDown(4), one, FilmDesc{}, {1, false}, s1);
+    Image b = renderFrame(orthoDown(4), two, FilmDesc{}, {1, false}, s2);
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(b.pixel(1, 1)[k], a.pixel(1, 1)[k], 1e-6 * a.pixel(1, 1)[k]) << k;
     EXPECT_GT(a.pixel(1, 1)[1], 2.0f * a.pixel(1, 1)[0] * 0.9f);  // green (colour 1) against red (0.5)
     EXPECT_GT(s2.colorLookups, 0u);

@@ -4,6 +4,7 @@
 #include "brume/render/phase.h"
 #include "brume/render/renderer.h"
 #include "brume/volume/builder.h"
+#include "scenes.h"
 
 #include <gtest/gtest.h>
 
@@ -12,6 +13,7 @@
 #include <random>
 
 using namespace brume;
+using namespace brume::test;
 
 TEST(Phase, HenyeyGreensteinIntegratesToOneOverTheSphere)
 {
@@ -66,29 +68,6 @@ TEST(Phase, ExtremeAsymmetryGivesNoNaN)
     }
 }
 
-namespace {
-
-// A slab of constant density rho, thickness L voxels (voxel size 1), wide in x and y.
-Volume slab(float rho, int L)
-{
-    GridBuilder b(1.0);
-    b.fillBox({-200, -200, 0}, {199, 199, L - 1}, rho);
-    return b.build();
-}
-
-Camera orthoDown(int size)
-{
-    Camera cam;
-    cam.type = CameraType::Orthographic;
-    cam.eye = {0.3, 0.2, 50};
-    cam.lookAt = {0.3, 0.2, 0};
-    cam.orthoWidth = 20;
-    cam.width = cam.height = size;
-    cam.prepare();
-    return cam;
-}
-
-} // namespace
 
 TEST(SingleScattering, ConstantSlabLitHeadOnMatchesClosedForm)
 {
