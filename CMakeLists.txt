@@ -95,6 +95,7 @@ target_link_libraries(brume_io PUBLIC brume_core PRIVATE OpenEXR::OpenEXR Imath:
 add_library(brume_render STATIC
   src/scene/camera.cpp
   src/scene/scene.cpp
+  src/scene/transfer.cpp
   src/render/integrator.cpp
   src/render/renderer.cpp
   src/render/shadow_cache.cpp

@@ -16,6 +16,7 @@ set(BRUME_TEST_SOURCES
   render/numeric_test.cpp
   render/dense_scattering_test.cpp
   render/inscatter_test.cpp
+  render/transfer_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})

@@ -63,6 +63,15 @@ JSON
 check two-volumes 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --explain
 grep -q "volumes: 2" "$dir/out" || { echo "FAIL: two volumes not explained"; fails=$((fails + 1)); }
 check two-volumes-bounces 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --bounces 2 --spp 2
+# A transfer function from the command line and from a scene (inline), and a JSON file beside the scene.
+check tf-inline 0 "$brume" render "$dir/cloud.vdb" -o "$dir/tf.exr" --res 24x16 --quiet --tf "0:0,0,0,0;0.5:1,0.5,0.2,8" --explain
+grep -q "transfer function 0:0,0,0,0;0.5:1,0.5,0.2,8" "$dir/out" || { echo "FAIL: --tf not in the plan"; fails=$((fails + 1)); }
+echo '{"unit_distance": 0.05, "points": [[0, 0, 0, 0, 0], [0.5, 1, 0.5, 0.2, 0.3]]}' >"$dir/tf.json"
+cat >"$dir/tf_scene.json" <<JSON
+{"film": {"width": 24, "height": 16}, "volumes": [{"file": "cloud.vdb", "medium": {"transfer_function": "tf.json"}}]}
+JSON
+check tf-scene-file 0 "$brume" render "$dir/tf_scene.json" -o "$dir/tf2.exr" --quiet --explain
+grep -q "opacity per 0.05 world units" "$dir/out" || { echo "FAIL: the scene's transfer function file was not read"; cat "$dir/out"; fails=$((fails + 1)); }
 # The march through several volumes, with single scattering: what it computes, said by --explain.
 check two-volumes-march 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --quiet --sigma-s 1 --integrator march --explain
 grep -q "march integrator.*in-scattered light per sample" "$dir/out" || { echo "FAIL: the march through two volumes does not scatter"; cat "$dir/out"; fails=$((fails + 1)); }
@@ -102,6 +111,14 @@ check strict-second-volume 1 "$brume" render "$dir/twonan.json" -o "$dir/strict.
 # Usage errors: status 2.
 check bad-light 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --light 1,2
 check bad-g 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --g 1.5
+check tf-unsorted 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf "0.5:1;0.2:0"
+check tf-duplicate 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf "0.5:1;0.5:0"
+check tf-nan 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf "nan:1"
+check tf-negative 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf "0:1,1,1,-0.5"
+check tf-empty 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf ""
+check tf-unit-without-tf 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf-unit-distance 2
+check tf-missing-file 1 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf "$dir/nope.json"
+grep -q "nope.json: cannot read the transfer function" "$dir/err" || { echo "FAIL: a missing --tf file is not named"; fails=$((fails + 1)); }
 check no-args 2 "$brume"
 check bad-command 2 "$brume" paint
 check bad-flag 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --frobnicate

@@ -65,6 +65,7 @@ const char* kCamera = "Camera (default: perspective on +z of the volume's centre
 const char* kMedium = "Medium (applied to every volume of a scene)";
 const char* kLights = "Lights (given here, they replace the scene file's lights of that kind)";
 const char* kIntegration = "Integration";
+const char* kTransfer = "Transfer function (direct volume rendering: colour and opacity from the value)";
 
 const SceneOption kSceneOptions[] = {
     {"-o,--output", "FILE", kOutput, "image to write (.exr or .png); required unless the scene names one", "", false,
@@ -151,6 +152,39 @@ const SceneOption kSceneOptions[] = {
          l.type = LightDesc::Type::Environment;
          l.color = toVec(parseColor(v.back(), "--env"));
          s.lights.push_back(l);
+     }},
+    {"--tf", "SPEC|FILE.json", kTransfer,
+     "colour and opacity over the value, piecewise linear: \"v:r,g,b,a;v:r,g,b,a;...\" (a point may be v:a, white) or a "
+     "JSON file {\"unit_distance\": d0, \"points\": [[v, r, g, b, a], ...]}; opacity is extinction per world unit "
+     "unless a unit distance is given (docs/transfer-functions.md)", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& t = v.back();
+         const bool file = t.size() > 5 && t.compare(t.size() - 5, 5, ".json") == 0;
+         TransferFunction tf;
+         try {
+             tf = file ? readTransferFunctionFile(t) : parseTransferFunction(t, "--tf");
+         } catch (const ValueError& e) {
+             throw UsageError(e.what());
+         }
+         for (VolumeDesc& d : volumesFor(s, "--tf")) {
+             d.medium.transfer = tf;
+             d.medium.coefficientsGiven = true;
+         }
+     }},
+    {"--tf-unit-distance", "D", kTransfer,
+     "opacity is per distance D (world units), as VTK's ScalarOpacityUnitDistance: extinction -ln(1 - a) / D, so a step "
+     "of length d has opacity 1 - (1 - a)^(d / D)", "0: opacity is extinction", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const double d0 = parseNumber(v.back(), "--tf-unit-distance");
+         for (VolumeDesc& d : volumesFor(s, "--tf-unit-distance")) {
+             if (!d.medium.transfer) throw UsageError("--tf-unit-distance: no transfer function (give --tf)");
+             d.medium.transfer->unitDistance = d0;
+             try {
+                 validateTransferFunction(*d.medium.transfer, "--tf-unit-distance");
+             } catch (const ValueError& e) {
+                 throw UsageError(e.what());
+             }
+         }
      }},
     {"--integrator", "exact|march", kIntegration,
      "exact: closed form per cell along a hierarchical DDA; march: fixed steps with a jittered start, for comparison", "exact", false,

@@ -1,4 +1,5 @@
 #include "brume/render/integrator.h"
+#include "brume/render/layered.h"
 #include "cell_math.h"
 #include "inscatter.h"
 #include "brume/render/phase.h"
@@ -350,6 +351,7 @@ RayContext layerContext(const Layer& layer, Filter filter, double threshold)
     ctx.filter = filter;
     ctx.threshold = threshold;
     ctx.proportional = layer.medium->proportional(ctx.m);
+    ctx.knots = layer.medium->knots();
     if (!ctx.proportional) ctx.m = MediumCoeffs{glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0), 0.0};
     return ctx;
 }
@@ -357,6 +359,7 @@ RayContext layerContext(const Layer& layer, Filter filter, double threshold)
 glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                          WalkCounters& counters)
 {
+    if (!ctx.proportional && ctx.medium) return shapedTransmittance(ctx, o, d, tmax, counters);
     return glm::exp(-ctx.m.sigmaT * shadowDensityIntegral(ctx, o, d, tmax, counters));
 }
 

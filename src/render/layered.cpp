@@ -24,10 +24,21 @@ inline glm::dvec3 expNeg(const glm::dvec3& tau)
 struct LayerRay {  // one camera ray through one layer
     CellRay r;
     RayProfile profile;
-    bool absorbs = false, gridEmits = false;  // the provider's answers, asked once per ray
-    mutable size_t cursor = 0;                // where the last lookup was (profile.h)
+    const Medium* medium = nullptr;
+    bool absorbs = false;       // the provider's answers, asked once per ray
+    bool proportional = false;  // absorbs, with extinction and emission constants times the value
+    bool shaped = false;        // emits, but not proportionally: its emission is integrated per point
+    mutable size_t cursor = 0;  // where the last lookup was (profile.h)
     double at(double t) const { return profile.to(t, r, cursor); }
     double value(double t) const { return profile.value(t, r, cursor); }
+    // Optical depth over [a, b], inside one piece. Between the grid's segments there is nothing, whatever a
+    // provider would say of the value 0 there: the walk skips empty space.
+    glm::dvec3 depth(const MediumCoeffs& m, double a, double b) const
+    {
+        if (proportional) return m.sigmaT * (at(b) - at(a));
+        if (!profile.covers(0.5 * (a + b), cursor)) return glm::dvec3(0.0);
+        return medium->depth([this](double t) { return value(t); }, a, b);
+    }
 };
 
 // Every layer's profile along one ray, and where the ray cuts: per-thread scratch, reused by every ray.
@@ -52,14 +63,17 @@ struct Walk {
                 const bool absorbs = c.medium->absorbs();
                 if (absorbs != (pass == 0)) continue;
                 LayerRay& lr = rays[v];
+                lr.medium = c.medium.get();
                 lr.absorbs = absorbs;
-                lr.gridEmits = !absorbs && c.medium->emits();
+                lr.proportional = absorbs && c.proportional;
+                lr.shaped = c.medium->emits() && !c.proportional;
                 lr.cursor = 0;
                 lr.r = toCellRay(*c.vol, c.filter, o, d);
                 const double sigmaMin = std::min(c.m.sigmaT.x, std::min(c.m.sigmaT.y, c.m.sigmaT.z));
                 const double stopAt = absorbs && lc.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(lc.threshold) / sigmaMin : kInf;
                 tEnd = std::min(tEnd, recordProfile(*c.vol, c.filter, lr.r, stopAt, tEnd, lr.profile, counters));
                 lr.profile.boundaries(ts);
+                if (!c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
                 cellsPerT = std::max(cellsPerT, glm::length(lr.r.d));
             }
         }
@@ -73,7 +87,7 @@ struct Walk {
     {
         glm::dvec3 tau(0.0);
         for (size_t v = 0; v < rays.size(); ++v)
-            if (rays[v].absorbs) tau += lc.layers[v].m.sigmaT * (rays[v].at(b) - rays[v].at(a));
+            if (rays[v].absorbs) tau += rays[v].depth(lc.layers[v].m, a, b);
         return tau;
     }
 };
@@ -122,6 +136,27 @@ glm::dvec3 sourceAt(const LayeredContext& lc, const Walk& w, size_t k, const glm
 
 } // namespace
 
+glm::dvec3 shapedTransmittance(const RayContext& c, const glm::dvec3& o, const glm::dvec3& d, double tmax, WalkCounters& counters)
+{
+    thread_local LayerRay lr;
+    thread_local std::vector<double> ts;
+    lr.medium = c.medium.get();
+    lr.absorbs = true;
+    lr.proportional = false;
+    lr.cursor = 0;
+    lr.r = toCellRay(*c.vol, c.filter, o, d);
+    recordProfile(*c.vol, c.filter, lr.r, kInf, tmax, lr.profile, counters);
+    ts.clear();
+    lr.profile.boundaries(ts);
+    if (!c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
+    std::sort(ts.begin(), ts.end());
+    glm::dvec3 tau(0.0);
+    const double stop = c.threshold > 0.0 ? -std::log(c.threshold) : kInf;  // every channel below the threshold
+    for (size_t k = 0; k + 1 < ts.size() && std::min(tau.x, std::min(tau.y, tau.z)) < stop; ++k)
+        if (ts[k + 1] > ts[k]) tau += lr.depth(c.m, ts[k], ts[k + 1]);
+    return expNeg(tau);
+}
+
 glm::dvec3 transmittanceToLight(const LayeredContext& lc, size_t k, const glm::dvec3& x, const glm::dvec3& toLight,
                                 double dist, WalkCounters& counters)
 {
@@ -134,52 +169,85 @@ glm::dvec3 transmittanceToLight(const LayeredContext& lc, size_t k, const glm::d
     return T;
 }
 
+namespace {
+
+// The emission of the shaped emitters (emission grids, transfer functions) over [a, b] inside one piece,
+// per unit of the transmittance at a: the integral of exp(-tau(a, t)) e(t) dt, by 3-point Gauss-Legendre,
+// halved where the 2-point rule differs from it by more than 1e-6 of it and, seen through the
+// transmittance T in front, by more than kEmissionTolerance of radiance, at most 8 times. The difference
+// estimates the 2-point rule's error; the 3-point rule's, of higher order, is far below it.
+constexpr double kEmissionTolerance = 1e-7;
+glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, double a, double b, double T, int level, WalkCounters& counters)
+{
+    const double mid = 0.5 * (a + b), h = 0.5 * (b - a);
+    auto at = [&](double t) {
+        glm::dvec3 e(0.0);
+        for (const LayerRay& lr : w.rays) {
+            if (!lr.shaped || !lr.profile.covers(t, lr.cursor)) continue;
+            ++counters.emissionLookups;
+            e += lr.medium->emission(lr.value(t));
+        }
+        return positive(e) ? expNeg(w.depth(lc, a, t)) * e : e;
+    };
+    const double g2 = h / 1.7320508075688772, g3 = h * 0.7745966692414834;  // h / sqrt(3), h sqrt(3/5)
+    const glm::dvec3 fm = at(mid), two = h * (at(mid - g2) + at(mid + g2));
+    const glm::dvec3 three = h * (5.0 / 9.0 * (at(mid - g3) + at(mid + g3)) + 8.0 / 9.0 * fm);
+    const glm::dvec3 diff = glm::abs(three - two);
+    const double err = std::max(diff.x, std::max(diff.y, diff.z)), size = std::max(three.x, std::max(three.y, three.z));
+    if (level >= 8 || err <= 1e-6 * size || err * T <= kEmissionTolerance) return three;
+    const glm::dvec3 half = expNeg(w.depth(lc, a, mid));
+    return shapedEmission(lc, w, a, mid, T, level + 1, counters) +
+           half * shapedEmission(lc, w, mid, b, T * std::max(half.x, std::max(half.y, half.z)), level + 1, counters);
+}
+
+} // namespace
+
 RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters)
 {
     Walk& w = scratch();
     w.record(lc, o, d, counters);
     const size_t n = lc.layers.size();
-    bool gridEmission = false;
-    for (const LayerRay& lr : w.rays) gridEmission = gridEmission || lr.gridEmits;
+    bool shaped = false;
+    for (const LayerRay& lr : w.rays) shaped = shaped || lr.shaped;
     RayResult res;
     auto depth = [&](double a, double b) { return w.depth(lc, a, b); };
     const double nudge = 1e-6 / std::max(w.cellsPerT, 1e-300);
-    const double kNode = 0.5 / 1.7320508075688772;  // half of 1 / sqrt(3): 2-point Gauss-Legendre
     thread_local std::vector<SourceSample> last;
-    thread_local std::vector<double> start, end;  // each absorbing layer's integral up to the piece's ends
+    thread_local std::vector<double> start, end;  // each proportional layer's integral up to the piece's ends
     if (scatter) last.assign(lc.lights.size(), SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)});
     start.assign(n, 0.0);
     end.assign(n, 0.0);
     for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
         const double a = w.ts[k], b = w.ts[k + 1];
-        const int pieces = scatter || gridEmission ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * w.cellsPerT)))) : 1;
+        const int pieces = scatter || shaped ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * w.cellsPerT)))) : 1;
         for (int i = 0; i < pieces; ++i) {
             const double pa = a + (b - a) * i / pieces, pb = i + 1 == pieces ? b : a + (b - a) * (i + 1) / pieces;
+            const double mid = 0.5 * (pa + pb);
             glm::dvec3 tau(0.0), E(0.0);
+            bool constant = true;  // every layer's value constant over the piece (nearest, tiles, gaps)
             for (size_t v = 0; v < n; ++v) {
-                if (!w.rays[v].absorbs) continue;
-                start[v] = end[v];
-                end[v] = w.rays[v].at(pb);
-                const double I = end[v] - start[v];
-                tau += lc.layers[v].m.sigmaT * I;
-                E += lc.layers[v].m.emission * I;
+                const LayerRay& lr = w.rays[v];
+                if (lr.proportional) {
+                    start[v] = end[v];
+                    end[v] = lr.at(pb);
+                    const double I = end[v] - start[v];
+                    tau += lc.layers[v].m.sigmaT * I;
+                    E += lc.layers[v].m.emission * I;
+                } else if (lr.absorbs) {
+                    tau += lr.depth(lc.layers[v].m, pa, pb);
+                }
+                if (shaped) constant = constant && (!lr.profile.covers(mid, lr.cursor) || lr.profile.constantAt(mid, lr.cursor));
             }
-            if (gridEmission) {
-                const double mid = 0.5 * (pa + pb), off = kNode * (pb - pa), weight = 0.5 * (pb - pa);
-                for (double tn : {mid - off, mid + off}) {
-                    glm::dvec3 e(0.0);
-                    for (size_t v = 0; v < n; ++v) {
-                        if (!w.rays[v].gridEmits) continue;
-                        const double value = w.rays[v].value(tn);
-                        if (value <= 0.0) continue;
-                        ++counters.emissionLookups;
-                        e += lc.layers[v].medium->emission(value);
-                    }
-                    if (!positive(e)) continue;
-                    glm::dvec3 toNode(0.0);  // optical depth from the piece's start to the node
-                    for (size_t v = 0; v < n; ++v)
-                        if (w.rays[v].absorbs) toNode += lc.layers[v].m.sigmaT * (w.rays[v].at(tn) - start[v]);
-                    res.L += res.T * weight * expNeg(toNode) * e;
+            if (shaped) {
+                if (constant) {
+                    // Every value constant: emission is distributed like the extinction, closed form below.
+                    for (const LayerRay& lr : w.rays)
+                        if (lr.shaped && lr.profile.covers(mid, lr.cursor)) {
+                            ++counters.emissionLookups;
+                            E += lr.medium->emission(lr.value(mid)) * (pb - pa);
+                        }
+                } else {
+                    res.L += res.T * shapedEmission(lc, w, pa, pb, std::max(res.T.x, std::max(res.T.y, res.T.z)), 0, counters);
                 }
             }
             if (scatter && positive(tau))

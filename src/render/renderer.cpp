@@ -106,7 +106,14 @@ RenderPlan makePlan(const LoadedScene& scene)
             if (!sv.color) throw UsageError(tag + "colour grid '" + md.colorGrid + "' was not loaded");
             color = sv.color;
         }
-        if (density) plan.layers.push_back({sv.density, densityMedium(c, color), tag + "density '" + sv.density->gridName + "'"});
+        if (density && md.transfer) {
+            plan.layers.push_back({sv.density, transferMedium(*md.transfer), tag + "grid '" + sv.density->gridName + "'"});
+            perVolume.push_back(tag + "transfer function: colour and opacity from the value (sigma_a, sigma_s, emission and "
+                                "density_scale unused); optical depth exact per cubic piece between control values, emission "
+                                "by adaptive Gauss-Legendre to 1e-6");
+        } else if (density) {
+            plan.layers.push_back({sv.density, densityMedium(c, color), tag + "density '" + sv.density->gridName + "'"});
+        }
         if (!density)
             perVolume.push_back(tag + "volume: off (no density, or density_scale 0): " + (fromGrids ? "only its grids' emission is seen" : "every ray sees the background"));
         if (fromGrids) {
@@ -231,7 +238,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         auto cacheStart = std::chrono::steady_clock::now();
         WalkCounters built;
         for (RayContext& c : lc.layers) {
-            if (!c.medium->absorbs()) continue;
+            if (!c.medium->absorbs() || !c.proportional) continue;  // the cache stores density integrals
             for (Light& l : c.lights) {
                 if (l.type != Light::Type::Directional) continue;
                 caches.push_back(std::make_unique<ShadowCache>(c, l.direction, integ.shadowCacheStride, built));

@@ -201,13 +201,26 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 const json& m = v["medium"];
                 std::string mp = p + ".medium";
                 rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
-                                     "temperature_grid", "temperature_scale", "temperature_offset", "color_grid"});
+                                     "temperature_grid", "temperature_scale", "temperature_offset", "color_grid",
+                                     "transfer_function"});
                 vd.medium.coefficientsGiven = m.contains("sigma_a") || m.contains("sigma_s") || m.contains("emission") ||
                                               m.contains("density_scale");
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
                 if (m.contains("sigma_s")) vd.medium.sigmaS = rd.color(m["sigma_s"], mp + ".sigma_s");
                 if (m.contains("g")) vd.medium.g = rd.number(m["g"], mp + ".g");
                 if (m.contains("emission")) vd.medium.emission = rd.color(m["emission"], mp + ".emission");
+                if (m.contains("transfer_function")) {
+                    // The inline form, or a .json file beside the scene.
+                    const std::string key = mp + ".transfer_function", text = rd.string(m["transfer_function"], key);
+                    const bool isFile = text.size() > 5 && text.compare(text.size() - 5, 5, ".json") == 0;
+                    vd.medium.coefficientsGiven = true;
+                    try {
+                        vd.medium.transfer = isFile ? readTransferFunctionFile(text[0] == '/' ? text : folderOf(file) + text)
+                                                  : parseTransferFunction(text, file + ": " + key);
+                    } catch (const ValueError& e) {
+                        throw IoError(e.what());
+                    }
+                }
                 if (m.contains("color_grid")) vd.medium.colorGrid = rd.string(m["color_grid"], mp + ".color_grid");
                 if (m.contains("emission_grid")) vd.medium.emissionGrid = rd.string(m["emission_grid"], mp + ".emission_grid");
                 if (m.contains("temperature_grid")) vd.medium.temperatureGrid = rd.string(m["temperature_grid"], mp + ".temperature_grid");

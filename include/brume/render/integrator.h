@@ -67,6 +67,7 @@ struct RayContext {
     Filter filter = Filter::Trilinear;
     MediumCoeffs m;  // the provider's coefficients where it is proportional (the closed-form kernels use them)
     bool proportional = false;
+    std::vector<double> knots;  // the provider's knots (medium.h), asked once
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;
     double shadowStep = 0.0;  // voxels: shadow rays by a jittered fixed-step march; 0: exact

@@ -37,6 +37,11 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
                       bool scatter, WalkCounters& counters);
 
+// The transmittance along o + t d over [0, tmax] through one layer whose provider is not proportional:
+// its values recorded by the walk, cut at its segments' ends and knot crossings, the provider's optical
+// depth summed piece by piece (exact for a transfer function with opacity as extinction).
+glm::dvec3 shapedTransmittance(const RayContext& c, const glm::dvec3& o, const glm::dvec3& d, double tmax, WalkCounters& counters);
+
 // The transmittance from world point x to light k through every absorbing layer.
 glm::dvec3 transmittanceToLight(const LayeredContext& lc, size_t k, const glm::dvec3& x, const glm::dvec3& toLight,
                                 double dist, WalkCounters& counters);

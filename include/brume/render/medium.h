@@ -6,11 +6,14 @@
 // then picks the closed-form kernels (integrator.h).
 #pragma once
 #include "brume/core/filter.h"
+#include "brume/scene/transfer.h"
 
 #include <glm/glm.hpp>
 
+#include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace brume {
 
@@ -50,6 +53,12 @@ public:
     virtual bool scatters() const = 0;
     // The colour grid that multiplies scattering, if any.
     virtual const ColorGrid* color() const { return nullptr; }
+    // Values where extinction or emission have kinks (a transfer function's control values): the layered
+    // integrator cuts the ray where the grid's value crosses one, so that each piece is smooth.
+    virtual std::vector<double> knots() const { return {}; }
+    // Optical depth over [a, b] for a provider that is not proportional, where value(t) is the grid's
+    // value along the ray: one cubic crossing no knot on [a, b].
+    virtual glm::dvec3 depth(const std::function<double(double)>& value, double a, double b) const;
     // One phrase for --explain, e.g. "density (sigma_t 1,1,1, emission 0,0,0)".
     virtual std::string describe() const = 0;
 };
@@ -60,6 +69,11 @@ std::shared_ptr<const Medium> densityMedium(const MediumCoeffs& m, const ColorGr
 std::shared_ptr<const Medium> emissionGridMedium(double scale, const glm::dvec3& colour);
 // Emission blackbody(value * scale + offset) * colour (linear sRGB, brightness 1 at 6500 K); no extinction.
 std::shared_ptr<const Medium> blackbodyMedium(double scale, double offset, const glm::dvec3& colour);
+
+// Extinction kappa(v) and associated colour C(v) kappa(v) from a transfer function (scene/transfer.h); no
+// scattering. Optical depth is exact (Simpson on each cubic piece) when opacity is extinction, and to
+// 1e-10 relative (adaptive Simpson) with a unit distance.
+std::shared_ptr<const Medium> transferMedium(const TransferFunction& tf);
 
 // One grid a ray walks and what its values mean.
 struct Layer {

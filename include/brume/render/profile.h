@@ -26,8 +26,13 @@ public:
     double value(double t, const CellRay& r, size_t& cursor) const;
     // Whether some segment holds t.
     bool covers(double t, size_t& cursor) const;
+    // Whether t lies in a constant segment.
+    bool constantAt(double t, size_t& cursor) const;
     // Appends every segment's ends.
     void boundaries(std::vector<double>& out) const;
+    // Appends the t inside each segment where the value crosses one of `knots` (the value is a cubic in t
+    // in a trilinear cell, constant elsewhere), to about 1e-14 of the segment.
+    void crossings(const std::vector<double>& knots, const CellRay& r, std::vector<double>& out) const;
     bool empty() const { return mSegs.empty(); }
 
 private:

@@ -2,6 +2,7 @@
 #pragma once
 #include "brume/core/filter.h"
 #include "brume/scene/camera.h"
+#include "brume/scene/transfer.h"
 #include "brume/volume/input.h"
 
 #include <glm/glm.hpp>
@@ -25,6 +26,9 @@ struct MediumDesc {
     std::string temperatureGrid;  // e = blackbody(value * temperature_scale + temperature_offset) * emission_scale
     double emissionScale = 1.0, temperatureScale = 1.0, temperatureOffset = 0.0;
     std::string colorGrid;  // a vec3 grid whose value multiplies sigma_s (the scattering colour)
+    // Direct volume rendering: colour and opacity from the grid's value (then sigma_a, sigma_s, emission and
+    // density_scale are unused).
+    std::optional<TransferFunction> transfer;
     // False when neither the scene nor the command line gave sigma_a, sigma_s, emission or density_scale:
     // the renderer then chooses the coefficients from the volume (see chooseCoefficients).
     bool coefficientsGiven = false;

@@ -1,0 +1,159 @@
+// Transfer functions against closed forms and brute force: a constant opacity over a box, a linear field
+// through a linear transfer function, a cubic crossing a control value inside a cell, VTK's opacity
+// correction, and bad input.
+#include "brume/core/error.h"
+#include "brume/render/layered.h"
+#include "brume/render/renderer.h"
+#include "brume/volume/builder.h"
+#include "scenes.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace brume;
+using namespace brume::test;
+
+namespace {
+
+MediumDesc withTf(const std::string& spec)
+{
+    MediumDesc m;
+    m.transfer = parseTransferFunction(spec, "test");
+    return m;
+}
+
+IntegratorDesc exactNoCutoff(Filter f)
+{
+    IntegratorDesc integ;
+    integ.filter = f;
+    integ.threshold = 0.0;
+    return integ;
+}
+
+// Brute force: the midpoint rule with n steps of kappa(value) along o + t d over [0, tmax].
+double bruteDepth(const Volume& vol, const TransferFunction& tf, Filter f, glm::dvec3 o, glm::dvec3 d, double tmax, int n)
+{
+    CellRay r = toCellRay(vol, f, o, d);
+    double sum = 0.0, h = tmax / n;
+    for (int i = 0; i < n; ++i) {
+        double t = (i + 0.5) * h;
+        sum += tf.extinction(densityAtCell(vol.tree, f, r.o + t * r.d)) * h;
+    }
+    return sum;
+}
+
+} // namespace
+
+// A box of constant value 0.5, 20 voxels deep along the ray. Nearest: kappa = k over exactly 20 units.
+// Trilinear, with kappa rising linearly from 0 at the value 0 to k at 0.5: the depth is k times the
+// integral of value / 0.5, which the trilinear ramps at both faces keep at 20 (each ramp cell holds 0.5 of
+// a voxel). So alpha = 1 - exp(-20 k) and, with a constant colour C, the colour is C alpha (float pixels:
+// 1e-6).
+TEST(TransferFunction, ConstantOpacityOverABoxIsExpMinusKL)
+{
+    const double k = 0.07;
+    Volume box = zBox(0, 19, 0.5f);
+    const glm::dvec3 C(0.2, 0.5, 0.9);
+    for (Filter f : {Filter::Nearest, Filter::Trilinear}) {
+        MediumDesc m = withTf(f == Filter::Nearest ? "0.5:0.2,0.5,0.9,0.07" : "0:0.2,0.5,0.9,0;0.5:0.2,0.5,0.9,0.07");
+        RenderStats stats;
+        RenderPlan plan = makePlan(LoadedScene::single(&box, m, {}, exactNoCutoff(f)));
+        EXPECT_EQ(plan.kernel, RayKernel::Layered);
+        Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, stats);
+        const double alpha = -std::expm1(-20.0 * k);
+        EXPECT_NEAR(img.pixel(0, 0)[3], alpha, 1e-6) << int(f);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], C[c] * alpha, 1e-6) << int(f) << c;
+    }
+}
+
+// f = 0.1 + 0.04 z (trilinear reproduces a linear field exactly), kappa(v) = 0.5 v on [0, 2] through the
+// TF's two points: along +z through voxel centres z = 0..19 the depth is the integral of 0.5 (0.1 + 0.04 z)
+// over the cells between them, plus the two ramp cells at the faces (to 0 at z = -1 and z = 20): closed
+// forms below. A constant colour C makes the emission C (1 - T) exactly.
+TEST(TransferFunction, LinearFieldThroughALinearTransferFunctionMatchesTheSymbolicIntegral)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
+    Volume vol = b.build();
+    MediumDesc m = withTf("0:0.3,0.6,0.9,0;2:0.3,0.6,0.9,1");
+    RenderStats stats;
+    Image img = renderFrame(orthoAlongZ(), LoadedScene::single(&vol, m, {}, exactNoCutoff(Filter::Trilinear)), FilmDesc{}, {1, false}, stats);
+    // Interior: integral over z in [0, 19] of 0.5 (0.1 + 0.04 z) = 0.5 (1.9 + 0.02 * 361). Ramps: the value
+    // falls linearly to 0 over one cell from v(0) = 0.1 and v(19) = 0.86: 0.5 * v / 2 each. The voxel
+    // values are floats: their rounding (4e-9) is far below the tolerance.
+    const double tau = 0.5 * (1.9 + 0.02 * 361.0) + 0.5 * 0.1 / 2 + 0.5 * 0.86 / 2;
+    const double alpha = -std::expm1(-tau);
+    EXPECT_NEAR(img.pixel(0, 0)[3], alpha, 1e-6);
+    const double C[3] = {0.3, 0.6, 0.9};
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], C[c] * alpha, 1e-6) << c;
+}
+
+// One trilinear cell whose value along a diagonal ray is a cubic that crosses the control value 0.4, where
+// kappa has a kink. Split there, Simpson is exact on both sides: the depth matches a brute-force midpoint
+// rule with 2e6 steps (error ~ 1e-13) to 1e-10. Unsplit, Simpson over the cell is off by more than 1e-5:
+// the test would see it.
+TEST(TransferFunction, PiecesAreSplitWhereTheCubicCrossesAControlValue)
+{
+    GridBuilder b(1.0);
+    const float c[8] = {0.0f, 0.9f, 0.2f, 0.7f, 0.8f, 0.1f, 0.6f, 1.0f};
+    for (int k = 0; k < 8; ++k) b.setVoxel({k >> 2, (k >> 1) & 1, k & 1}, c[k]);
+    Volume vol = b.build();
+    TransferFunction tf = parseTransferFunction("0:0;0.4:3;1:0.5", "test");
+    Layer layer{&vol, transferMedium(tf), "test"};
+    RayContext ctx = layerContext(layer, Filter::Trilinear, 0.0);
+    const glm::dvec3 o(0.02, 0.05, 0.01), d = glm::normalize(glm::dvec3(1.0, 0.93, 0.97));
+    const double tmax = 1.6;
+    WalkCounters counters;
+    const double exact = -std::log(shapedTransmittance(ctx, o, d, tmax, counters).x);
+    const double brute = bruteDepth(vol, tf, Filter::Trilinear, o, d, tmax, 2000000);
+    EXPECT_NEAR(exact, brute, 1e-10);
+    // The same cell without the split: Simpson over the ray's part inside the cell [t0, t1].
+    CellRay r = toCellRay(vol, Filter::Trilinear, o, d);
+    double t0 = 0, t1 = tmax;
+    ASSERT_TRUE(clipToBox(r, glm::dvec3(0.0), glm::dvec3(1.0), t0, t1));
+    auto kappa = [&](double t) { return tf.extinction(densityAtCell(vol.tree, Filter::Trilinear, r.o + t * r.d)); };
+    const double unsplit = (t1 - t0) * (kappa(t0) + 4 * kappa(0.5 * (t0 + t1)) + kappa(t1)) / 6;
+    const double inCell = bruteDepth(vol, tf, Filter::Trilinear, o + t0 * d, d, t1 - t0, 2000000);
+    EXPECT_GT(std::abs(unsplit - inCell), 1e-5) << "the case must need the split";
+}
+
+// VTK's opacity correction: with opacity per unit distance, the march's step of length h has opacity
+// 1 - (1 - a)^(h / d0), exact for a constant value: marches at steps 0.5 and 1 over a box of constant
+// value agree with each other and with the exact integral up to the box's boundary steps (nearest filter:
+// each march misplaces at most one step of the 20, so within alpha's derivative times one step).
+TEST(TransferFunction, OpacityCorrectionMakesMarchesAgree)
+{
+    Volume box = zBox(0, 19, 0.5f);
+    MediumDesc m = withTf("0.5:1,1,1,0.1");
+    m.transfer->unitDistance = 2.0;  // opacity 0.1 per 2 units: kappa = -ln(0.9) / 2
+    const double kappa = -std::log(0.9) / 2.0, alpha = -std::expm1(-20.0 * kappa);
+    for (double step : {0.5, 1.0}) {
+        IntegratorDesc integ = exactNoCutoff(Filter::Nearest);
+        integ.type = IntegratorType::March;
+        integ.step = step;
+        RenderStats stats;
+        Image img = renderFrame(orthoAlongZ(), LoadedScene::single(&box, m, {}, integ), FilmDesc{}, {1, false}, stats);
+        EXPECT_NEAR(img.pixel(0, 0)[3], alpha, kappa * step) << step;  // one step of depth, times dalpha/dtau <= 1
+    }
+    RenderStats stats;
+    Image exact = renderFrame(orthoAlongZ(), LoadedScene::single(&box, m, {}, exactNoCutoff(Filter::Nearest)), FilmDesc{}, {1, false}, stats);
+    EXPECT_NEAR(exact.pixel(0, 0)[3], alpha, 1e-6);
+}
+
+TEST(TransferFunction, BadInputIsRefusedNamingTheOption)
+{
+    for (const char* bad : {"", "1:0.5;0.5:0.2", "0:0.1;0:0.2", "nan:0.1", "0:-1", "0:1,1,1", "0:x", "0.5"}) {
+        try {
+            parseTransferFunction(bad, "--tf");
+            ADD_FAILURE() << "accepted '" << bad << "'";
+        } catch (const ValueError& e) {
+            EXPECT_EQ(std::string(e.what()).rfind("--tf:", 0), 0u) << e.what();
+        }
+    }
+    TransferFunction tf = parseTransferFunction("0:0.5;1:1", "--tf");
+    tf.unitDistance = 1.0;
+    EXPECT_THROW(validateTransferFunction(tf, "--tf"), ValueError);  // opacity 1 per unit distance
+}
