@@ -82,6 +82,17 @@ struct Walk {
         while (!ts.empty() && ts.back() > tEnd) ts.pop_back();
     }
 
+    // The same from a to t where each proportional layer's integral up to a is known: startAt[v].
+    glm::dvec3 depthFrom(const LayeredContext& lc, const double* startAt, double a, double t) const
+    {
+        glm::dvec3 tau(0.0);
+        for (size_t v = 0; v < rays.size(); ++v) {
+            if (rays[v].proportional) tau += lc.layers[v].m.sigmaT * (rays[v].at(t) - startAt[v]);
+            else if (rays[v].absorbs) tau += rays[v].depth(lc.layers[v].m, a, t);
+        }
+        return tau;
+    }
+
     // Optical depth of every absorbing layer together over [a, b].
     glm::dvec3 depth(const LayeredContext& lc, double a, double b) const
     {
@@ -172,32 +183,37 @@ glm::dvec3 transmittanceToLight(const LayeredContext& lc, size_t k, const glm::d
 namespace {
 
 // The emission of the shaped emitters (emission grids, transfer functions) over [a, b] inside one piece,
-// per unit of the transmittance at a: the integral of exp(-tau(a, t)) e(t) dt, by 3-point Gauss-Legendre,
-// halved where the 2-point rule differs from it by more than 1e-6 of it and, seen through the
-// transmittance T in front, by more than kEmissionTolerance of radiance, at most 8 times. The difference
-// estimates the 2-point rule's error; the 3-point rule's, of higher order, is far below it.
-constexpr double kEmissionTolerance = 1e-7;
-glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, double a, double b, double T, int level, WalkCounters& counters)
+// per unit of the transmittance at a: the integral of exp(-tau(a, t)) e(t) dt by 2-point Gauss-Legendre,
+// exact for cubics. Inside a piece e is smooth (pieces end where a transfer function has a kink) and at
+// most one cell long; what 2 nodes miss is then the attenuation's curvature, a relative error of about
+// tau^4 / 4320 for a piece of optical depth tau, so a piece is halved while tau > kMaxPieceDepth (at most
+// 8 times): below 3e-8 relative.
+constexpr double kMaxPieceDepth = 0.1;
+// startAt: each proportional layer's integral up to a.
+glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const double* startAt, double a, double b, const glm::dvec3& tau,
+                          int level, WalkCounters& counters)
 {
-    const double mid = 0.5 * (a + b), h = 0.5 * (b - a);
-    auto at = [&](double t) {
+    if (level < 8 && std::max(tau.x, std::max(tau.y, tau.z)) > kMaxPieceDepth) {
+        const double mid = 0.5 * (a + b);
+        const glm::dvec3 left = w.depthFrom(lc, startAt, a, mid);
+        std::vector<double> atMid(w.rays.size(), 0.0);
+        for (size_t v = 0; v < w.rays.size(); ++v)
+            if (w.rays[v].proportional) atMid[v] = w.rays[v].at(mid);
+        return shapedEmission(lc, w, startAt, a, mid, left, level + 1, counters) +
+               expNeg(left) * shapedEmission(lc, w, atMid.data(), mid, b, tau - left, level + 1, counters);
+    }
+    const double mid = 0.5 * (a + b), off = 0.5 / 1.7320508075688772 * (b - a), weight = 0.5 * (b - a);
+    glm::dvec3 L(0.0);
+    for (double t : {mid - off, mid + off}) {
         glm::dvec3 e(0.0);
         for (const LayerRay& lr : w.rays) {
             if (!lr.shaped || !lr.profile.covers(t, lr.cursor)) continue;
             ++counters.emissionLookups;
             e += lr.medium->emission(lr.value(t));
         }
-        return positive(e) ? expNeg(w.depth(lc, a, t)) * e : e;
-    };
-    const double g2 = h / 1.7320508075688772, g3 = h * 0.7745966692414834;  // h / sqrt(3), h sqrt(3/5)
-    const glm::dvec3 fm = at(mid), two = h * (at(mid - g2) + at(mid + g2));
-    const glm::dvec3 three = h * (5.0 / 9.0 * (at(mid - g3) + at(mid + g3)) + 8.0 / 9.0 * fm);
-    const glm::dvec3 diff = glm::abs(three - two);
-    const double err = std::max(diff.x, std::max(diff.y, diff.z)), size = std::max(three.x, std::max(three.y, three.z));
-    if (level >= 8 || err <= 1e-6 * size || err * T <= kEmissionTolerance) return three;
-    const glm::dvec3 half = expNeg(w.depth(lc, a, mid));
-    return shapedEmission(lc, w, a, mid, T, level + 1, counters) +
-           half * shapedEmission(lc, w, mid, b, T * std::max(half.x, std::max(half.y, half.z)), level + 1, counters);
+        if (positive(e)) L += weight * expNeg(w.depthFrom(lc, startAt, a, t)) * e;
+    }
+    return L;
 }
 
 } // namespace
@@ -247,7 +263,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                             E += lr.medium->emission(lr.value(mid)) * (pb - pa);
                         }
                 } else {
-                    res.L += res.T * shapedEmission(lc, w, pa, pb, std::max(res.T.x, std::max(res.T.y, res.T.z)), 0, counters);
+                    res.L += res.T * shapedEmission(lc, w, start.data(), pa, pb, tau, 0, counters);
                 }
             }
             if (scatter && positive(tau))
