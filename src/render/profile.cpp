@@ -140,13 +140,21 @@ void RayProfile::crossings(const std::vector<double>& knots, const CellRay& r, s
             const double g0 = f(u0), g1 = f(u1);
             for (double k : knots) {
                 if (!((k > g0 && k < g1) || (k < g0 && k > g1))) continue;
-                double lo = u0, hi = u1;
+                // Newton on the cubic, kept inside the bracket (bisection where a step would leave it).
+                double lo = u0, hi = u1, u = u0 + (u1 - u0) * (k - g0) / (g1 - g0);
                 const bool rising = g1 > g0;
                 for (int it = 0; it < 64 && hi - lo > 1e-14 * len; ++it) {
-                    const double mid = 0.5 * (lo + hi);
-                    ((f(mid) < k) == rising ? lo : hi) = mid;
+                    const double fu = f0 + d1 * u + d2 * u * (u - h) + d3 * u * (u - h) * (u - 2.0 * h) - k;
+                    if (fu == 0.0) break;
+                    ((fu < 0.0) == rising ? lo : hi) = u;
+                    const double slope = A * u * u + B * u + C;
+                    const double next = slope != 0.0 ? u - fu / slope : 0.5 * (lo + hi);
+                    const double moved = next > lo && next < hi ? next : 0.5 * (lo + hi);
+                    const bool done = std::abs(moved - u) <= 1e-14 * len;
+                    u = moved;
+                    if (done) break;
                 }
-                out.push_back(s.t0 + 0.5 * (lo + hi));
+                out.push_back(s.t0 + u);
             }
         }
     }

@@ -23,8 +23,16 @@ size_t locate(const std::vector<TransferPoint>& p, double v, double& f)
         f = 1.0;
         return p.size() - 2;
     }
-    auto it = std::upper_bound(p.begin(), p.end(), v, [](double x, const TransferPoint& q) { return x < q.value; });
-    size_t i = size_t(it - p.begin()) - 1;
+    // Lookups come in runs along a ray, mostly in one segment: try the last one first.
+    thread_local const TransferPoint* lastBase = nullptr;
+    thread_local size_t last = 0;
+    size_t i = last;
+    if (lastBase != p.data() || i + 1 >= p.size() || !(v >= p[i].value && v < p[i + 1].value)) {
+        auto it = std::upper_bound(p.begin(), p.end(), v, [](double x, const TransferPoint& q) { return x < q.value; });
+        i = size_t(it - p.begin()) - 1;
+        lastBase = p.data();
+        last = i;
+    }
     f = (v - p[i].value) / (p[i + 1].value - p[i].value);
     return i;
 }
