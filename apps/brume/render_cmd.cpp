@@ -186,6 +186,15 @@ const SceneOption kSceneOptions[] = {
              }
          }
      }},
+    {"--blend", "composite|max", kIntegration,
+     "composite: the emission-absorption integral; max: maximum intensity projection, the largest value along each ray "
+     "(exact; through --tf if given, else grey)", "composite", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& b = v.back();
+         if (b == "composite") s.integrator.blend = Blend::Composite;
+         else if (b == "max") s.integrator.blend = Blend::Maximum;
+         else throw UsageError("--blend: expected composite or max, got '" + b + "'");
+     }},
     {"--integrator", "exact|march", kIntegration,
      "exact: closed form per cell along a hierarchical DDA; march: fixed steps with a jittered start, for comparison", "exact", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
@@ -585,7 +594,7 @@ int renderWith(const RenderArgs& ra)
     // A file with no medium, light or scene: the default look (a key light and a sky fill, with the
     // transmittance cache at every 4th voxel unless a shadow option says otherwise). A medium that gives no
     // coefficient: coefficients chosen from the volume. Both are said by --explain and in a note.
-    const bool defaultLook = !fromScene && vol && !medium.coefficientsGiven && !ra.given("--g") &&
+    const bool defaultLook = !fromScene && vol && !medium.coefficientsGiven && !ra.given("--g") && scene.integrator.blend == Blend::Composite &&
                              scene.lights.empty();
     std::vector<std::string> chosenLines;
     if (defaultLook) {

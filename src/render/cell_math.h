@@ -19,6 +19,47 @@ inline double lerp3(const float* c, const glm::dvec3& u)
     return c0 + (c1 - c0) * u.x;
 }
 
+// The trilinear value along a ray through one cell, f(u) for u = t - t0 in [0, len], as the cubic
+// f0 + d1 u + d2 u (u - h) + d3 u (u - h) (u - 2h), h = len / 3 (Newton's form through four samples).
+struct CellCubic {
+    double len = 0, h = 0, f0 = 0, d1 = 0, d2 = 0, d3 = 0;
+    CellCubic(const float* c, const glm::dvec3& base, const glm::dvec3& d, double t0, double t1) : len(t1 - t0), h(len / 3.0)
+    {
+        auto f = [&](double u) { return lerp3(c, base + (t0 + u) * d); };
+        const double f1 = f(h), f2 = f(2.0 * h), f3 = f(len);
+        f0 = f(0.0);
+        d1 = (f1 - f0) / h;
+        d2 = (f2 - 2.0 * f1 + f0) / (2.0 * h * h);
+        d3 = (f3 - 3.0 * f2 + 3.0 * f1 - f0) / (6.0 * h * h * h);
+    }
+    double at(double u) const { return f0 + d1 * u + d2 * u * (u - h) + d3 * u * (u - h) * (u - 2.0 * h); }
+    // f'(u) = A u^2 + B u + C.
+    double A() const { return 3.0 * d3; }
+    double B() const { return 2.0 * d2 - 6.0 * d3 * h; }
+    double C() const { return d1 - d2 * h + 2.0 * d3 * h * h; }
+    double slope(double u) const { return (A() * u + B()) * u + C(); }
+    // The u in (0, len) where f' = 0, in order; returns how many (0 to 2).
+    int critical(double out[2]) const
+    {
+        const double a = A(), b = B(), c = C();
+        int n = 0;
+        if (a != 0.0) {
+            const double disc = b * b - 4.0 * a * c;
+            if (disc > 0.0) {
+                const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+                double r1 = q / a, r2 = q != 0.0 ? c / q : r1;
+                if (r1 > r2) std::swap(r1, r2);
+                if (r1 > 0.0 && r1 < len) out[n++] = r1;
+                if (r2 > 0.0 && r2 < len && r2 != r1) out[n++] = r2;
+            }
+        } else if (b != 0.0) {
+            const double r1 = -c / b;
+            if (r1 > 0.0 && r1 < len) out[n++] = r1;
+        }
+        return n;
+    }
+};
+
 // Integral of the density over one cell crossing [t0, t1]. Along a ray the trilinear density is a cubic in t,
 // so Simpson's rule is exact.
 inline double cellIntegral(const CellRay& r, double t0, double t1, const Coord& ijk, const float* c)

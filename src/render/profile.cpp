@@ -109,45 +109,27 @@ void RayProfile::crossings(const std::vector<double>& knots, const CellRay& r, s
 {
     for (const Seg& s : mSegs) {
         if (s.constant) continue;
-        const glm::dvec3 base = r.o - glm::dvec3(s.ijk.x, s.ijk.y, s.ijk.z);
-        const double len = s.t1 - s.t0;
-        auto f = [&](double u) { return lerp3(s.c, base + (s.t0 + u) * r.d); };
-        // The cubic f(u) = c0 + c1 u + c2 u^2 + c3 u^3 on [0, len] from four values (Newton's form).
-        const double h = len / 3.0, f0 = f(0.0), f1 = f(h), f2 = f(2.0 * h), f3 = f(len);
-        const double d1 = (f1 - f0) / h, d2 = (f2 - 2.0 * f1 + f0) / (2.0 * h * h),
-                     d3 = (f3 - 3.0 * f2 + 3.0 * f1 - f0) / (6.0 * h * h * h);
-        // f = f0 + d1 u + d2 u (u - h) + d3 u (u - h) (u - 2h): f' = 3 d3 u^2 + (2 d2 - 6 d3 h) u + (d1 - d2 h + 2 d3 h^2).
-        const double A = 3.0 * d3, B = 2.0 * d2 - 6.0 * d3 * h, C = d1 - d2 * h + 2.0 * d3 * h * h;
-        double cuts[4] = {0.0, len, len, len};
+        const CellCubic cubic(s.c, r.o - glm::dvec3(s.ijk.x, s.ijk.y, s.ijk.z), r.d, s.t0, s.t1);
+        const double len = cubic.len;
+        double cuts[4] = {0.0, 0.0, 0.0, 0.0}, inner[2];
+        const int m = cubic.critical(inner);
         int n = 1;
-        if (A != 0.0) {
-            const double disc = B * B - 4.0 * A * C;
-            if (disc > 0.0) {
-                const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
-                double r1 = q / A, r2 = q != 0.0 ? C / q : r1;
-                if (r1 > r2) std::swap(r1, r2);
-                if (r1 > 0.0 && r1 < len) cuts[n++] = r1;
-                if (r2 > 0.0 && r2 < len && r2 != r1) cuts[n++] = r2;
-            }
-        } else if (B != 0.0) {
-            const double r1 = -C / B;
-            if (r1 > 0.0 && r1 < len) cuts[n++] = r1;
-        }
+        for (int q = 0; q < m; ++q) cuts[n++] = inner[q];
         cuts[n++] = len;
-        // On each monotone piece, each knot strictly between its end values is crossed once: bisection.
+        // On each monotone piece, each knot strictly between its end values is crossed once.
         for (int p = 0; p + 1 < n; ++p) {
             const double u0 = cuts[p], u1 = cuts[p + 1];
-            const double g0 = f(u0), g1 = f(u1);
+            const double g0 = cubic.at(u0), g1 = cubic.at(u1);
             for (double k : knots) {
                 if (!((k > g0 && k < g1) || (k < g0 && k > g1))) continue;
                 // Newton on the cubic, kept inside the bracket (bisection where a step would leave it).
                 double lo = u0, hi = u1, u = u0 + (u1 - u0) * (k - g0) / (g1 - g0);
                 const bool rising = g1 > g0;
                 for (int it = 0; it < 64 && hi - lo > 1e-14 * len; ++it) {
-                    const double fu = f0 + d1 * u + d2 * u * (u - h) + d3 * u * (u - h) * (u - 2.0 * h) - k;
+                    const double fu = cubic.at(u) - k;
                     if (fu == 0.0) break;
                     ((fu < 0.0) == rising ? lo : hi) = u;
-                    const double slope = A * u * u + B * u + C;
+                    const double slope = cubic.slope(u);
                     const double next = slope != 0.0 ? u - fu / slope : 0.5 * (lo + hi);
                     const double moved = next > lo && next < hi ? next : 0.5 * (lo + hi);
                     const bool done = std::abs(moved - u) <= 1e-14 * len;

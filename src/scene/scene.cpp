@@ -264,7 +264,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("integrator")) {
         const json& g = root["integrator"];
-        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp"});
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp", "blend"});
         if (g.contains("type")) {
             std::string t = rd.string(g["type"], "integrator.type");
             if (t == "exact") s.integrator.type = IntegratorType::Exact;
@@ -281,6 +281,12 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
         if (g.contains("seed")) s.integrator.seed = uint64_t(rd.integer(g["seed"], "integrator.seed", 0, 9007199254740991L));
         if (g.contains("threshold")) s.integrator.threshold = rd.number(g["threshold"], "integrator.threshold");
         if (g.contains("shadow_step")) s.integrator.shadowStep = rd.number(g["shadow_step"], "integrator.shadow_step");
+        if (g.contains("blend")) {
+            const std::string b = rd.string(g["blend"], "integrator.blend");
+            if (b == "composite") s.integrator.blend = Blend::Composite;
+            else if (b == "max") s.integrator.blend = Blend::Maximum;
+            else rd.fail("integrator.blend", "expected \"composite\" or \"max\"");
+        }
         if (g.contains("bounces")) s.integrator.bounces = int(rd.integer(g["bounces"], "integrator.bounces", 0, 1000));
         if (g.contains("spp")) s.integrator.spp = int(rd.integer(g["spp"], "integrator.spp", 1, 1 << 20));
         if (g.contains("shadow_cache_stride")) {

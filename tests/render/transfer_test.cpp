@@ -3,6 +3,7 @@
 // correction, and bad input.
 #include "brume/core/error.h"
 #include "brume/render/layered.h"
+#include "brume/render/mip.h"
 #include "brume/render/renderer.h"
 #include "brume/volume/builder.h"
 #include "scenes.h"
@@ -156,4 +157,46 @@ TEST(TransferFunction, BadInputIsRefusedNamingTheOption)
     TransferFunction tf = parseTransferFunction("0:0.5;1:1", "--tf");
     tf.unitDistance = 1.0;
     EXPECT_THROW(validateTransferFunction(tf, "--tf"), ValueError);  // opacity 1 per unit distance
+}
+
+// Maximum intensity projection against brute force: the largest of 2e6 samples along each ray lies within
+// the sampling's reach of the exact maximum (below it, by at most half a step times the largest slope,
+// sqrt(3) * range per cell) and never above it (1e-12: rounding). Node skipping: a ray that meets a bright
+// voxel first passes over the dim region behind it, which the composite walk of the same ray crosses.
+TEST(MaximumIntensity, EqualsTheBruteForceMaximum)
+{
+    GridBuilder b(1.0);
+    uint64_t state = 12345;
+    auto rnd = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    };
+    for (int x = 0; x < 12; ++x)
+        for (int y = 0; y < 12; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(rnd()));
+    b.setVoxel({3, 4, 40}, 5.0f);   // a bright voxel far along +z, in another leaf
+    b.setVoxel({11, 0, 45}, 6.0f);  // the brightest, off the ray below: the walk cannot stop at the grid's maximum
+    Volume vol = b.build();
+    for (Filter f : {Filter::Nearest, Filter::Trilinear}) {
+        for (int k = 0; k < 20; ++k) {
+            const glm::dvec3 o(1 + 9 * rnd(), 1 + 9 * rnd(), -5.0), d = glm::normalize(glm::dvec3(rnd() - 0.5, rnd() - 0.5, 3.0));
+            TraversalCounters c;
+            const double exact = maximumAlong(vol, f, o, d, c);
+            const double tmax = 60.0;
+            const int n = 2000000;
+            const CellRay r = toCellRay(vol, f, o, d);
+            double sampled = 0.0;
+            for (int i = 0; i <= n; ++i) sampled = std::max(sampled, densityAtCell(vol.tree, f, r.o + (tmax * i / n) * r.d));
+            EXPECT_LE(sampled, exact + 1e-12) << k;
+            // Trilinear: within half a step times the steepest slope; nearest: the samples land in every
+            // voxel the ray crosses for more than a step (the ray is never that close to an edge here).
+            EXPECT_NEAR(sampled, exact, f == Filter::Trilinear ? 0.5 * tmax / n * std::sqrt(3.0) * 6.0 : 1e-12) << k << " " << int(f);
+        }
+    }
+    TraversalCounters mip;
+    const glm::dvec3 o(3.0, 4.0, 60.0), d(0, 0, -1);  // meets the bright voxel first
+    EXPECT_EQ(maximumAlong(vol, Filter::Nearest, o, d, mip), 5.0);
+    WalkCounters wc;
+    densityIntegral(vol, Filter::Nearest, o, d, 0, 1e30, &wc);
+    EXPECT_LT(mip.cells, wc.cells / 4) << "nodes whose range cannot raise the maximum are not walked";
 }

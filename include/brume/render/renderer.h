@@ -4,6 +4,7 @@
 #include "brume/render/integrator.h"
 #include "brume/render/layered.h"
 #include "brume/render/medium.h"
+#include "brume/render/mip.h"
 #include "brume/render/pathtrace.h"
 #include "brume/scene/camera.h"
 #include "brume/scene/scene.h"
@@ -47,7 +48,8 @@ enum class RayKernel {
     ClosedForm,  // one layer, proportional: the closed-form kernels (integrator.h), specialised per effect
     Layered,     // any layers and providers: the layered exact integrator (layered.h)
     March,       // one layer, proportional, emission and absorption only: the classic march (integrator.h)
-    LayeredMarch // the march through any layers and providers, with single scattering (layered.h)
+    LayeredMarch, // the march through any layers and providers, with single scattering (layered.h)
+    Maximum      // maximum intensity projection of one grid, exact in trilinear cells (mip.h)
 };
 
 // The whole plan of a frame, decided once from the loaded scene: effects that contribute nothing are off
@@ -64,6 +66,7 @@ struct RenderPlan {
     std::vector<Light> lights;   // the lights that contribute to scattering
     glm::dvec3 environment{0.0}; // radiance seen behind the volume
     std::vector<std::string> explain;  // one line per effect: on or off, and why
+    MaximumMapping maximum;            // RayKernel::Maximum: how the largest value becomes a pixel
 };
 
 // Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with

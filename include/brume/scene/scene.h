@@ -61,6 +61,10 @@ struct CameraDesc {
 
 enum class IntegratorType { Exact, March };
 
+// How samples along a ray make a pixel: the emission-absorption integral (composite), or the largest value
+// (maximum intensity projection), VTK's blend modes.
+enum class Blend { Composite, Maximum };
+
 struct IntegratorDesc {
     IntegratorType type = IntegratorType::Exact;
     Filter filter = Filter::Trilinear;
@@ -72,6 +76,7 @@ struct IntegratorDesc {
     double shadowStep = 0.0;   // voxels: shadow rays marched at this step (0: exact shadow rays)
     int bounces = 0;           // multiple scattering: scattering events per path (0: none)
     int spp = 1;               // samples per pixel of the random walks
+    Blend blend = Blend::Composite;
 };
 
 // Where the image goes and what lies behind everything; its size is the camera's (CameraDesc), stored once.

@@ -23,6 +23,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
+#include <utility>
 
 namespace brume {
 
@@ -97,6 +99,13 @@ inline bool ddaGrid(const CellRay& r, const glm::dvec3& origin, double size, int
 // maximum, a majorant for delta and ratio tracking:
 //   bool majorant(double t0, double t1, float maxDensity);
 // (constant regions still come as constant()).
+// A visitor may also have `bool skip(const Range& range)`: slots whose value range it says cannot matter
+// (a maximum intensity projection's, below the maximum found so far) are passed over whole.
+template <class V, class = void>
+struct HasSkip : std::false_type {};
+template <class V>
+struct HasSkip<V, std::void_t<decltype(std::declval<V&>().skip(std::declval<const Range&>()))>> : std::true_type {};
+
 template <class Visitor, bool Coarse = false>
 class TreeWalker {
 public:
@@ -146,6 +155,8 @@ private:
               double t0, double t1)
     {
         if (range.hi <= 0.f) return true;
+        if constexpr (HasSkip<Visitor>::value)
+            if (mVis.skip(range)) return true;
         if (range.isConstant()) {
             ++mCount.cells;
             return mVis.constant(t0, t1, range.lo);
