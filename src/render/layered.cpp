@@ -29,14 +29,51 @@ struct LayerRay {  // one camera ray through one layer
     bool proportional = false;  // absorbs, with extinction and emission constants times the value
     bool shaped = false;        // emits, but not proportionally: its emission is integrated per point
     mutable size_t cursor = 0;  // where the last lookup was (profile.h)
+    // The value on the current piece [pa, pb] as one cubic in t (pieces lie inside one segment), so that
+    // the many lookups a piece makes cost a polynomial each: set by beginPiece for layers that are not
+    // proportional.
+    mutable double pa = 0.0, pb = -1.0, f0 = 0.0, d1 = 0.0, d2 = 0.0, d3 = 0.0, h = 1.0;
+    mutable bool present = false;
     double at(double t) const { return profile.to(t, r, cursor); }
-    double value(double t) const { return profile.value(t, r, cursor); }
+    double value(double t) const
+    {
+        if (t >= pa && t <= pb) {
+            const double u = t - pa;
+            return f0 + u * (d1 + (u - h) * (d2 + (u - 2.0 * h) * d3));
+        }
+        return profile.value(t, r, cursor);
+    }
+    bool covers(double t) const { return t >= pa && t <= pb ? present : profile.covers(t, cursor); }
+    void beginPiece(double a, double b) const
+    {
+        pb = -1.0;  // value() below reads the profile
+        present = profile.covers(0.5 * (a + b), cursor);
+        h = (b - a) / 3.0;
+        const double mid = 0.5 * (a + b);
+        if (!present || !(h > 0.0)) {
+            f0 = d1 = d2 = d3 = 0.0;
+        } else if (profile.constantAt(mid, cursor)) {
+            // A constant segment: its neighbour's value at b may differ (nearest voxels).
+            f0 = profile.value(mid, r, cursor);
+            d1 = d2 = d3 = 0.0;
+        } else {
+            // A cell: the trilinear value is continuous across its faces, so the samples at a and b may
+            // come from the neighbouring segments.
+            const double v0 = value(a), v1 = value(a + h), v2 = value(a + 2.0 * h), v3 = value(b);
+            f0 = v0;
+            d1 = (v1 - v0) / h;
+            d2 = (v2 - 2.0 * v1 + v0) / (2.0 * h * h);
+            d3 = (v3 - 3.0 * v2 + 3.0 * v1 - v0) / (6.0 * h * h * h);
+        }
+        pa = a;
+        pb = b;
+    }
     // Optical depth over [a, b], inside one piece. Between the grid's segments there is nothing, whatever a
     // provider would say of the value 0 there: the walk skips empty space.
     glm::dvec3 depth(const MediumCoeffs& m, double a, double b) const
     {
         if (proportional) return m.sigmaT * (at(b) - at(a));
-        if (!profile.covers(0.5 * (a + b), cursor)) return glm::dvec3(0.0);
+        if (!covers(0.5 * (a + b))) return glm::dvec3(0.0);
         return medium->depth([this](double t) { return value(t); }, a, b);
     }
 };
@@ -68,6 +105,7 @@ struct Walk {
                 lr.proportional = absorbs && c.proportional;
                 lr.shaped = c.medium->emits() && !c.proportional;
                 lr.cursor = 0;
+                lr.pb = -1.0;
                 lr.r = toCellRay(*c.vol, c.filter, o, d);
                 const double sigmaMin = std::min(c.m.sigmaT.x, std::min(c.m.sigmaT.y, c.m.sigmaT.z));
                 const double stopAt = absorbs && lc.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(lc.threshold) / sigmaMin : kInf;
@@ -155,6 +193,7 @@ glm::dvec3 shapedTransmittance(const RayContext& c, const glm::dvec3& o, const g
     lr.absorbs = true;
     lr.proportional = false;
     lr.cursor = 0;
+    lr.pb = -1.0;
     lr.r = toCellRay(*c.vol, c.filter, o, d);
     recordProfile(*c.vol, c.filter, lr.r, kInf, tmax, lr.profile, counters);
     ts.clear();
@@ -207,7 +246,7 @@ glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const double*
     for (double t : {mid - off, mid + off}) {
         glm::dvec3 e(0.0);
         for (const LayerRay& lr : w.rays) {
-            if (!lr.shaped || !lr.profile.covers(t, lr.cursor)) continue;
+            if (!lr.shaped || !lr.covers(t)) continue;
             ++counters.emissionLookups;
             e += lr.medium->emission(lr.value(t));
         }
@@ -243,6 +282,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
             bool constant = true;  // every layer's value constant over the piece (nearest, tiles, gaps)
             for (size_t v = 0; v < n; ++v) {
                 const LayerRay& lr = w.rays[v];
+                if (lr.absorbs && !lr.proportional) lr.beginPiece(pa, pb);  // many lookups per piece: one cubic
                 if (lr.proportional) {
                     start[v] = end[v];
                     end[v] = lr.at(pb);
@@ -258,7 +298,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 if (constant) {
                     // Every value constant: emission is distributed like the extinction, closed form below.
                     for (const LayerRay& lr : w.rays)
-                        if (lr.shaped && lr.profile.covers(mid, lr.cursor)) {
+                        if (lr.shaped && lr.covers(mid)) {
                             ++counters.emissionLookups;
                             E += lr.medium->emission(lr.value(mid)) * (pb - pa);
                         }
