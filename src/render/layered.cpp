@@ -44,6 +44,12 @@ struct LayerRay {  // one camera ray through one layer
         return profile.value(t, r, cursor);
     }
     bool covers(double t) const { return t >= pa && t <= pb ? present : profile.covers(t, cursor); }
+    // The value at t of the segment holding `inside` (a point of the piece t belongs to).
+    double valueIn(double t, double inside) const
+    {
+        if (t >= pa && t <= pb && inside >= pa && inside <= pb) return value(t);
+        return profile.valueIn(t, inside, r, cursor);
+    }
     void beginPiece(double a, double b) const
     {
         pb = -1.0;  // value() below reads the profile
@@ -148,11 +154,12 @@ Walk& scratch()
 }
 
 // The light scattered towards the camera at t per unit extinction: the mixture's albedo at t (each layer's
-// scattering weighted by its phase function) times the light's radiance and transmittance. A shadow ray
-// that would run inside a cell face of any layer is taken from a point moved by `side` into the piece
-// being integrated, as in the one-volume kernel.
+// scattering weighted by its phase function) times the light's radiance and transmittance. The values are
+// those of the piece holding `inside`, also at its ends (where the nearest filter's neighbours differ).
+// A shadow ray that would run inside a cell face of any layer is taken from a point moved by `side` into
+// the piece being integrated, as in the one-volume kernel.
 glm::dvec3 sourceAt(const LayeredContext& lc, const Walk& w, size_t k, const glm::dvec3& o, const glm::dvec3& d, double t,
-                    double side, bool* onFace, WalkCounters& counters)
+                    double inside, double side, bool* onFace, WalkCounters& counters)
 {
     ++counters.inscatter;
     glm::dvec3 x = o + t * d, toLight, radiance;
@@ -172,7 +179,7 @@ glm::dvec3 sourceAt(const LayeredContext& lc, const Walk& w, size_t k, const glm
     for (size_t v = 0; v < w.rays.size(); ++v) {
         if (!w.rays[v].absorbs) continue;
         const Medium& med = *lc.layers[v].medium;
-        const double value = w.rays[v].value(t);
+        const double value = w.rays[v].valueIn(t, inside);
         if (value <= 0.0) continue;
         extinction += med.extinction(value);
         if (med.scatters()) scatter += med.scattering(value, x, lc.filter, counters) * hgPhase(glm::dot(-toLight, -d), med.g());
@@ -308,11 +315,13 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
             }
             if (scatter && positive(tau))
                 for (size_t l = 0; l < lc.lights.size(); ++l) {
-                    auto src = [&](double t) { return sourceAt(lc, w, l, o, d, t, nudge, nullptr, counters); };
+                    auto src = [&](double t) { return sourceAt(lc, w, l, o, d, t, mid, nudge, nullptr, counters); };
                     SourceSample& sa = last[l];
-                    if (sa.t != pa) sa = {pa, src(pa)};
+                    // Within an interval every value is one function, so a piece's start is the previous
+                    // piece's end; where an interval starts, the values may jump (nearest): taken afresh.
+                    if (sa.t != pa || i == 0) sa = {pa, src(pa)};
                     bool onFace = false;
-                    SourceSample sb{pb, sourceAt(lc, w, l, o, d, pb, -nudge, &onFace, counters)};
+                    SourceSample sb{pb, sourceAt(lc, w, l, o, d, pb, mid, -nudge, &onFace, counters)};
                     res.L += res.T * inscatterPiece(sa, sb, tau, src, depth, lc.inscatter, 0, counters.inscatterLimited);
                     sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
                 }
@@ -357,7 +366,7 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 }
             }
             if (scatter)
-                for (size_t l = 0; l < lc.lights.size(); ++l) source += sigmaT * sourceAt(lc, w, l, o, d, t, 0.0, nullptr, counters);
+                for (size_t l = 0; l < lc.lights.size(); ++l) source += sigmaT * sourceAt(lc, w, l, o, d, t, t, 0.0, nullptr, counters);
             for (int c = 0; c < 3; ++c) {
                 const double tau = sigmaT[c] * h;
                 res.L[c] += res.T[c] * (sigmaT[c] > 0.0 ? source[c] / sigmaT[c] * -std::expm1(-tau) : source[c] * h);

@@ -93,6 +93,14 @@ double RayProfile::value(double t, const CellRay& r, size_t& cursor) const
     return lerp3(s->c, r.o + t * r.d - glm::dvec3(s->ijk.x, s->ijk.y, s->ijk.z));
 }
 
+double RayProfile::valueIn(double t, double inside, const CellRay& r, size_t& cursor) const
+{
+    const Seg* s = segmentBefore(inside, cursor);
+    if (!s || !(inside < s->t1)) return 0.0;
+    if (s->constant) return s->v;
+    return lerp3(s->c, r.o + t * r.d - glm::dvec3(s->ijk.x, s->ijk.y, s->ijk.z));
+}
+
 bool RayProfile::covers(double t, size_t& cursor) const
 {
     const Seg* s = segmentBefore(t, cursor);

@@ -200,3 +200,38 @@ TEST(MaximumIntensity, EqualsTheBruteForceMaximum)
     densityIntegral(vol, Filter::Nearest, o, d, 0, 1e30, &wc);
     EXPECT_LT(mip.cells, wc.cells / 4) << "nodes whose range cannot raise the maximum are not walked";
 }
+
+// A transfer-function layer shadows and hides a scattering slab: a slab of density rho (z in [0, L)) lit
+// head-on along -z and seen along -z, under a layer of value 0.5 (z in [L, L + M)) whose transfer function
+// gives extinction k and no colour. The light reaches the slab through k M and the camera sees it through
+// k M again: L = exp(-2 k M) sigma_s rho p(-1) E (1 - exp(-2 sigma L)) / (2 sigma), sigma = sigma_t rho
+// (the slab's closed form; float pixels: 2e-7 relative, as for the slab alone).
+TEST(TransferFunction, ShadowsAndHidesOtherVolumesExactly)
+{
+    const float rho = 0.5f;
+    const int L = 20, M = 6;
+    Volume slabVol = slab(rho, L);
+    GridBuilder b(1.0);
+    b.fillBox({-200, -200, L}, {199, 199, L + M - 1}, 0.5f);
+    Volume layer = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.02, 0.04, 0.01);
+    m.sigmaS = glm::dvec3(0.08, 0.05, 0.1);
+    const double k = 0.09;
+    MediumDesc tf = withTf("0.5:0,0,0,0.09");
+    LightDesc light;
+    light.direction = {0, 0, -1};
+    light.intensity = 3.0;
+    LoadedScene s;
+    s.volumes = {SceneVolume{&slabVol, m}, SceneVolume{&layer, tf}};
+    s.lights = {light};
+    s.integrator = exactNoCutoff(Filter::Nearest);
+    RenderStats stats;
+    Image img = renderFrame(orthoDown(4), s, FilmDesc{}, {2, false}, stats);
+    for (int c = 0; c < 3; ++c) {
+        const double sg = (m.sigmaA[c] + m.sigmaS[c]) * rho;
+        const double expected = std::exp(-2.0 * k * M) * m.sigmaS[c] * rho * (1.0 / (4.0 * M_PI)) * light.intensity *
+                                -std::expm1(-2.0 * sg * L) / (2.0 * sg);
+        EXPECT_NEAR(img.pixel(1, 2)[c], expected, 2e-7 * expected) << c;
+    }
+}

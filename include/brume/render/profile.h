@@ -24,6 +24,9 @@ public:
     double to(double t, const CellRay& r, size_t& cursor) const;
     // The value at t (0 outside every segment).
     double value(double t, const CellRay& r, size_t& cursor) const;
+    // The value at t of the segment that holds `inside` (0 where none does): at a segment's end, its own
+    // limit rather than its neighbour's value (they differ for the nearest filter).
+    double valueIn(double t, double inside, const CellRay& r, size_t& cursor) const;
     // Whether some segment holds t.
     bool covers(double t, size_t& cursor) const;
     // Whether t lies in a constant segment.
