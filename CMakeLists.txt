@@ -96,6 +96,7 @@ add_library(brume_render STATIC
   src/scene/camera.cpp
   src/scene/scene.cpp
   src/scene/transfer.cpp
+  src/scene/transfer_presets.cpp
   src/render/integrator.cpp
   src/render/renderer.cpp
   src/render/shadow_cache.cpp

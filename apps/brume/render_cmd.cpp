@@ -154,8 +154,8 @@ const SceneOption kSceneOptions[] = {
          s.lights.push_back(l);
      }},
     {"--tf", "SPEC|FILE.json", kTransfer,
-     "colour and opacity over the value, piecewise linear: \"v:r,g,b,a;v:r,g,b,a;...\" (a point may be v:a, white) or a "
-     "JSON file {\"unit_distance\": d0, \"points\": [[v, r, g, b, a], ...]}; opacity is extinction per world unit "
+     "colour and opacity over the value, piecewise linear: \"v:r,g,b,a;v:r,g,b,a;...\" (a point may be v:a, white), a "
+     "3D Slicer preset (CT-AAA, CT-Bone, CT-Soft-Tissue, MR-Angio, MR-Default) or a JSON file {\"unit_distance\": d0, \"points\": [[v, r, g, b, a], ...]}; opacity is extinction per world unit "
      "unless a unit distance is given (docs/transfer-functions.md)", "", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const std::string& t = v.back();

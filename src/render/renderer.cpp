@@ -181,7 +181,7 @@ RenderPlan makePlan(const LoadedScene& scene)
         break;
     case RayKernel::Layered:
         x.push_back("volume: on, exact integrator, " + filter + " filter: layered (" + std::to_string(plan.layers.size()) +
-                    " layers cut where any layer's segments end; optical depth exact, emission from grids by 2-point Gauss-Legendre)");
+                    " layers cut where any layer's segments end or a transfer function's control value is crossed; optical depth exact, emission from grids and transfer functions by 2-point Gauss-Legendre per piece)");
         break;
     case RayKernel::March:
         x.push_back("volume: on, march integrator, " + filter + " filter, step " + std::to_string(integ.step) + " voxels (one layer)");

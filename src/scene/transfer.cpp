@@ -126,6 +126,12 @@ void validateTransferFunction(const TransferFunction& tf, const std::string& wha
 TransferFunction parseTransferFunction(const std::string& text, const std::string& what)
 {
     TransferFunction tf;
+    if (!text.empty() && text.find(':') == std::string::npos && text.find_first_of("0123456789.-+") != 0) {
+        if (transferPreset(text, tf)) return tf;
+        std::string names;
+        for (const std::string& n : transferPresetNames()) names += (names.empty() ? "" : ", ") + n;
+        throw ValueError(what + ": unknown preset '" + text + "' (presets: " + names + ")");
+    }
     std::stringstream ss(text);
     std::string item;
     while (std::getline(ss, item, ';')) {

@@ -235,3 +235,23 @@ TEST(TransferFunction, ShadowsAndHidesOtherVolumesExactly)
         EXPECT_NEAR(img.pixel(1, 2)[c], expected, 2e-7 * expected) << c;
     }
 }
+
+// Slicer's presets load, validate, and reproduce their published control points (a point of the opacity
+// function and one of the colour function of CT-Bone, exactly as published).
+TEST(TransferFunction, EveryPresetLoads)
+{
+    for (const std::string& name : transferPresetNames()) {
+        TransferFunction tf = parseTransferFunction(name, "--tf");
+        EXPECT_NO_THROW(validateTransferFunction(tf, name)) << name;
+        EXPECT_GT(tf.unitDistance, 0.0) << name;
+        EXPECT_GE(tf.points.size(), 4u) << name;
+    }
+    EXPECT_EQ(transferPresetNames().size(), 5u);
+    TransferFunction bone = parseTransferFunction("CT-Bone", "--tf");
+    EXPECT_DOUBLE_EQ(bone.opacity(641.385), 0.715686);
+    const glm::dvec3 c = bone.color(-16.4458);
+    EXPECT_DOUBLE_EQ(c.x, 0.729412);
+    EXPECT_DOUBLE_EQ(c.y, 0.254902);
+    EXPECT_DOUBLE_EQ(c.z, 0.301961);
+    EXPECT_THROW(parseTransferFunction("CT-Nope", "--tf"), ValueError);
+}

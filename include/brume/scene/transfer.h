@@ -44,8 +44,13 @@ struct TransferFunction {
 // opacity of 1 or more with a unit distance (it would be infinite extinction), or a bad unit distance.
 void validateTransferFunction(const TransferFunction& tf, const std::string& what);
 
-// The inline form "v:r,g,b,a;v:r,g,b,a;..." (a point may also be "v:a", white), validated. Throws
-// ValueError naming `what`.
+// 3D Slicer's presets (CT-AAA, CT-Bone, CT-Soft-Tissue, MR-Angio, MR-Default) from their published
+// control points, opacity per 1 world unit as VTK's: true and `out` set where `name` is one.
+bool transferPreset(const std::string& name, TransferFunction& out);
+std::vector<std::string> transferPresetNames();
+
+// The inline form "v:r,g,b,a;v:r,g,b,a;..." (a point may also be "v:a", white), or a preset's name,
+// validated. Throws ValueError naming `what`.
 TransferFunction parseTransferFunction(const std::string& text, const std::string& what);
 
 // A JSON file {"unit_distance": d0 (optional), "points": [[v, r, g, b, a], ...]}, validated. Throws
