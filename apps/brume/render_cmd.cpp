@@ -195,6 +195,15 @@ const SceneOption kSceneOptions[] = {
          else if (b == "max") s.integrator.blend = Blend::Maximum;
          else throw UsageError("--blend: expected composite or max, got '" + b + "'");
      }},
+    {"--order", "front-to-back|back-to-front", kIntegration,
+     "compositing order: front to back (with early termination) or back to front (every piece, from the far end); "
+     "the same image to rounding", "front-to-back", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& o = v.back();
+         if (o == "front-to-back") s.integrator.backToFront = false;
+         else if (o == "back-to-front") s.integrator.backToFront = true;
+         else throw UsageError("--order: expected front-to-back or back-to-front, got '" + o + "'");
+     }},
     {"--integrator", "exact|march", kIntegration,
      "exact: closed form per cell along a hierarchical DDA; march: fixed steps with a jittered start, for comparison", "exact", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {

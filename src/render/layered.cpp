@@ -114,7 +114,9 @@ struct Walk {
                 lr.pb = -1.0;
                 lr.r = toCellRay(*c.vol, c.filter, o, d);
                 const double sigmaMin = std::min(c.m.sigmaT.x, std::min(c.m.sigmaT.y, c.m.sigmaT.z));
-                const double stopAt = absorbs && lc.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(lc.threshold) / sigmaMin : kInf;
+                const double stopAt = absorbs && !lc.backToFront && lc.threshold > 0.0 && sigmaMin > 0.0
+                                          ? -std::log(lc.threshold) / sigmaMin
+                                          : kInf;  // back to front walks the whole ray
                 tEnd = std::min(tEnd, recordProfile(*c.vol, c.filter, lr.r, stopAt, tEnd, lr.profile, counters));
                 lr.profile.boundaries(ts);
                 if (!c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
@@ -262,10 +264,29 @@ glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const double*
     return L;
 }
 
+// Back to front: the pieces' own radiance and transmittance in ray order, composited from the far end,
+// C = L_i + T_i C, the lecture's back-to-front operator on associated colours (no early termination: the
+// far end is not known to be hidden until the front is composited).
+struct Piece {
+    glm::dvec3 L, T;
+};
+thread_local std::vector<Piece> kept;
+
+RayResult compositeBackToFront(const glm::dvec3& T)
+{
+    RayResult res;
+    glm::dvec3 C(0.0);
+    for (auto it = kept.rbegin(); it != kept.rend(); ++it) C = it->L + it->T * C;
+    res.L = C;
+    res.T = T;
+    return res;
+}
+
 } // namespace
 
 RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters)
 {
+    kept.clear();
     Walk& w = scratch();
     w.record(lc, o, d, counters);
     const size_t n = lc.layers.size();
@@ -285,7 +306,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
         for (int i = 0; i < pieces; ++i) {
             const double pa = a + (b - a) * i / pieces, pb = i + 1 == pieces ? b : a + (b - a) * (i + 1) / pieces;
             const double mid = 0.5 * (pa + pb);
-            glm::dvec3 tau(0.0), E(0.0);
+            glm::dvec3 tau(0.0), E(0.0), own(0.0);  // own: the piece's radiance per unit transmittance in front
             bool constant = true;  // every layer's value constant over the piece (nearest, tiles, gaps)
             for (size_t v = 0; v < n; ++v) {
                 const LayerRay& lr = w.rays[v];
@@ -310,7 +331,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                             E += lr.medium->emission(lr.value(mid)) * (pb - pa);
                         }
                 } else {
-                    res.L += res.T * shapedEmission(lc, w, start.data(), pa, pb, tau, 0, counters);
+                    own += shapedEmission(lc, w, start.data(), pa, pb, tau, 0, counters);
                 }
             }
             if (scatter && positive(tau))
@@ -322,22 +343,26 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                     if (sa.t != pa || i == 0) sa = {pa, src(pa)};
                     bool onFace = false;
                     SourceSample sb{pb, sourceAt(lc, w, l, o, d, pb, mid, -nudge, &onFace, counters)};
-                    res.L += res.T * inscatterPiece(sa, sb, tau, src, depth, lc.inscatter, 0, counters.inscatterLimited);
+                    own += inscatterPiece(sa, sb, tau, src, depth, lc.inscatter, 0, counters.inscatterLimited);
                     sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
                 }
             // Emission distributed like the extinction inside the piece: exact for one volume.
             if (positive(E))
-                for (int c = 0; c < 3; ++c) res.L[c] += res.T[c] * E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
-            res.T *= expNeg(tau);
+                for (int c = 0; c < 3; ++c) own[c] += E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
+            const glm::dvec3 Tp = expNeg(tau);
+            if (lc.backToFront) kept.push_back({own, Tp});
+            else res.L += res.T * own;
+            res.T *= Tp;
         }
-        if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) break;
+        if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) break;
     }
-    return res;
+    return lc.backToFront ? compositeBackToFront(res.T) : res;
 }
 
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
                       bool scatter, WalkCounters& counters)
 {
+    kept.clear();
     Walk& w = scratch();
     w.record(lc, o, d, counters);
     RayResult res;
@@ -367,15 +392,19 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
             }
             if (scatter)
                 for (size_t l = 0; l < lc.lights.size(); ++l) source += sigmaT * sourceAt(lc, w, l, o, d, t, t, 0.0, nullptr, counters);
+            glm::dvec3 own, Tp;
             for (int c = 0; c < 3; ++c) {
                 const double tau = sigmaT[c] * h;
-                res.L[c] += res.T[c] * (sigmaT[c] > 0.0 ? source[c] / sigmaT[c] * -std::expm1(-tau) : source[c] * h);
-                res.T[c] *= std::exp(-tau);
+                own[c] = sigmaT[c] > 0.0 ? source[c] / sigmaT[c] * -std::expm1(-tau) : source[c] * h;
+                Tp[c] = std::exp(-tau);
             }
-            if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+            if (lc.backToFront) kept.push_back({own, Tp});
+            else res.L += res.T * own;
+            res.T *= Tp;
+            if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
         }
     }
-    return res;
+    return lc.backToFront ? compositeBackToFront(res.T) : res;
 }
 
 } // namespace brume

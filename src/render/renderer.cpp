@@ -141,7 +141,8 @@ RenderPlan makePlan(const LoadedScene& scene)
     plan.multipleScattering = scatters && integ.bounces > 0 && (!plan.lights.empty() || positive(plan.environment));
     plan.shadowCache = integ.shadowCache && plan.scattering;
     MediumCoeffs unusedCoeffs;
-    const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs);
+    // Back to front is the layered integrators' (they keep each piece).
+    const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs) && !integ.backToFront;
     const bool march = integ.type == IntegratorType::March;
     if (integ.blend == Blend::Maximum) {
         if (nVolumes > 1) throw UsageError("--blend max projects one volume (the scene has " + std::to_string(nVolumes) + ")");
@@ -192,6 +193,8 @@ RenderPlan makePlan(const LoadedScene& scene)
                     (plan.scattering ? ", in-scattered light per sample" : ""));
         break;
     }
+    if (integ.backToFront && plan.kernel != RayKernel::Background)
+        x.push_back("order: back to front: every piece of a ray kept and composited from the far end (no early termination)");
     x.insert(x.end(), perVolume.begin(), perVolume.end());
     if (plan.multipleScattering)
         x.push_back("multiple scattering: on (" + std::to_string(integ.bounces) + " bounces, " + std::to_string(integ.spp) +
@@ -242,6 +245,7 @@ LayeredContext frameContext(const RenderPlan& plan)
     lc.lights = plan.lights;
     lc.filter = integ.filter;
     lc.threshold = integ.threshold;
+    lc.backToFront = integ.backToFront;
     for (const Layer& layer : plan.layers) {
         RayContext c = layerContext(layer, integ.filter, integ.threshold);
         c.shadowStep = integ.shadowStep;

@@ -264,7 +264,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("integrator")) {
         const json& g = root["integrator"];
-        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp", "blend"});
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp", "blend", "order"});
         if (g.contains("type")) {
             std::string t = rd.string(g["type"], "integrator.type");
             if (t == "exact") s.integrator.type = IntegratorType::Exact;
@@ -286,6 +286,11 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
             if (b == "composite") s.integrator.blend = Blend::Composite;
             else if (b == "max") s.integrator.blend = Blend::Maximum;
             else rd.fail("integrator.blend", "expected \"composite\" or \"max\"");
+        }
+        if (g.contains("order")) {
+            const std::string o = rd.string(g["order"], "integrator.order");
+            if (o == "front-to-back" || o == "back-to-front") s.integrator.backToFront = o == "back-to-front";
+            else rd.fail("integrator.order", "expected \"front-to-back\" or \"back-to-front\"");
         }
         if (g.contains("bounces")) s.integrator.bounces = int(rd.integer(g["bounces"], "integrator.bounces", 0, 1000));
         if (g.contains("spp")) s.integrator.spp = int(rd.integer(g["spp"], "integrator.spp", 1, 1 << 20));

@@ -113,3 +113,45 @@ TEST(RealFiles, EveryFloatGridRendersFinitePixels)
     }
     EXPECT_GE(rendered, 5);
 }
+
+// The lecture's two compositing orders on associated colours give the same image on real data: front to
+// back (with early termination at 1e-6) and back to front from the far end, through a transfer function
+// and through a scattering medium lit by a sun. They sum the same pieces in another order; what early
+// termination leaves out is below 1e-6 of the transmittance: 2e-6 per pixel (float pixels add 6e-8).
+TEST(RealFiles, BackToFrontEqualsFrontToBack)
+{
+    const std::string f = std::string(BRUME_SHARED_DATA) + "/taichi_cloud.vdb";
+    if (vdbFiles().empty()) {
+        if (underCi()) FAIL() << BRUME_SHARED_DATA << " is not here and CI=true";
+        GTEST_SKIP() << BRUME_SHARED_DATA << " is not here";
+    }
+    Volume vol = loadVolume(f, "");
+    glm::dvec3 lo, hi;
+    vol.densityBoundsWorld(true, lo, hi);
+    Camera cam = frameBox(lo, hi, CameraType::Perspective, 40, 40, 24);
+    cam.prepare();
+    MediumDesc tf;
+    tf.transfer = parseTransferFunction("0:0,0,0,0;0.2:0.2,0.4,1,0.5;0.6:1,0.8,0.3,3;1:1,1,1,6", "test");
+    MediumDesc lit;
+    lit.sigmaA = glm::dvec3(0.1);
+    lit.sigmaS = glm::dvec3(0.6, 0.5, 0.4);
+    LightDesc sun;
+    sun.direction = glm::normalize(glm::dvec3(0.3, -1, -0.4));
+    for (const auto& [m, lights] : {std::make_pair(tf, std::vector<LightDesc>{}), std::make_pair(lit, std::vector<LightDesc>{sun})}) {
+        IntegratorDesc integ;
+        RenderStats a, b;
+        Image front = renderFrame(cam, LoadedScene::single(&vol, m, lights, integ), FilmDesc{}, {2, false}, a);
+        integ.backToFront = true;
+        RenderPlan plan = makePlan(LoadedScene::single(&vol, m, lights, integ));
+        EXPECT_EQ(plan.kernel, RayKernel::Layered);
+        Image back = renderFrame(cam, plan, FilmDesc{}, {2, false}, b);
+        double worst = 0, alpha = 0;
+        for (size_t i = 0; i < front.rgba.size(); ++i) worst = std::max(worst, double(std::abs(front.rgba[i] - back.rgba[i])));
+        for (size_t i = 3; i < front.rgba.size(); i += 4) alpha += front.rgba[i];
+        EXPECT_LT(worst, 2e-6);
+        EXPECT_GT(alpha, 10.0) << "the cloud is in view";
+        // The density's walk stops where front to back would; a transfer function's is whole in both.
+        if (lights.empty()) EXPECT_EQ(b.cells, a.cells);
+        else EXPECT_GT(b.cells, a.cells) << "back to front walks past where front to back stops";
+    }
+}

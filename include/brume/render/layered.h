@@ -28,6 +28,7 @@ struct LayeredContext {
     Filter filter = Filter::Trilinear;
     double threshold = 1e-6;
     InscatterSettings inscatter;
+    bool backToFront = false;  // composite the pieces from the far end (no early termination)
 };
 
 // The exact composite of every layer along o + t d, t >= 0; in-scattering only when `scatter`.

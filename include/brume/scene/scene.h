@@ -77,6 +77,7 @@ struct IntegratorDesc {
     int bounces = 0;           // multiple scattering: scattering events per path (0: none)
     int spp = 1;               // samples per pixel of the random walks
     Blend blend = Blend::Composite;
+    bool backToFront = false;  // composite from the far end (the lecture's other order); the same image
 };
 
 // Where the image goes and what lies behind everything; its size is the camera's (CameraDesc), stored once.
