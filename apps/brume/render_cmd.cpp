@@ -186,14 +186,17 @@ const SceneOption kSceneOptions[] = {
              }
          }
      }},
-    {"--blend", "composite|max", kIntegration,
-     "composite: the emission-absorption integral; max: maximum intensity projection, the largest value along each ray "
-     "(exact; through --tf if given, else grey)", "composite", false,
+    {"--blend", "composite|max|min|average", kIntegration,
+     "composite: the emission-absorption integral; max: maximum intensity projection, the largest value along each ray; "
+     "min: the smallest, average: the mean value of the data each ray crosses (all exact; through --tf if given, else "
+     "grey)", "composite", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const std::string& b = v.back();
          if (b == "composite") s.integrator.blend = Blend::Composite;
          else if (b == "max") s.integrator.blend = Blend::Maximum;
-         else throw UsageError("--blend: expected composite or max, got '" + b + "'");
+         else if (b == "min") s.integrator.blend = Blend::Minimum;
+         else if (b == "average") s.integrator.blend = Blend::Average;
+         else throw UsageError("--blend: expected composite, max, min or average, got '" + b + "'");
      }},
     {"--order", "front-to-back|back-to-front", kIntegration,
      "compositing order: front to back (with early termination) or back to front (every piece, from the far end); "

@@ -144,27 +144,32 @@ RenderPlan makePlan(const LoadedScene& scene)
     // Back to front is the layered integrators' (they keep each piece).
     const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs) && !integ.backToFront;
     const bool march = integ.type == IntegratorType::March;
-    if (integ.blend == Blend::Maximum) {
-        if (nVolumes > 1) throw UsageError("--blend max projects one volume (the scene has " + std::to_string(nVolumes) + ")");
-        if (integ.type == IntegratorType::March) throw UsageError("--blend max is exact: it takes no --integrator march");
+    if (integ.blend != Blend::Composite) {
+        const char* what = integ.blend == Blend::Maximum ? "maximum intensity projection, the largest value along each ray"
+                           : integ.blend == Blend::Minimum ? "minimum intensity projection, the smallest value of the data each ray crosses"
+                                                           : "average intensity, the mean value over the data each ray crosses";
+        if (nVolumes > 1) throw UsageError("--blend projects one volume (the scene has " + std::to_string(nVolumes) + ")");
+        if (integ.type == IntegratorType::March) throw UsageError("--blend max, min and average are exact: they take no --integrator march");
         plan.layers.clear();
         plan.emission = plan.scattering = plan.multipleScattering = plan.shadowCache = false;
         const SceneVolume& sv = scene.volumes.at(0);
         if (sv.density && sv.density->tree.hasDensity()) {
-            plan.kernel = RayKernel::Maximum;
+            plan.kernel = RayKernel::Projection;
             plan.layers.push_back({sv.density, densityMedium(MediumCoeffs{}), "grid '" + sv.density->gridName + "'"});
-            plan.maximum.transfer = sv.medium.transfer;
-            plan.maximum.scale = 1.0 / std::max(1e-300, double(sv.density->tree.valueRange().hi));
+            plan.projection.blend = integ.blend;
+            plan.projection.transfer = sv.medium.transfer;
+            plan.projection.scale = 1.0 / std::max(1e-300, double(sv.density->tree.valueRange().hi));
         } else {
             plan.kernel = RayKernel::Background;
         }
         x.clear();
-        x.push_back(plan.kernel == RayKernel::Maximum
-                        ? std::string("blend: maximum intensity projection, the largest value along each ray: exact (the cubic's "
-                                      "maximum in trilinear cells), skipping every node whose range cannot raise it; ") +
-                              (plan.maximum.transfer ? "colour and opacity from the transfer function at that value"
-                                                     : "grey, the value over the grid's largest")
-                        : std::string("blend: maximum intensity projection of an empty grid: the background"));
+        x.push_back(std::string("blend: ") + what +
+                    (plan.kernel == RayKernel::Projection
+                         ? std::string(": exact (in trilinear cells the cubic's extremes, or its integral)") +
+                               (integ.blend == Blend::Average ? "" : ", passing over every node whose range cannot change it") + "; " +
+                               (plan.projection.transfer ? "colour and opacity from the transfer function at that value"
+                                                         : "opaque grey, the value over the grid's largest")
+                         : std::string(" of an empty grid: the background")));
         return plan;
     }
     if (plan.layers.empty()) plan.kernel = RayKernel::Background;
@@ -176,7 +181,7 @@ RenderPlan makePlan(const LoadedScene& scene)
     const std::string filter = integ.filter == Filter::Trilinear ? "trilinear" : "nearest";
     switch (plan.kernel) {
     case RayKernel::Background:
-    case RayKernel::Maximum: break;  // planned above
+    case RayKernel::Projection: break;  // planned above
     case RayKernel::ClosedForm:
         x.push_back("volume: on, exact integrator, " + filter + " filter: closed form per cell (one layer, extinction and emission proportional to density)");
         break;
@@ -291,7 +296,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         case RayKernel::March:
             return integrateMarch(*one->vol, integ.filter, one->m, o, d, 0.0, inf, integ.threshold, integ.step, jitter, counters);
         case RayKernel::LayeredMarch: return marchLayers(lc, o, d, integ.step, jitter, scatter, counters);
-        case RayKernel::Maximum: return maximumIntensity(*one->vol, integ.filter, plan.maximum, o, d, counters);
+        case RayKernel::Projection: return projectRay(*one->vol, integ.filter, plan.projection, o, d, counters);
         }
         return RayResult{};
     };

@@ -285,7 +285,9 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
             const std::string b = rd.string(g["blend"], "integrator.blend");
             if (b == "composite") s.integrator.blend = Blend::Composite;
             else if (b == "max") s.integrator.blend = Blend::Maximum;
-            else rd.fail("integrator.blend", "expected \"composite\" or \"max\"");
+            else if (b == "min") s.integrator.blend = Blend::Minimum;
+            else if (b == "average") s.integrator.blend = Blend::Average;
+            else rd.fail("integrator.blend", "expected \"composite\", \"max\", \"min\" or \"average\"");
         }
         if (g.contains("order")) {
             const std::string o = rd.string(g["order"], "integrator.order");

@@ -181,7 +181,8 @@ TEST(MaximumIntensity, EqualsTheBruteForceMaximum)
         for (int k = 0; k < 20; ++k) {
             const glm::dvec3 o(1 + 9 * rnd(), 1 + 9 * rnd(), -5.0), d = glm::normalize(glm::dvec3(rnd() - 0.5, rnd() - 0.5, 3.0));
             TraversalCounters c;
-            const double exact = maximumAlong(vol, f, o, d, c);
+            double exact = 0.0;
+            projectAlong(vol, f, Blend::Maximum, o, d, exact, c);
             const double tmax = 60.0;
             const int n = 2000000;
             const CellRay r = toCellRay(vol, f, o, d);
@@ -195,7 +196,9 @@ TEST(MaximumIntensity, EqualsTheBruteForceMaximum)
     }
     TraversalCounters mip;
     const glm::dvec3 o(3.0, 4.0, 60.0), d(0, 0, -1);  // meets the bright voxel first
-    EXPECT_EQ(maximumAlong(vol, Filter::Nearest, o, d, mip), 5.0);
+    double m = 0.0;
+    EXPECT_TRUE(projectAlong(vol, Filter::Nearest, Blend::Maximum, o, d, m, mip));
+    EXPECT_EQ(m, 5.0);
     WalkCounters wc;
     densityIntegral(vol, Filter::Nearest, o, d, 0, 1e30, &wc);
     EXPECT_LT(mip.cells, wc.cells / 4) << "nodes whose range cannot raise the maximum are not walked";
@@ -254,4 +257,42 @@ TEST(TransferFunction, EveryPresetLoads)
     EXPECT_DOUBLE_EQ(c.y, 0.254902);
     EXPECT_DOUBLE_EQ(c.z, 0.301961);
     EXPECT_THROW(parseTransferFunction("CT-Nope", "--tf"), ValueError);
+}
+
+// The minimum and the average over the data a ray crosses (nearest: the voxels with a value), against
+// 2e6 samples per ray: the minimum exactly (every voxel the ray crosses holds samples: the rays are not
+// that close to an edge), the average within the sampling's error at the segments' ends (2 voxels of
+// 1e6 samples over 60 units: below 1e-4).
+TEST(MinimumAndAverage, EqualTheBruteForce)
+{
+    GridBuilder b(1.0);
+    uint64_t state = 777;
+    auto rnd = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    };
+    for (int x = 0; x < 12; ++x)
+        for (int y = 0; y < 12; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.05 + rnd()));
+    Volume vol = b.build();
+    for (int k = 0; k < 10; ++k) {
+        const glm::dvec3 o(2 + 8 * rnd(), 2 + 8 * rnd(), -5.0), d = glm::normalize(glm::dvec3(rnd() - 0.5, rnd() - 0.5, 4.0));
+        TraversalCounters c;
+        double mn = 0, avg = 0;
+        ASSERT_TRUE(projectAlong(vol, Filter::Nearest, Blend::Minimum, o, d, mn, c));
+        ASSERT_TRUE(projectAlong(vol, Filter::Nearest, Blend::Average, o, d, avg, c));
+        const CellRay r = toCellRay(vol, Filter::Nearest, o, d);
+        const int n = 2000000;
+        double sampledMin = 1e30, sum = 0;
+        long inside = 0;
+        for (int i = 0; i < n; ++i) {
+            const double v = densityAtCell(vol.tree, Filter::Nearest, r.o + (60.0 * (i + 0.5) / n) * r.d);
+            if (v <= 0.0) continue;
+            sampledMin = std::min(sampledMin, v);
+            sum += v;
+            ++inside;
+        }
+        EXPECT_EQ(mn, sampledMin) << k;
+        EXPECT_NEAR(avg, sum / inside, 1e-4) << k;
+    }
 }

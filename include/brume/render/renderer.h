@@ -49,7 +49,7 @@ enum class RayKernel {
     Layered,     // any layers and providers: the layered exact integrator (layered.h)
     March,       // one layer, proportional, emission and absorption only: the classic march (integrator.h)
     LayeredMarch, // the march through any layers and providers, with single scattering (layered.h)
-    Maximum      // maximum intensity projection of one grid, exact in trilinear cells (mip.h)
+    Projection   // maximum, minimum or average along each ray of one grid, exact (mip.h)
 };
 
 // The whole plan of a frame, decided once from the loaded scene: effects that contribute nothing are off
@@ -66,7 +66,7 @@ struct RenderPlan {
     std::vector<Light> lights;   // the lights that contribute to scattering
     glm::dvec3 environment{0.0}; // radiance seen behind the volume
     std::vector<std::string> explain;  // one line per effect: on or off, and why
-    MaximumMapping maximum;            // RayKernel::Maximum: how the largest value becomes a pixel
+    ProjectionMapping projection;      // RayKernel::Projection: which value, and how it becomes a pixel
 };
 
 // Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with

@@ -61,9 +61,9 @@ struct CameraDesc {
 
 enum class IntegratorType { Exact, March };
 
-// How samples along a ray make a pixel: the emission-absorption integral (composite), or the largest value
-// (maximum intensity projection), VTK's blend modes.
-enum class Blend { Composite, Maximum };
+// How samples along a ray make a pixel, VTK's blend modes: the emission-absorption integral (composite),
+// or the largest, smallest or average value (render/mip.h).
+enum class Blend { Composite, Maximum, Minimum, Average };
 
 struct IntegratorDesc {
     IntegratorType type = IntegratorType::Exact;
