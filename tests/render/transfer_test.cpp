@@ -296,3 +296,29 @@ TEST(MinimumAndAverage, EqualTheBruteForce)
         EXPECT_NEAR(avg, sum / inside, 1e-4) << k;
     }
 }
+
+// The two compositing orders on a random grid (the real-file test needs ../shared): through a transfer
+// function, with the threshold at 0 so that both sum every piece, they agree to rounding (1e-12 per
+// pixel in double; float pixels: 1e-6).
+TEST(CompositingOrder, BackToFrontEqualsFrontToBack)
+{
+    GridBuilder b(1.0);
+    uint64_t state = 99;
+    auto rnd = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    };
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(rnd()));
+    Volume vol = b.build();
+    MediumDesc m = withTf("0:0,0,0,0;0.3:0.2,0.4,1,0.06;0.7:1,0.6,0.2,0.16;1:1,1,1,0.3");
+    IntegratorDesc integ = exactNoCutoff(Filter::Trilinear);
+    RenderStats s1, s2;
+    Image front = renderFrame(orthoAlongZ(), LoadedScene::single(&vol, m, {}, integ), FilmDesc{}, {1, false}, s1);
+    integ.backToFront = true;
+    Image back = renderFrame(orthoAlongZ(), LoadedScene::single(&vol, m, {}, integ), FilmDesc{}, {1, false}, s2);
+    for (size_t i = 0; i < front.rgba.size(); ++i) EXPECT_NEAR(back.rgba[i], front.rgba[i], 1e-6) << i;
+    EXPECT_GT(front.pixel(0, 0)[0], 0.05f);  // something to agree on
+    EXPECT_LT(front.pixel(0, 0)[3], 0.999f); // and not saturated: the order matters for a wrong operator
+}
