@@ -66,6 +66,11 @@ check two-volumes-bounces 0 "$brume" render "$dir/two.json" -o "$dir/two.exr" --
 # A transfer function from the command line and from a scene (inline), and a JSON file beside the scene.
 check tf-inline 0 "$brume" render "$dir/cloud.vdb" -o "$dir/tf.exr" --res 24x16 --quiet --tf "0:0,0,0,0;0.5:1,0.5,0.2,8" --explain
 grep -q "transfer function 0:0,0,0,0;0.5:1,0.5,0.2,8" "$dir/out" || { echo "FAIL: --tf not in the plan"; fails=$((fails + 1)); }
+check tf-colormap 0 "$brume" render "$dir/cloud.vdb" -o "$dir/tf.exr" --res 24x16 --quiet --tf viridis --tf-range 0.1,0.9 --explain
+grep -q "colormap range: 0.1 to 0.9 (--tf-range)" "$dir/out" || { echo "FAIL: --tf-range not applied"; cat "$dir/out"; fails=$((fails + 1)); }
+check tf-range-reversed 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf viridis --tf-range 0.9,0.1
+check tf-range-no-colormap 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf "0:0;1:1" --tf-range 0,1
+check tf-unknown-preset 2 "$brume" render "$dir/cloud.vdb" -o "$dir/x.exr" --tf CT-Nope
 echo '{"unit_distance": 0.05, "points": [[0, 0, 0, 0, 0], [0.5, 1, 0.5, 0.2, 0.3]]}' >"$dir/tf.json"
 cat >"$dir/tf_scene.json" <<JSON
 {"film": {"width": 24, "height": 16}, "volumes": [{"file": "cloud.vdb", "medium": {"transfer_function": "tf.json"}}]}

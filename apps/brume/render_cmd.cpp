@@ -155,7 +155,8 @@ const SceneOption kSceneOptions[] = {
      }},
     {"--tf", "SPEC|FILE.json", kTransfer,
      "colour and opacity over the value, piecewise linear: \"v:r,g,b,a;v:r,g,b,a;...\" (a point may be v:a, white), a "
-     "3D Slicer preset (CT-AAA, CT-Bone, CT-Soft-Tissue, MR-Angio, MR-Default) or a JSON file {\"unit_distance\": d0, \"points\": [[v, r, g, b, a], ...]}; opacity is extinction per world unit "
+     "3D Slicer preset (CT-AAA, CT-Bone, CT-Soft-Tissue, MR-Angio, MR-Default), a colormap (gray, viridis, magma, "
+     "inferno, plasma, cividis: across --tf-range, extinction rising to 0.5 per world unit) or a JSON file {\"unit_distance\": d0, \"points\": [[v, r, g, b, a], ...]}; opacity is extinction per world unit "
      "unless a unit distance is given (docs/transfer-functions.md)", "", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const std::string& t = v.back();
@@ -169,6 +170,18 @@ const SceneOption kSceneOptions[] = {
          for (VolumeDesc& d : volumesFor(s, "--tf")) {
              d.medium.transfer = tf;
              d.medium.coefficientsGiven = true;
+         }
+     }},
+    {"--tf-range", "LO,HI", kTransfer, "the values a colormap spans (its 0..1)", "the data's value range", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const auto r = parseList(v.back(), "--tf-range");
+         if (r.size() != 2 || !(r[1] > r[0])) throw UsageError("--tf-range: expected LO,HI with LO < HI, got '" + v.back() + "'");
+         for (VolumeDesc& d : volumesFor(s, "--tf-range")) {
+             if (!d.medium.transfer || !d.medium.transfer->relative)
+                 throw UsageError("--tf-range: applies to a colormap (--tf gray, viridis, magma, inferno, plasma or cividis)");
+             d.medium.transfer->rangeGiven = true;
+             d.medium.transfer->rangeLo = r[0];
+             d.medium.transfer->rangeHi = r[1];
          }
      }},
     {"--tf-unit-distance", "D", kTransfer,

@@ -55,6 +55,18 @@ LightDesc defaultKeyLight(const Camera& cam)
     return l;
 }
 
+namespace {
+// A colormap placed across its range: the one given, else the grid's values.
+TransferFunction placedTransfer(const TransferFunction& tf, const Volume& vol)
+{
+    if (!tf.relative) return tf;
+    if (tf.rangeGiven) return tf.mapped(tf.rangeLo, tf.rangeHi);
+    const Range r = vol.tree.valueRange();
+    const double lo = std::max(0.0, double(r.lo)), hi = std::max(lo + 1e-30, double(r.hi));
+    return tf.mapped(lo, hi);
+}
+} // namespace
+
 LoadedScene LoadedScene::single(const Volume* vol, const MediumDesc& medium, const std::vector<LightDesc>& lights,
                                 const IntegratorDesc& integ)
 {
@@ -107,7 +119,14 @@ RenderPlan makePlan(const LoadedScene& scene)
             color = sv.color;
         }
         if (density && md.transfer) {
-            plan.layers.push_back({sv.density, transferMedium(*md.transfer), tag + "grid '" + sv.density->gridName + "'"});
+            const TransferFunction placed = placedTransfer(*md.transfer, *sv.density);
+            plan.layers.push_back({sv.density, transferMedium(placed), tag + "grid '" + sv.density->gridName + "'"});
+            if (md.transfer->relative) {
+                char buf[200];
+                std::snprintf(buf, sizeof buf, "colormap range: %g to %g (%s)", placed.points.front().value, placed.points.back().value,
+                              md.transfer->rangeGiven ? "--tf-range" : "the data's value range");
+                perVolume.push_back(tag + buf);
+            }
             perVolume.push_back(tag + "transfer function: colour and opacity from the value (sigma_a, sigma_s, emission and "
                                 "density_scale unused); optical depth exact per cubic piece between control values, emission "
                                 "by adaptive Gauss-Legendre to 1e-6");
@@ -157,7 +176,7 @@ RenderPlan makePlan(const LoadedScene& scene)
             plan.kernel = RayKernel::Projection;
             plan.layers.push_back({sv.density, densityMedium(MediumCoeffs{}), "grid '" + sv.density->gridName + "'"});
             plan.projection.blend = integ.blend;
-            plan.projection.transfer = sv.medium.transfer;
+            if (sv.medium.transfer) plan.projection.transfer = placedTransfer(*sv.medium.transfer, *sv.density);
             plan.projection.scale = 1.0 / std::max(1e-300, double(sv.density->tree.valueRange().hi));
         } else {
             plan.kernel = RayKernel::Background;

@@ -85,10 +85,28 @@ double TransferFunction::maxExtinction(double lo, double hi) const
     return m;
 }
 
+TransferFunction TransferFunction::mapped(double lo, double hi) const
+{
+    TransferFunction out = *this;
+    out.relative = false;
+    for (TransferPoint& p : out.points) p.value = lo + p.value * (hi - lo);
+    return out;
+}
+
 std::vector<double> TransferFunction::knots() const
 {
+    // Where the opacity's slope changes (the ends included: it is constant beyond them). A colour kink
+    // alone does not cut the ray: it changes no optical depth, and the emission's quadrature takes it.
     std::vector<double> k;
-    for (const TransferPoint& p : points) k.push_back(p.value);
+    for (size_t i = 0; i < points.size(); ++i) {
+        if (i == 0 || i + 1 == points.size()) {
+            k.push_back(points[i].value);
+            continue;
+        }
+        const double before = (points[i].opacity - points[i - 1].opacity) / (points[i].value - points[i - 1].value);
+        const double after = (points[i + 1].opacity - points[i].opacity) / (points[i + 1].value - points[i].value);
+        if (std::abs(after - before) > 1e-12 * std::max(std::abs(before), std::abs(after))) k.push_back(points[i].value);
+    }
     return k;
 }
 
@@ -127,10 +145,11 @@ TransferFunction parseTransferFunction(const std::string& text, const std::strin
 {
     TransferFunction tf;
     if (!text.empty() && text.find(':') == std::string::npos && text.find_first_of("0123456789.-+") != 0) {
-        if (transferPreset(text, tf)) return tf;
-        std::string names;
+        if (transferPreset(text, tf) || transferColormap(text, tf)) return tf;
+        std::string names, maps;
         for (const std::string& n : transferPresetNames()) names += (names.empty() ? "" : ", ") + n;
-        throw ValueError(what + ": unknown preset '" + text + "' (presets: " + names + ")");
+        for (const std::string& n : transferColormapNames()) maps += (maps.empty() ? "" : ", ") + n;
+        throw ValueError(what + ": unknown preset or colormap '" + text + "' (presets: " + names + "; colormaps: " + maps + ")");
     }
     std::stringstream ss(text);
     std::string item;

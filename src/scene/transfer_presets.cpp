@@ -58,7 +58,42 @@ double interpolate(const std::vector<double>& rows, size_t stride, size_t col, d
     return rows[(n - 1) * stride + col];
 }
 
+struct Colormap {
+    const char* name;
+    float rgb[256 * 3];
+};
+
+const Colormap kColormaps[] = {
+#include "colormaps.inc"
+};
+
 } // namespace
+
+std::vector<std::string> transferColormapNames()
+{
+    std::vector<std::string> names{"gray"};
+    for (const Colormap& c : kColormaps) names.push_back(c.name);
+    return names;
+}
+
+bool transferColormap(const std::string& name, TransferFunction& out)
+{
+    out = TransferFunction{};
+    out.relative = true;  // opacity as extinction: exact, and the cheapest
+    if (name == "gray" || name == "grey") {
+        out.points = {TransferPoint{0.0, glm::dvec3(0.0), 0.0}, TransferPoint{1.0, glm::dvec3(1.0), 0.5}};
+        return true;
+    }
+    for (const Colormap& c : kColormaps) {
+        if (name != c.name) continue;
+        for (int i = 0; i < 256; ++i) {
+            const double u = i / 255.0;
+            out.points.push_back(TransferPoint{u, glm::dvec3(c.rgb[3 * i], c.rgb[3 * i + 1], c.rgb[3 * i + 2]), 0.5 * u});
+        }
+        return true;
+    }
+    return false;
+}
 
 std::vector<std::string> transferPresetNames()
 {

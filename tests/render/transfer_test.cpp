@@ -322,3 +322,27 @@ TEST(CompositingOrder, BackToFrontEqualsFrontToBack)
     EXPECT_GT(front.pixel(0, 0)[0], 0.05f);  // something to agree on
     EXPECT_LT(front.pixel(0, 0)[3], 0.999f); // and not saturated: the order matters for a wrong operator
 }
+
+// Colormaps: matplotlib's tables as published (viridis' first and last entries), placed across the data's
+// value range unless --tf-range gives one; gray is linear.
+TEST(TransferFunction, ColormapsLoadAndSpanTheirRange)
+{
+    for (const std::string& name : transferColormapNames()) {
+        TransferFunction tf = parseTransferFunction(name, "--tf");
+        EXPECT_TRUE(tf.relative) << name;
+        EXPECT_NO_THROW(validateTransferFunction(tf, name)) << name;
+    }
+    EXPECT_EQ(transferColormapNames().size(), 6u);
+    TransferFunction v = parseTransferFunction("viridis", "--tf");
+    EXPECT_NEAR(v.color(0.0).x, 0.267004, 1e-6);
+    EXPECT_NEAR(v.color(1.0).y, 0.906157, 1e-6);
+    TransferFunction placed = v.mapped(10.0, 20.0);
+    EXPECT_NEAR(placed.color(20.0).x, v.color(1.0).x, 1e-12);
+    EXPECT_NEAR(placed.opacity(15.0), v.opacity(0.5), 1e-12);
+    Volume box = zBox(0, 19, 0.8f);
+    MediumDesc m = withTf("gray");
+    RenderPlan plan = makePlan(LoadedScene::single(&box, m, {}, exactNoCutoff(Filter::Nearest)));
+    bool said = false;
+    for (const std::string& line : plan.explain) said = said || line.find("colormap range: 0 to 0.8") != std::string::npos;
+    EXPECT_TRUE(said) << "the range is the data's";
+}

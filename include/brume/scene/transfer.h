@@ -27,13 +27,21 @@ struct TransferPoint {
 struct TransferFunction {
     std::vector<TransferPoint> points;  // strictly increasing values, at least one
     double unitDistance = 0.0;          // 0: opacity is extinction per world unit; > 0: VTK's unit distance
+    // A colormap's values are 0..1 across a range: the one given (rangeGiven), else the data's, set when
+    // the plan is made (mapped()).
+    bool relative = false;
+    bool rangeGiven = false;
+    double rangeLo = 0.0, rangeHi = 1.0;
+
+    // The same function with relative values u placed at lo + u (hi - lo).
+    TransferFunction mapped(double lo, double hi) const;
 
     glm::dvec3 color(double v) const;
     double opacity(double v) const;     // the control opacity, interpolated
     double extinction(double v) const;  // kappa(v), per world unit
     // The largest extinction over values in [lo, hi].
     double maxExtinction(double lo, double hi) const;
-    // The control points' values, where kappa and C have kinks.
+    // The values where the opacity (so kappa) has a kink: a ray is cut where its value crosses one.
     std::vector<double> knots() const;
     // "v:r,g,b,a;..." as the inline form writes it.
     std::string describe() const;
@@ -48,6 +56,12 @@ void validateTransferFunction(const TransferFunction& tf, const std::string& wha
 // control points, opacity per 1 world unit as VTK's: true and `out` set where `name` is one.
 bool transferPreset(const std::string& name, TransferFunction& out);
 std::vector<std::string> transferPresetNames();
+
+// Named colormaps (gray, and matplotlib's viridis, magma, inferno, plasma and cividis, all 256 entries),
+// as relative transfer functions: the colour across the range, opacity (as extinction) rising linearly
+// from 0 to 0.5 per world unit. True and `out` set where `name` is one.
+bool transferColormap(const std::string& name, TransferFunction& out);
+std::vector<std::string> transferColormapNames();
 
 // The inline form "v:r,g,b,a;v:r,g,b,a;..." (a point may also be "v:a", white), or a preset's name,
 // validated. Throws ValueError naming `what`.
