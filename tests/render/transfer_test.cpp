@@ -32,6 +32,25 @@ IntegratorDesc exactNoCutoff(Filter f)
     return integ;
 }
 
+// A small linear congruential generator: the same numbers everywhere.
+struct Random {
+    uint64_t state;
+    explicit Random(uint64_t seed) : state(seed) {}
+    double operator()()
+    {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    }
+};
+
+// Voxels x, y in [0, n), z in [0, 20) of value offset + a uniform number in [0, 1).
+void fillRandom(GridBuilder& b, Random& rnd, int n, double offset)
+{
+    for (int x = 0; x < n; ++x)
+        for (int y = 0; y < n; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(offset + rnd()));
+}
+
 // Brute force: the midpoint rule with n steps of kappa(value) along o + t d over [0, tmax].
 double bruteDepth(const Volume& vol, const TransferFunction& tf, Filter f, glm::dvec3 o, glm::dvec3 d, double tmax, int n)
 {
@@ -166,14 +185,8 @@ TEST(TransferFunction, BadInputIsRefusedNamingTheOption)
 TEST(MaximumIntensity, EqualsTheBruteForceMaximum)
 {
     GridBuilder b(1.0);
-    uint64_t state = 12345;
-    auto rnd = [&] {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * 0x1.0p-53;
-    };
-    for (int x = 0; x < 12; ++x)
-        for (int y = 0; y < 12; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(rnd()));
+    Random rnd(12345);
+    fillRandom(b, rnd, 12, 0.0);
     b.setVoxel({3, 4, 40}, 5.0f);   // a bright voxel far along +z, in another leaf
     b.setVoxel({11, 0, 45}, 6.0f);  // the brightest, off the ray below: the walk cannot stop at the grid's maximum
     Volume vol = b.build();
@@ -266,14 +279,8 @@ TEST(TransferFunction, EveryPresetLoads)
 TEST(MinimumAndAverage, EqualTheBruteForce)
 {
     GridBuilder b(1.0);
-    uint64_t state = 777;
-    auto rnd = [&] {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * 0x1.0p-53;
-    };
-    for (int x = 0; x < 12; ++x)
-        for (int y = 0; y < 12; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.05 + rnd()));
+    Random rnd(777);
+    fillRandom(b, rnd, 12, 0.05);
     Volume vol = b.build();
     for (int k = 0; k < 10; ++k) {
         const glm::dvec3 o(2 + 8 * rnd(), 2 + 8 * rnd(), -5.0), d = glm::normalize(glm::dvec3(rnd() - 0.5, rnd() - 0.5, 4.0));
@@ -303,14 +310,8 @@ TEST(MinimumAndAverage, EqualTheBruteForce)
 TEST(CompositingOrder, BackToFrontEqualsFrontToBack)
 {
     GridBuilder b(1.0);
-    uint64_t state = 99;
-    auto rnd = [&] {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * 0x1.0p-53;
-    };
-    for (int x = 0; x < 10; ++x)
-        for (int y = 0; y < 10; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(rnd()));
+    Random rnd(99);
+    fillRandom(b, rnd, 10, 0.0);
     Volume vol = b.build();
     MediumDesc m = withTf("0:0,0,0,0;0.3:0.2,0.4,1,0.06;0.7:1,0.6,0.2,0.16;1:1,1,1,0.3");
     IntegratorDesc integ = exactNoCutoff(Filter::Trilinear);
