@@ -27,6 +27,8 @@ namespace brume {
 namespace {
 
 const char* kBenchAbout =
+    "brume bench FILE.vdb|SCENE.json [options] [render options]: FILE comes first.\n"
+    "\n"
     "Renders the scene with every method and setting its effects call for, times each render (as brume\n"
     "render reports it, without loading), and measures its error against a converged reference. Writes\n"
     "frontier.csv, frontier.md and frontier.svg (error against time, both logarithmic) into the output folder.\n"
