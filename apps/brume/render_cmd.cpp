@@ -40,6 +40,16 @@ std::vector<VolumeDesc>& volumesFor(SceneDesc& s, const char* option)
     return s.volumes;
 }
 
+// A colour coefficient of every volume's medium: given, so none is chosen from the volume.
+void setCoefficient(SceneDesc& s, const char* option, const std::string& text, glm::dvec3 MediumDesc::*field)
+{
+    const glm::dvec3 value = toVec(parseColor(text, option));
+    for (VolumeDesc& d : volumesFor(s, option)) {
+        d.medium.*field = value;
+        d.medium.coefficientsGiven = true;
+    }
+}
+
 void replaceLights(SceneDesc& s, bool environment)
 {
     std::vector<LightDesc> kept;
@@ -102,33 +112,19 @@ const SceneOption kSceneOptions[] = {
     {"--ortho-width", "W", kCamera, "horizontal extent of the view in world units, orthographic", "framed", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.orthoWidth = parseNumber(v.back(), "--ortho-width"); }},
     {"--sigma-a", "R,G,B", kMedium, "absorption per unit density per world unit; one number means grey", "chosen from the volume", false,
-     [](const std::vector<std::string>& v, SceneDesc& s) {
-         for (VolumeDesc& d : volumesFor(s, "--sigma-a")) {
-             d.medium.sigmaA = toVec(parseColor(v.back(), "--sigma-a"));
-             d.medium.coefficientsGiven = true;
-         }
-     }},
+     [](const std::vector<std::string>& v, SceneDesc& s) { setCoefficient(s, "--sigma-a", v.back(), &MediumDesc::sigmaA); }},
     {"--emission", "R,G,B", kMedium, "emitted radiance per unit density per world unit", "0", false,
-     [](const std::vector<std::string>& v, SceneDesc& s) {
-         for (VolumeDesc& d : volumesFor(s, "--emission")) {
-             d.medium.emission = toVec(parseColor(v.back(), "--emission"));
-             d.medium.coefficientsGiven = true;
-         }
-     }},
+     [](const std::vector<std::string>& v, SceneDesc& s) { setCoefficient(s, "--emission", v.back(), &MediumDesc::emission); }},
     {"--density-scale", "S", kMedium, "multiplies the grid's values", "1", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
+         const double scale = parseNumber(v.back(), "--density-scale");
          for (VolumeDesc& d : volumesFor(s, "--density-scale")) {
-             d.medium.densityScale = parseNumber(v.back(), "--density-scale");
+             d.medium.densityScale = scale;
              d.medium.coefficientsGiven = true;
          }
      }},
     {"--sigma-s", "R,G,B", kMedium, "scattering per unit density per world unit", "chosen from the volume", false,
-     [](const std::vector<std::string>& v, SceneDesc& s) {
-         for (VolumeDesc& d : volumesFor(s, "--sigma-s")) {
-             d.medium.sigmaS = toVec(parseColor(v.back(), "--sigma-s"));
-             d.medium.coefficientsGiven = true;
-         }
-     }},
+     [](const std::vector<std::string>& v, SceneDesc& s) { setCoefficient(s, "--sigma-s", v.back(), &MediumDesc::sigmaS); }},
     {"--g", "G", kMedium, "Henyey-Greenstein asymmetry in [-1, 1] (0: isotropic)", "0", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          for (VolumeDesc& d : volumesFor(s, "--g")) d.medium.g = parseNumber(v.back(), "--g");

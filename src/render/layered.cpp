@@ -244,11 +244,14 @@ glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const double*
     if (level < 8 && std::max(tau.x, std::max(tau.y, tau.z)) > kMaxPieceDepth) {
         const double mid = 0.5 * (a + b);
         const glm::dvec3 left = w.depthFrom(lc, startAt, a, mid);
-        std::vector<double> atMid(w.rays.size(), 0.0);
-        for (size_t v = 0; v < w.rays.size(); ++v)
-            if (w.rays[v].proportional) atMid[v] = w.rays[v].at(mid);
+        // Each level's integrals at its midpoint, in per-thread scratch (no allocation per ray once grown).
+        thread_local std::vector<double> scratch;
+        const size_t n = w.rays.size();
+        if (scratch.size() < 8 * n) scratch.resize(8 * n);
+        double* atMid = scratch.data() + size_t(level) * n;
+        for (size_t v = 0; v < n; ++v) atMid[v] = w.rays[v].proportional ? w.rays[v].at(mid) : 0.0;
         return shapedEmission(lc, w, startAt, a, mid, left, level + 1, counters) +
-               expNeg(left) * shapedEmission(lc, w, atMid.data(), mid, b, tau - left, level + 1, counters);
+               expNeg(left) * shapedEmission(lc, w, atMid, mid, b, tau - left, level + 1, counters);
     }
     const double mid = 0.5 * (a + b), off = 0.5 / 1.7320508075688772 * (b - a), weight = 0.5 * (b - a);
     glm::dvec3 L(0.0);

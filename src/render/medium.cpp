@@ -22,6 +22,12 @@ public:
     }
     double g() const override { return mM.g; }
     glm::dvec3 maxExtinction(double, double hi) const override { return mM.sigmaT * hi; }
+    glm::dvec3 depth(const std::function<double(double)>& value, double a, double b) const override
+    {
+        // Simpson: exact for the cubic a trilinear cell gives (the layered integrator takes the profile's
+        // integral for proportional layers; this serves any caller that asks the provider).
+        return mM.sigmaT * ((b - a) * (value(a) + 4.0 * value(0.5 * (a + b)) + value(b)) / 6.0);
+    }
     bool proportional(MediumCoeffs& c) const override
     {
         c = mM;
@@ -48,6 +54,7 @@ public:
     glm::dvec3 extinction(double) const override { return glm::dvec3(0.0); }
     glm::dvec3 scattering(double, const glm::dvec3&, Filter, WalkCounters&) const override { return glm::dvec3(0.0); }
     glm::dvec3 maxExtinction(double, double) const override { return glm::dvec3(0.0); }
+    glm::dvec3 depth(const std::function<double(double)>&, double, double) const override { return glm::dvec3(0.0); }
     bool proportional(MediumCoeffs&) const override { return false; }
     bool absorbs() const override { return false; }
     bool emits() const override { return true; }
@@ -136,14 +143,6 @@ private:
 };
 
 } // namespace
-
-glm::dvec3 Medium::depth(const std::function<double(double)>& value, double a, double b) const
-{
-    // Simpson on extinction(value(t)): the providers that are not proportional override this where it is
-    // not exact.
-    const double m = 0.5 * (a + b);
-    return (b - a) * (extinction(value(a)) + 4.0 * extinction(value(m)) + extinction(value(b))) / 6.0;
-}
 
 std::shared_ptr<const Medium> transferMedium(const TransferFunction& tf) { return std::make_shared<TransferMedium>(tf); }
 

@@ -58,7 +58,7 @@ public:
     virtual std::vector<double> knots() const { return {}; }
     // Optical depth over [a, b] for a provider that is not proportional, where value(t) is the grid's
     // value along the ray: one cubic crossing no knot on [a, b].
-    virtual glm::dvec3 depth(const std::function<double(double)>& value, double a, double b) const;
+    virtual glm::dvec3 depth(const std::function<double(double)>& value, double a, double b) const = 0;
     // One phrase for --explain, e.g. "density (sigma_t 1,1,1, emission 0,0,0)".
     virtual std::string describe() const = 0;
 };
