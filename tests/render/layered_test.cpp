@@ -397,3 +397,43 @@ TEST(SeveralVolumes, TransmittanceCachesPerVolumeMatchExactShadows)
     for (size_t i = 0; i < exact.rgba.size(); ++i) EXPECT_NEAR(cached.rgba[i], exact.rgba[i], 1e-6 * exact.rgba[i] + 1e-9) << i;
     EXPECT_GT(exact.pixel(6, 2)[0], 0.0f);
 }
+
+// Grid emission through a density that is not constant (trilinear: every piece goes through the
+// quadrature), against brute force: the midpoint rule with 1e6 steps of e(t) exp(-sigma D(t)), both fields
+// sampled as the renderer reconstructs them (its error ~1e-12 here). The quadrature's stated error is
+// 3e-8 relative per piece; 2e-6 leaves room for float pixels (6e-8) over the 22 pieces.
+TEST(GridEmission, ThroughAVaryingDensityMatchesBruteForce)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.2 + 0.05 * z));
+    Volume density = b.build(), emitter = zBox(0, 19, 1.0f);
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.3);
+    m.emissionGrid = "emission";
+    m.emission = glm::dvec3(0.7);
+    IntegratorDesc integ;
+    integ.threshold = 0.0;
+    LoadedScene s = LoadedScene::single(&density, m, {}, integ);
+    s.volumes[0].emission = &emitter;
+    RenderStats stats;
+    Camera cam = orthoAlongZ();
+    Image img = renderFrame(cam, s, FilmDesc{}, {1, false}, stats);
+    glm::dvec3 o, d;
+    cam.ray(0.5, 0.5, o, d);
+    const CellRay rd = toCellRay(density, Filter::Trilinear, o, d), re = toCellRay(emitter, Filter::Trilinear, o, d);
+    const int n = 1000000;
+    const double t0 = 15.0, t1 = 45.0, h = (t1 - t0) / n;
+    double D = 0.0, L = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const double t = t0 + (i + 0.5) * h;
+        const double rho = densityAtCell(density.tree, Filter::Trilinear, rd.o + t * rd.d);
+        const double e = 0.7 * densityAtCell(emitter.tree, Filter::Trilinear, re.o + t * re.d);
+        D += 0.5 * h * rho;  // to the midpoint
+        L += h * e * std::exp(-0.3 * D);
+        D += 0.5 * h * rho;
+    }
+    EXPECT_GT(L, 0.1);
+    EXPECT_NEAR(img.pixel(0, 0)[0], L, 2e-6 * L);
+}
