@@ -17,6 +17,7 @@ set(BRUME_TEST_SOURCES
   render/dense_scattering_test.cpp
   render/inscatter_test.cpp
   render/transfer_test.cpp
+  render/dvr_methods_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})

@@ -109,6 +109,7 @@ SceneProbe probeScene(const std::string& input, const std::vector<std::string>& 
     p.scattering = j["plan"].value("scattering", false);
     p.multiple = j["plan"].value("multiple_scattering", false);
     p.emission = j["plan"].value("emission", false);
+    p.layers = j["plan"].value("layers", 0);
     const json& c = j["camera"];
     p.cameraType = c.value("type", "persp");
     for (int k = 0; k < 3; ++k) {
@@ -155,6 +156,12 @@ std::vector<Setting> frontierSettings(const SceneProbe& p, int maxSpp)
     out.push_back({"exact trilinear", "trilinear", 1, {"--integrator", "exact", "--filter", "trilinear"}});
     for (double s : steps)
         out.push_back({"march trilinear", "step " + num(s), 1 / s, {"--integrator", "march", "--filter", "trilinear", "--step", num(s)}});
+    if (p.layers == 1)
+        for (double s : steps)
+            out.push_back({"pre-integrated", "step " + num(s), 1 / s, {"--integrator", "preintegrated", "--filter", "trilinear", "--step", num(s)}});
+    for (double s : steps)
+        if (s <= 2)
+            out.push_back({"slices (object order)", "spacing " + num(s), 1 / s, {"--integrator", "slices", "--filter", "trilinear", "--step", num(s)}});
     return out;
 }
 

@@ -13,6 +13,7 @@ namespace brume {
 struct SceneProbe {
     bool scattering = false, multiple = false, emission = false;
     int volumes = 0;
+    int layers = 0;  // grids the rays walk (the pre-integrated march takes one)
     std::string volumeFile, grid;
     double voxelSize = 0, sigmaA = 0, densityScale = 1, g = 0;
     bool greySigma = true;

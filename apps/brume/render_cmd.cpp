@@ -168,6 +168,46 @@ const SceneOption kSceneOptions[] = {
              d.medium.coefficientsGiven = true;
          }
      }},
+    {"--classify", "post|pre", kTransfer,
+     "post: interpolate the value, then apply --tf; pre: apply --tf at the voxels and interpolate extinction and "
+     "associated colour (docs/transfer-functions.md)", "post", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& c = v.back();
+         if (c != "pre" && c != "post") throw UsageError("--classify: expected post or pre, got '" + c + "'");
+         for (VolumeDesc& d : volumesFor(s, "--classify")) d.medium.preClassify = c == "pre";
+     }},
+    {"--shade", "on|off", kTransfer,
+     "on: Blinn-Phong shading of --tf's colour with the scene's lights (a headlight where there are none), the "
+     "field's gradient as the normal, blended in by its magnitude (docs/transfer-functions.md)", "off", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& o = v.back();
+         if (o != "on" && o != "off") throw UsageError("--shade: expected on or off, got '" + o + "'");
+         for (VolumeDesc& d : volumesFor(s, "--shade")) d.medium.shading.on = o == "on";
+     }},
+    {"--shade-factors", "KA,KD,KS,N", kTransfer, "ambient, diffuse and specular factors and the shininess", "0.2,0.8,0.3,24", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const auto f = parseList(v.back(), "--shade-factors");
+         if (f.size() != 4 || f[0] < 0 || f[1] < 0 || f[2] < 0 || f[3] < 0)
+             throw UsageError("--shade-factors: expected four numbers KA,KD,KS,N, none negative, got '" + v.back() + "'");
+         for (VolumeDesc& d : volumesFor(s, "--shade-factors")) {
+             ShadingDesc& sh = d.medium.shading;
+             sh.on = true;
+             sh.ambient = f[0];
+             sh.diffuse = f[1];
+             sh.specular = f[2];
+             sh.shininess = f[3];
+         }
+     }},
+    {"--shade-gradient", "G", kTransfer, "the gradient magnitude (value per world unit) shaded fully; weaker gradients are blended "
+     "towards the unshaded colour", "a tenth of the largest value per voxel", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const double g = parseNumber(v.back(), "--shade-gradient");
+         if (!(g > 0)) throw UsageError("--shade-gradient: expected a positive number, got '" + v.back() + "'");
+         for (VolumeDesc& d : volumesFor(s, "--shade-gradient")) {
+             d.medium.shading.on = true;
+             d.medium.shading.gradientScale = g;
+         }
+     }},
     {"--tf-range", "LO,HI", kTransfer, "the values a colormap spans (its 0..1)", "the data's value range", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const auto r = parseList(v.back(), "--tf-range");
@@ -216,13 +256,17 @@ const SceneOption kSceneOptions[] = {
          else if (o == "back-to-front") s.integrator.backToFront = true;
          else throw UsageError("--order: expected front-to-back or back-to-front, got '" + o + "'");
      }},
-    {"--integrator", "exact|march", kIntegration,
-     "exact: closed form per cell along a hierarchical DDA; march: fixed steps with a jittered start, for comparison", "exact", false,
+    {"--integrator", "exact|march|preintegrated|slices", kIntegration,
+     "exact: closed form per cell along a hierarchical DDA; march: fixed steps with a jittered start; preintegrated: "
+     "segments of --step voxels read from a pre-integration table (one volume, no lights); slices: the march's "
+     "samples in object order, view-aligned planes composited back to front (no lights)", "exact", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const std::string& t = v.back();
          if (t == "exact") s.integrator.type = IntegratorType::Exact;
          else if (t == "march") s.integrator.type = IntegratorType::March;
-         else throw UsageError("--integrator: expected exact or march, got '" + t + "'");
+         else if (t == "preintegrated") s.integrator.type = IntegratorType::PreIntegrated;
+         else if (t == "slices") s.integrator.type = IntegratorType::Slices;
+         else throw UsageError("--integrator: expected exact, march, preintegrated or slices, got '" + t + "'");
      }},
     {"--filter", "nearest|trilinear", kIntegration, "density reconstruction", "trilinear", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
@@ -231,8 +275,10 @@ const SceneOption kSceneOptions[] = {
          else if (f == "trilinear") s.integrator.filter = Filter::Trilinear;
          else throw UsageError("--filter: expected nearest or trilinear, got '" + f + "'");
      }},
-    {"--step", "S", kIntegration, "march step in voxels", "1", false,
+    {"--step", "S", kIntegration, "march step, pre-integrated segment or slice spacing, in voxels", "1", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.step = parseNumber(v.back(), "--step"); }},
+    {"--table-size", "N", kIntegration, "pre-integration table entries per axis (2 to 4096)", "256", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.tableSize = int(parseInteger(v.back(), "--table-size", 2, 4096)); }},
     {"--bounces", "N", kIntegration, "multiple scattering: scattering events per path (0: none)", "0", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.bounces = int(parseInteger(v.back(), "--bounces", 0, 1000)); }},
     {"--spp", "N", kIntegration, "samples per pixel of the random walks, stratified", "1", false,

@@ -23,6 +23,7 @@ json facts(const FrameFacts& f)
                  {"scattering", p.scattering},
                  {"multiple_scattering", p.multipleScattering},
                  {"lights", p.lights.size()},
+                 {"layers", p.layers.size()},
                  {"environment", vec(p.environment)},
                  {"explain", p.explain},
                  {"chosen", f.chosen}};

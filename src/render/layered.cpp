@@ -1,6 +1,7 @@
 #include "brume/render/layered.h"
 #include "describe.h"
 #include "brume/render/phase.h"
+#include "brume/render/preintegrate.h"
 #include "brume/render/profile.h"
 #include "inscatter.h"
 
@@ -238,8 +239,21 @@ namespace {
 // 8 times): below 3e-8 relative.
 constexpr double kMaxPieceDepth = 0.1;
 // startAt: each proportional layer's integral up to a.
-glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const double* startAt, double a, double b, const glm::dvec3& tau,
-                          int level, WalkCounters& counters)
+// A shaped layer's emission at t (shaded where the plan says so).
+glm::dvec3 emissionAt(const LayeredContext& lc, const LayerRay& lr, size_t v, const glm::dvec3& o, const glm::dvec3& d, double t,
+                      WalkCounters& counters)
+{
+    ++counters.emissionLookups;
+    const double value = lr.value(t);
+    const glm::dvec3 e = lr.medium->emission(value);
+    const RayContext& c = lc.layers[v];
+    if (!c.shaded) return e;
+    const glm::dvec3 x = o + t * d;
+    return shadeEmission(lc.shading, e, lr.medium->extinction(value).x, worldGradient(*c.vol, c.filter, x), x, d);
+}
+
+glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const glm::dvec3& o, const glm::dvec3& d, const double* startAt,
+                          double a, double b, const glm::dvec3& tau, int level, WalkCounters& counters)
 {
     if (level < 8 && std::max(tau.x, std::max(tau.y, tau.z)) > kMaxPieceDepth) {
         const double mid = 0.5 * (a + b);
@@ -250,17 +264,16 @@ glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const double*
         if (scratch.size() < 8 * n) scratch.resize(8 * n);
         double* atMid = scratch.data() + size_t(level) * n;
         for (size_t v = 0; v < n; ++v) atMid[v] = w.rays[v].proportional ? w.rays[v].at(mid) : 0.0;
-        return shapedEmission(lc, w, startAt, a, mid, left, level + 1, counters) +
-               expNeg(left) * shapedEmission(lc, w, atMid, mid, b, tau - left, level + 1, counters);
+        return shapedEmission(lc, w, o, d, startAt, a, mid, left, level + 1, counters) +
+               expNeg(left) * shapedEmission(lc, w, o, d, atMid, mid, b, tau - left, level + 1, counters);
     }
     const double mid = 0.5 * (a + b), off = 0.5 / 1.7320508075688772 * (b - a), weight = 0.5 * (b - a);
     glm::dvec3 L(0.0);
     for (double t : {mid - off, mid + off}) {
         glm::dvec3 e(0.0);
-        for (const LayerRay& lr : w.rays) {
-            if (!lr.shaped || !lr.covers(t)) continue;
-            ++counters.emissionLookups;
-            e += lr.medium->emission(lr.value(t));
+        for (size_t v = 0; v < w.rays.size(); ++v) {
+            const LayerRay& lr = w.rays[v];
+            if (lr.shaped && lr.covers(t)) e += emissionAt(lc, lr, v, o, d, t, counters);
         }
         if (positive(e)) L += weight * expNeg(w.depthFrom(lc, startAt, a, t)) * e;
     }
@@ -328,13 +341,12 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
             if (shaped) {
                 if (constant) {
                     // Every value constant: emission is distributed like the extinction, closed form below.
-                    for (const LayerRay& lr : w.rays)
-                        if (lr.shaped && lr.covers(mid)) {
-                            ++counters.emissionLookups;
-                            E += lr.medium->emission(lr.value(mid)) * (pb - pa);
-                        }
+                    for (size_t v = 0; v < n; ++v) {
+                        const LayerRay& lr = w.rays[v];
+                        if (lr.shaped && lr.covers(mid)) E += emissionAt(lc, lr, v, o, d, mid, counters) * (pb - pa);
+                    }
                 } else {
-                    own += shapedEmission(lc, w, start.data(), pa, pb, tau, 0, counters);
+                    own += shapedEmission(lc, w, o, d, start.data(), pa, pb, tau, 0, counters);
                 }
             }
             if (scatter && positive(tau))
@@ -362,6 +374,35 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
     return lc.backToFront ? compositeBackToFront(res.T) : res;
 }
 
+SampleOptics sampleOptics(const LayeredContext& lc, const double* values, const glm::dvec3& x, const glm::dvec3& d,
+                          WalkCounters& counters)
+{
+    SampleOptics s;
+    for (size_t v = 0; v < lc.layers.size(); ++v) {
+        if (values[v] <= 0.0) continue;
+        const RayContext& c = lc.layers[v];
+        const Medium& med = *c.medium;
+        const glm::dvec3 kappa = med.extinction(values[v]);
+        s.sigmaT += kappa;
+        if (med.emits()) {
+            if (!med.absorbs()) ++counters.emissionLookups;
+            glm::dvec3 e = med.emission(values[v]);
+            if (c.shaded) e = shadeEmission(lc.shading, e, kappa.x, worldGradient(*c.vol, c.filter, x), x, d);
+            s.source += e;
+        }
+    }
+    return s;
+}
+
+void closeStep(const SampleOptics& s, double h, glm::dvec3& own, glm::dvec3& Tp)
+{
+    for (int c = 0; c < 3; ++c) {
+        const double tau = s.sigmaT[c] * h;
+        own[c] = s.sigmaT[c] > 0.0 ? s.source[c] / s.sigmaT[c] * -std::expm1(-tau) : s.source[c] * h;
+        Tp[c] = std::exp(-tau);
+    }
+}
+
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
                       bool scatter, WalkCounters& counters)
 {
@@ -372,6 +413,8 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
     if (w.ts.size() < 2) return res;
     const double h = stepVoxels / w.cellsPerT;
     const size_t n = lc.layers.size();
+    thread_local std::vector<double> values;
+    values.resize(n);
     for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
         const double a = w.ts[k], b = w.ts[k + 1], mid = 0.5 * (a + b);
         bool any = false;  // the intervals between every layer's segments hold nothing
@@ -382,25 +425,45 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
         if (t < a) t = (++j + jitter) * h;
         for (; t < b; t = (++j + jitter) * h) {
             ++counters.samples;
-            glm::dvec3 sigmaT(0.0), source(0.0);
-            for (size_t v = 0; v < n; ++v) {
-                const Medium& med = *lc.layers[v].medium;
-                const double value = w.rays[v].value(t);
-                if (value <= 0.0) continue;
-                sigmaT += med.extinction(value);
-                if (med.emits()) {
-                    if (!med.absorbs()) ++counters.emissionLookups;
-                    source += med.emission(value);
-                }
-            }
+            for (size_t v = 0; v < n; ++v) values[v] = w.rays[v].value(t);
+            SampleOptics s = sampleOptics(lc, values.data(), o + t * d, d, counters);
             if (scatter)
-                for (size_t l = 0; l < lc.lights.size(); ++l) source += sigmaT * sourceAt(lc, w, l, o, d, t, t, 0.0, nullptr, counters);
+                for (size_t l = 0; l < lc.lights.size(); ++l) s.source += s.sigmaT * sourceAt(lc, w, l, o, d, t, t, 0.0, nullptr, counters);
             glm::dvec3 own, Tp;
-            for (int c = 0; c < 3; ++c) {
-                const double tau = sigmaT[c] * h;
-                own[c] = sigmaT[c] > 0.0 ? source[c] / sigmaT[c] * -std::expm1(-tau) : source[c] * h;
-                Tp[c] = std::exp(-tau);
-            }
+            closeStep(s, h, own, Tp);
+            if (lc.backToFront) kept.push_back({own, Tp});
+            else res.L += res.T * own;
+            res.T *= Tp;
+            if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+        }
+    }
+    return lc.backToFront ? compositeBackToFront(res.T) : res;
+}
+
+RayResult preintegratedMarch(const LayeredContext& lc, const PreIntegrationTable& table, const glm::dvec3& o, const glm::dvec3& d,
+                             double jitter, WalkCounters& counters)
+{
+    kept.clear();
+    Walk& w = scratch();
+    w.record(lc, o, d, counters);
+    RayResult res;
+    if (w.ts.size() < 2) return res;
+    const LayerRay& lr = w.rays[0];
+    const double h = table.segment();
+    // Segments [t_j, t_j + h], t_j = (j + jitter) h, each read once: those overlapping an interval the
+    // layer covers (the value is 0 at a segment's end outside it, as the table assumes it linear to there).
+    double done = -kInf;  // segments with j <= done are composited
+    for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
+        const double a = w.ts[k], b = w.ts[k + 1];
+        if (!lr.profile.covers(0.5 * (a + b), lr.cursor)) continue;
+        for (double j = std::max(done + 1.0, std::floor(a / h - jitter)); (j + jitter) * h < b; ++j) {
+            done = j;
+            const double tf = (j + jitter) * h;
+            if (tf + h <= a) continue;
+            ++counters.samples;
+            glm::dvec3 tau, own;
+            table.lookup(std::max(0.0, lr.value(tf)), std::max(0.0, lr.value(tf + h)), tau, own);
+            const glm::dvec3 Tp = expNeg(tau);
             if (lc.backToFront) kept.push_back({own, Tp});
             else res.L += res.T * own;
             res.T *= Tp;

@@ -65,6 +65,40 @@ TransferFunction placedTransfer(const TransferFunction& tf, const Volume& vol)
     const double lo = std::max(0.0, double(r.lo)), hi = std::max(lo + 1e-30, double(r.hi));
     return tf.mapped(lo, hi);
 }
+
+// Pre-classification: the transfer function applied at every voxel, giving an extinction grid (a density
+// layer with sigma_t 1) and associated-colour grids C kappa (emission layers, one per channel, or one where
+// the colours are grey), which the layered integrator interpolates and composites.
+void addPreClassified(RenderPlan& plan, const Volume& vol, const TransferFunction& tf, const std::string& tag,
+                      std::vector<std::string>& explain)
+{
+    auto derived = [&](const std::function<float(float)>& f, const std::string& what) {
+        auto v = std::make_shared<Volume>(vol);
+        v->tree = mapValues(vol.tree, [&](float x) { return x > 0.f ? f(x) : 0.f; });
+        v->gridName = vol.gridName + " (" + what + ")";
+        plan.owned.push_back(v);
+        return v.get();
+    };
+    const Volume* kappa = derived([&](float x) { return float(tf.extinction(x)); }, "extinction");
+    MediumCoeffs unit;
+    unit.sigmaT = glm::dvec3(1.0);
+    plan.layers.push_back({kappa, densityMedium(unit), tag + "grid '" + kappa->gridName + "'"});
+    bool grey = true, emits = false;
+    for (const TransferPoint& p : tf.points) {
+        grey = grey && p.color.x == p.color.y && p.color.x == p.color.z;
+        emits = emits || (p.opacity > 0.0 && positive(p.color));
+    }
+    if (emits)
+        for (int c = 0; c < (grey ? 1 : 3); ++c) {
+            const Volume* e = derived([&](float x) { return float(tf.color(x)[c] * tf.extinction(x)); },
+                                      grey ? "associated colour" : std::string("associated ") + "rgb"[c]);
+            glm::dvec3 unitColour(grey ? 1.0 : 0.0);
+            if (!grey) unitColour[c] = 1.0;
+            plan.layers.push_back({e, emissionGridMedium(1.0, unitColour), tag + "grid '" + e->gridName + "'"});
+        }
+    explain.push_back(tag + "classification: pre (the transfer function applied at the voxels; extinction and associated colour "
+                      "interpolated, " + std::to_string(emits ? (grey ? 1 : 3) : 0) + " colour grid(s) beside the extinction grid)");
+}
 } // namespace
 
 LoadedScene LoadedScene::single(const Volume* vol, const MediumDesc& medium, const std::vector<LightDesc>& lights,
@@ -120,7 +154,34 @@ RenderPlan makePlan(const LoadedScene& scene)
         }
         if (density && md.transfer) {
             const TransferFunction placed = placedTransfer(*md.transfer, *sv.density);
-            plan.layers.push_back({sv.density, transferMedium(placed), tag + "grid '" + sv.density->gridName + "'"});
+            if (md.preClassify) {
+                if (md.shading.on) throw UsageError(tag + "--shade applies to post-classification (the value's gradient): drop --classify pre");
+                addPreClassified(plan, *sv.density, placed, tag, perVolume);
+            } else {
+                plan.layers.push_back({sv.density, transferMedium(placed), tag + "grid '" + sv.density->gridName + "'", md.shading.on});
+            }
+            if (md.shading.on) {
+                const Volume& v = *sv.density;
+                const double voxel = std::min(v.voxelSize.x, std::min(v.voxelSize.y, v.voxelSize.z));
+                DvrShading& sh = plan.shading;
+                sh.on = true;
+                sh.ambient = md.shading.ambient;
+                sh.diffuse = md.shading.diffuse;
+                sh.specular = md.shading.specular;
+                sh.shininess = md.shading.shininess;
+                sh.gradientScale = md.shading.gradientScale > 0 ? md.shading.gradientScale
+                                                                : std::max(1e-300, 0.1 * double(v.tree.valueRange().hi) / voxel);
+                sh.lights = plan.lights;
+                char b[300];
+                std::snprintf(b, sizeof b,
+                              "shading: Blinn-Phong (ambient %g, diffuse %g, specular %g, shininess %g) with %s, normal from the %s "
+                              "gradient, full at |grad| >= %g per world unit and blended towards unshaded below",
+                              sh.ambient, sh.diffuse, sh.specular, sh.shininess,
+                              plan.lights.empty() ? "a headlight" : (std::to_string(plan.lights.size()) + " scene light(s)").c_str(),
+                              integ.filter == Filter::Trilinear ? "trilinear interpolant's exact" : "voxels' central-difference",
+                              sh.gradientScale);
+                perVolume.push_back(tag + b);
+            }
             if (md.transfer->relative) {
                 char buf[200];
                 std::snprintf(buf, sizeof buf, "colormap range: %g to %g (%s)", placed.points.front().value, placed.points.back().value,
@@ -162,13 +223,13 @@ RenderPlan makePlan(const LoadedScene& scene)
     MediumCoeffs unusedCoeffs;
     // Back to front is the layered integrators' (they keep each piece).
     const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs) && !integ.backToFront;
-    const bool march = integ.type == IntegratorType::March;
+    const bool march = integ.type != IntegratorType::Exact;  // every fixed-step method
     if (integ.blend != Blend::Composite) {
         const char* what = integ.blend == Blend::Maximum ? "maximum intensity projection, the largest value along each ray"
                            : integ.blend == Blend::Minimum ? "minimum intensity projection, the smallest value of the data each ray crosses"
                                                            : "average intensity, the mean value over the data each ray crosses";
         if (nVolumes > 1) throw UsageError("--blend projects one volume (the scene has " + std::to_string(nVolumes) + ")");
-        if (integ.type == IntegratorType::March) throw UsageError("--blend max, min and average are exact: they take no --integrator march");
+        if (march) throw UsageError("--blend max, min and average are exact: they take no --integrator march, preintegrated or slices");
         plan.layers.clear();
         plan.emission = plan.scattering = plan.multipleScattering = plan.shadowCache = false;
         const SceneVolume& sv = scene.volumes.at(0);
@@ -191,7 +252,18 @@ RenderPlan makePlan(const LoadedScene& scene)
                          : std::string(" of an empty grid: the background")));
         return plan;
     }
+    const char* method = integ.type == IntegratorType::PreIntegrated ? "--integrator preintegrated" : "--integrator slices";
+    if ((integ.type == IntegratorType::PreIntegrated || integ.type == IntegratorType::Slices) && !plan.layers.empty()) {
+        if (plan.scattering || plan.multipleScattering)
+            throw UsageError(std::string(method) + " integrates emission and absorption only: the scene has light to scatter (use --integrator exact or march)");
+        if (integ.type == IntegratorType::PreIntegrated && plan.shading.on)
+            throw UsageError(std::string(method) + " reads colours from its table: it takes no --shade (use exact, march or slices)");
+        if (integ.type == IntegratorType::PreIntegrated && plan.layers.size() != 1)
+            throw UsageError(std::string(method) + " reads one grid's table: the scene has " + std::to_string(plan.layers.size()) + " layers");
+    }
     if (plan.layers.empty()) plan.kernel = RayKernel::Background;
+    else if (integ.type == IntegratorType::PreIntegrated) plan.kernel = RayKernel::PreIntegrated;
+    else if (integ.type == IntegratorType::Slices) plan.kernel = RayKernel::Slices;
     else if (march) plan.kernel = oneProportional && !plan.scattering && !plan.multipleScattering ? RayKernel::March : RayKernel::LayeredMarch;
     else plan.kernel = oneProportional ? RayKernel::ClosedForm : RayKernel::Layered;
 
@@ -211,13 +283,23 @@ RenderPlan makePlan(const LoadedScene& scene)
     case RayKernel::March:
         x.push_back("volume: on, march integrator, " + filter + " filter, step " + std::to_string(integ.step) + " voxels (one layer)");
         break;
+    case RayKernel::PreIntegrated:
+        x.push_back("volume: on, pre-integrated integrator, " + filter + " filter: segments of " + std::to_string(integ.step) +
+                    " voxels, each read from a " + std::to_string(integ.tableSize) + "x" + std::to_string(integ.tableSize) +
+                    " table over (front value, back value) that assumes the value linear along the segment");
+        break;
+    case RayKernel::Slices:
+        x.push_back("volume: on, object order, " + filter + " filter: view-aligned slices every " + std::to_string(integ.step) +
+                    " voxels of the finest of " + std::to_string(plan.layers.size()) +
+                    " layer(s), every provider sampled on each slice, composited into the image back to front");
+        break;
     case RayKernel::LayeredMarch:
         x.push_back("volume: on, march integrator, " + filter + " filter, step " + std::to_string(integ.step) + " voxels of the finest of " +
                     std::to_string(plan.layers.size()) + " layers, every provider sampled at each step" +
                     (plan.scattering ? ", in-scattered light per sample" : ""));
         break;
     }
-    if (integ.backToFront && plan.kernel != RayKernel::Background)
+    if (integ.backToFront && plan.kernel != RayKernel::Background && plan.kernel != RayKernel::Slices)
         x.push_back("order: back to front: every piece of a ray kept and composited from the far end (no early termination)");
     x.insert(x.end(), perVolume.begin(), perVolume.end());
     if (plan.multipleScattering)
@@ -270,6 +352,7 @@ LayeredContext frameContext(const RenderPlan& plan)
     lc.filter = integ.filter;
     lc.threshold = integ.threshold;
     lc.backToFront = integ.backToFront;
+    lc.shading = plan.shading;
     for (const Layer& layer : plan.layers) {
         RayContext c = layerContext(layer, integ.filter, integ.threshold);
         c.shadowStep = integ.shadowStep;
@@ -300,7 +383,15 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         stats.cacheRays += built.shadowRays;
         stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
+    if (plan.kernel == RayKernel::Slices) return renderSlices(camera, plan, film, opts, stats);
     const RayContext* one = lc.layers.size() == 1 ? &lc.layers[0] : nullptr;
+    // Pre-integration: segments of a fixed world length, `step` of the layer's smallest voxel side.
+    std::unique_ptr<PreIntegrationTable> table;
+    if (plan.kernel == RayKernel::PreIntegrated) {
+        const Volume& v = *one->vol;
+        const double voxel = std::min(v.voxelSize.x, std::min(v.voxelSize.y, v.voxelSize.z));
+        table = std::make_unique<PreIntegrationTable>(*one->medium, v.tree.valueRange().hi, integ.step * voxel, integ.tableSize);
+    }
     const bool singleScatter = plan.scattering && !plan.multipleScattering;
     const ExactKernel kernel = plan.kernel == RayKernel::ClosedForm
                                    ? chooseExactKernel(plan.emission, singleScatter, plan.colored)
@@ -316,6 +407,8 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
             return integrateMarch(*one->vol, integ.filter, one->m, o, d, 0.0, inf, integ.threshold, integ.step, jitter, counters);
         case RayKernel::LayeredMarch: return marchLayers(lc, o, d, integ.step, jitter, scatter, counters);
         case RayKernel::Projection: return projectRay(*one->vol, integ.filter, plan.projection, o, d, counters);
+        case RayKernel::PreIntegrated: return preintegratedMarch(lc, *table, o, d, jitter, counters);
+        case RayKernel::Slices: break;  // object order: renderSlices
         }
         return RayResult{};
     };
@@ -332,7 +425,8 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     walk.environment = plan.environment;
     Image img = renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
                             [&](int x, int y, WalkCounters& counters) {
-        const bool marched = plan.kernel == RayKernel::March || plan.kernel == RayKernel::LayeredMarch;
+        const bool marched = plan.kernel == RayKernel::March || plan.kernel == RayKernel::LayeredMarch ||
+                             plan.kernel == RayKernel::PreIntegrated;
         const double jitter = marched ? pixelJitter(integ.seed, x, y) : 0.0;
         if (plan.multipleScattering)
             return stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& o, const glm::dvec3& d, Rng& rng) {

@@ -202,7 +202,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 std::string mp = p + ".medium";
                 rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
                                      "temperature_grid", "temperature_scale", "temperature_offset", "color_grid",
-                                     "transfer_function"});
+                                     "transfer_function", "classification", "shading"});
                 vd.medium.coefficientsGiven = m.contains("sigma_a") || m.contains("sigma_s") || m.contains("emission") ||
                                               m.contains("density_scale");
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
@@ -220,6 +220,25 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                     } catch (const ValueError& e) {
                         throw IoError(e.what());
                     }
+                }
+                if (m.contains("shading")) {
+                    const json& sh = m["shading"];
+                    const std::string sp = mp + ".shading";
+                    rd.checkKeys(sh, sp, {"ambient", "diffuse", "specular", "shininess", "gradient_scale"});
+                    ShadingDesc& d = vd.medium.shading;
+                    d.on = true;
+                    if (sh.contains("ambient")) d.ambient = rd.number(sh["ambient"], sp + ".ambient");
+                    if (sh.contains("diffuse")) d.diffuse = rd.number(sh["diffuse"], sp + ".diffuse");
+                    if (sh.contains("specular")) d.specular = rd.number(sh["specular"], sp + ".specular");
+                    if (sh.contains("shininess")) d.shininess = rd.number(sh["shininess"], sp + ".shininess");
+                    if (sh.contains("gradient_scale")) d.gradientScale = rd.number(sh["gradient_scale"], sp + ".gradient_scale");
+                    if (d.ambient < 0 || d.diffuse < 0 || d.specular < 0 || d.shininess < 0 || d.gradientScale < 0)
+                        rd.fail(sp, "factors, shininess and gradient_scale must be 0 or more");
+                }
+                if (m.contains("classification")) {
+                    const std::string c = rd.string(m["classification"], mp + ".classification");
+                    if (c != "pre" && c != "post") rd.fail(mp + ".classification", "expected \"pre\" or \"post\", got \"" + c + "\"");
+                    vd.medium.preClassify = c == "pre";
                 }
                 if (m.contains("color_grid")) vd.medium.colorGrid = rd.string(m["color_grid"], mp + ".color_grid");
                 if (m.contains("emission_grid")) vd.medium.emissionGrid = rd.string(m["emission_grid"], mp + ".emission_grid");
@@ -264,12 +283,14 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("integrator")) {
         const json& g = root["integrator"];
-        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp", "blend", "order"});
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp", "blend", "order", "table_size"});
         if (g.contains("type")) {
             std::string t = rd.string(g["type"], "integrator.type");
             if (t == "exact") s.integrator.type = IntegratorType::Exact;
             else if (t == "march") s.integrator.type = IntegratorType::March;
-            else rd.fail("integrator.type", "expected \"exact\" or \"march\", got \"" + t + "\"");
+            else if (t == "preintegrated") s.integrator.type = IntegratorType::PreIntegrated;
+            else if (t == "slices") s.integrator.type = IntegratorType::Slices;
+            else rd.fail("integrator.type", "expected \"exact\", \"march\", \"preintegrated\" or \"slices\", got \"" + t + "\"");
         }
         if (g.contains("filter")) {
             std::string t = rd.string(g["filter"], "integrator.filter");
@@ -278,6 +299,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
             else rd.fail("integrator.filter", "expected \"nearest\" or \"trilinear\", got \"" + t + "\"");
         }
         if (g.contains("step")) s.integrator.step = rd.number(g["step"], "integrator.step");
+        if (g.contains("table_size")) s.integrator.tableSize = int(rd.integer(g["table_size"], "integrator.table_size", 2, 4096));
         if (g.contains("seed")) s.integrator.seed = uint64_t(rd.integer(g["seed"], "integrator.seed", 0, 9007199254740991L));
         if (g.contains("threshold")) s.integrator.threshold = rd.number(g["threshold"], "integrator.threshold");
         if (g.contains("shadow_step")) s.integrator.shadowStep = rd.number(g["shadow_step"], "integrator.shadow_step");

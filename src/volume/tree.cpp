@@ -444,4 +444,38 @@ double DensityTree::meanDensity() const
     return count > 0.0 ? sum / count : 0.0;
 }
 
+DensityTree mapValues(const DensityTree& tree, const std::function<float(float)>& f)
+{
+    // The entries the builder would add for the filter's reach are added again by it: pass the others.
+    std::vector<RootEntry> filled;
+    for (const RootEntry& e : tree.root)
+        if (e.child != kNoChild || e.tile != 0.f) filled.push_back(e);
+    for (RootEntry& e : filled) e.tile = f(e.tile);
+    TreeBuilder b(filled, tree.uppers.size(), tree.lowers.size(), tree.leaves.size());
+    tbb::parallel_for(size_t(0), tree.uppers.size(), [&](size_t i) {
+        UpperNode& n = b.upper(i);
+        n.origin = tree.uppers[i].origin;
+        for (int s = 0; s < UpperNode::kSlots; ++s) {
+            n.child[size_t(s)] = tree.uppers[i].child[size_t(s)];
+            n.tile[size_t(s)] = f(tree.uppers[i].tile[size_t(s)]);
+        }
+    });
+    tbb::parallel_for(size_t(0), tree.lowers.size(), [&](size_t i) {
+        LowerNode& n = b.lower(i);
+        n.origin = tree.lowers[i].origin;
+        for (int s = 0; s < LowerNode::kSlots; ++s) {
+            n.child[size_t(s)] = tree.lowers[i].child[size_t(s)];
+            n.tile[size_t(s)] = f(tree.lowers[i].tile[size_t(s)]);
+        }
+    });
+    tbb::parallel_for(size_t(0), tree.leaves.size(), [&](size_t i) {
+        LeafNode& n = b.leaf(i);
+        n.origin = tree.leaves[i].origin;
+        for (int x = 0; x < 8; ++x)
+            for (int y = 0; y < 8; ++y)
+                for (int z = 0; z < 8; ++z) n.v[LeafNode::index(x, y, z)] = f(tree.leaves[i].at(x, y, z));
+    });
+    return b.finish();
+}
+
 } // namespace brume

@@ -67,6 +67,7 @@ struct RayContext {
     Filter filter = Filter::Trilinear;
     MediumCoeffs m;  // the provider's coefficients where it is proportional (the closed-form kernels use them)
     bool proportional = false;
+    bool shaded = false;  // the layer's emission is shaded (LayeredContext::shading)
     std::vector<double> knots;  // the provider's knots (medium.h), asked once
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;

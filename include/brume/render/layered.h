@@ -17,6 +17,7 @@
 // sample, composited in closed form over the step, as a classic ray marcher does.
 #pragma once
 #include "brume/render/integrator.h"
+#include "brume/render/shading.h"
 
 #include <vector>
 
@@ -29,6 +30,7 @@ struct LayeredContext {
     double threshold = 1e-6;
     InscatterSettings inscatter;
     bool backToFront = false;  // composite the pieces from the far end (no early termination)
+    DvrShading shading;        // for the layers marked shaded
 };
 
 // The exact composite of every layer along o + t d, t >= 0; in-scattering only when `scatter`.
@@ -37,6 +39,24 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
 // The fixed-step march through every layer, step `stepVoxels` cells of the finest layer, jitter in [0, 1).
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
                       bool scatter, WalkCounters& counters);
+
+// Pre-integrated march through one layer: segments of the table's length h from t = jitter h, each read
+// from the table at its two ends' values (preintegrate.h).
+class PreIntegrationTable;
+RayResult preintegratedMarch(const LayeredContext& lc, const PreIntegrationTable& table, const glm::dvec3& o, const glm::dvec3& d,
+                             double jitter, WalkCounters& counters);
+
+// What one march sample sees: the layers' extinction and emission at their values (values[v] <= 0: that
+// layer has nothing there), and composited in closed form over a step of length h (the light the step
+// adds in front of what lies behind it, and its transmittance). The march and the object-order renderer
+// (slices.h) share them, so that they agree to rounding.
+struct SampleOptics {
+    glm::dvec3 sigmaT{0.0}, source{0.0};
+};
+// x = o + t d is the sample's world point (where shaded layers take their gradient).
+SampleOptics sampleOptics(const LayeredContext& lc, const double* values, const glm::dvec3& x, const glm::dvec3& d,
+                          WalkCounters& counters);
+void closeStep(const SampleOptics& s, double h, glm::dvec3& own, glm::dvec3& Tp);
 
 // The transmittance along o + t d over [0, tmax] through one layer whose provider is not proportional:
 // its values recorded by the walk, cut at its segments' ends and knot crossings, the provider's optical

@@ -80,6 +80,7 @@ struct Layer {
     const Volume* vol = nullptr;
     std::shared_ptr<const Medium> medium;
     std::string name;  // for --explain: "density 'density'", "temperature grid 'temperature'"
+    bool shaded = false;  // its emission is shaded by the plan's DVR shading (render/shading.h)
 };
 
 } // namespace brume

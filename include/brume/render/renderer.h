@@ -6,6 +6,8 @@
 #include "brume/render/medium.h"
 #include "brume/render/mip.h"
 #include "brume/render/pathtrace.h"
+#include "brume/render/preintegrate.h"
+#include "brume/render/slices.h"
 #include "brume/scene/camera.h"
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
@@ -49,7 +51,9 @@ enum class RayKernel {
     Layered,     // any layers and providers: the layered exact integrator (layered.h)
     March,       // one layer, proportional, emission and absorption only: the classic march (integrator.h)
     LayeredMarch, // the march through any layers and providers, with single scattering (layered.h)
-    Projection   // maximum, minimum or average along each ray of one grid, exact (mip.h)
+    Projection,  // maximum, minimum or average along each ray of one grid, exact (mip.h)
+    PreIntegrated, // one layer, fixed segments read from a pre-integration table (preintegrate.h)
+    Slices       // object order: view-aligned slices composited back to front (slices.h)
 };
 
 // The whole plan of a frame, decided once from the loaded scene: effects that contribute nothing are off
@@ -67,6 +71,8 @@ struct RenderPlan {
     glm::dvec3 environment{0.0}; // radiance seen behind the volume
     std::vector<std::string> explain;  // one line per effect: on or off, and why
     ProjectionMapping projection;      // RayKernel::Projection: which value, and how it becomes a pixel
+    DvrShading shading;  // for the layers marked shaded
+    std::vector<std::shared_ptr<const Volume>> owned;  // grids the plan derived (pre-classification)
 };
 
 // Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with

@@ -17,6 +17,8 @@ struct Camera {
     void prepare();
     // World-space ray through film position (px, py) in pixels, (0, 0) the top-left corner. d is unit length.
     void ray(double px, double py, glm::dvec3& o, glm::dvec3& d) const;
+    // The unit view direction (after prepare()).
+    const glm::dvec3& forward() const { return mForward; }
 
 private:
     glm::dvec3 mForward{0, 0, -1}, mRight{1, 0, 0}, mUp{0, 1, 0};

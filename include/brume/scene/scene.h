@@ -14,6 +14,13 @@
 
 namespace brume {
 
+// Blinn-Phong shading of a transfer function's colour (render/shading.h).
+struct ShadingDesc {
+    bool on = false;
+    double ambient = 0.2, diffuse = 0.8, specular = 0.3, shininess = 24.0;
+    double gradientScale = 0.0;  // the gradient magnitude shaded fully; 0: a tenth of the largest value per voxel
+};
+
 struct MediumDesc {
     glm::dvec3 sigmaA{1.0};
     glm::dvec3 sigmaS{0.0};
@@ -29,6 +36,10 @@ struct MediumDesc {
     // Direct volume rendering: colour and opacity from the grid's value (then sigma_a, sigma_s, emission and
     // density_scale are unused).
     std::optional<TransferFunction> transfer;
+    // Pre-classification: the transfer function applied at the voxels and its extinction and associated
+    // colour interpolated (default: post-classification, the value interpolated and then classified).
+    bool preClassify = false;
+    ShadingDesc shading;
     // False when neither the scene nor the command line gave sigma_a, sigma_s, emission or density_scale:
     // the renderer then chooses the coefficients from the volume (see chooseCoefficients).
     bool coefficientsGiven = false;
@@ -59,7 +70,10 @@ struct CameraDesc {
     int width = 1280, height = 720;  // the image, in pixels (the scene file's film.width and film.height)
 };
 
-enum class IntegratorType { Exact, March };
+// exact: closed form per cell or piece; march: fixed steps; preintegrated: fixed segments read from a
+// pre-integration table (render/preintegrate.h); slices: the march's samples in object order, view-aligned
+// planes composited back to front (render/slices.h).
+enum class IntegratorType { Exact, March, PreIntegrated, Slices };
 
 // How samples along a ray make a pixel, VTK's blend modes: the emission-absorption integral (composite),
 // or the largest, smallest or average value (render/mip.h).
@@ -68,7 +82,8 @@ enum class Blend { Composite, Maximum, Minimum, Average };
 struct IntegratorDesc {
     IntegratorType type = IntegratorType::Exact;
     Filter filter = Filter::Trilinear;
-    double step = 1.0;  // voxels, march only
+    double step = 1.0;  // voxels: the march's step, the pre-integrated segment, the slices' spacing
+    int tableSize = 256; // pre-integration table entries per axis
     uint64_t seed = 0;
     double threshold = 1e-6;  // stop once transmittance is below this, in every channel
     bool shadowCache = false;  // directional lights read a precomputed transmittance cache

@@ -136,6 +136,10 @@ private:
     LeafNode* mLeaves = nullptr;
 };
 
+// The same tree with every stored value v (voxels and tiles) replaced by f(v), its aprons, ranges and
+// bounds recomputed. f(0) must be 0: empty space stays empty.
+DensityTree mapValues(const DensityTree& tree, const std::function<float(float)>& f);
+
 // Index of the slot holding ijk inside an internal node (ijk inside the node).
 template <int Log2, int ChildLog2Span>
 inline int slotOf(const Coord& ijk)

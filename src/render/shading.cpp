@@ -1,0 +1,66 @@
+#include "brume/render/shading.h"
+#include "brume/render/integrator.h"
+#include "brume/volume/volume.h"
+
+#include <cmath>
+
+namespace brume {
+
+glm::dvec3 gradientAtCell(const DensityTree& tree, Filter filter, const glm::dvec3& q)
+{
+    const Coord i{int32_t(std::floor(q.x)), int32_t(std::floor(q.y)), int32_t(std::floor(q.z))};
+    if (filter == Filter::Nearest) {
+        auto v = [&](int dx, int dy, int dz) { return double(tree.valueAt({i.x + dx, i.y + dy, i.z + dz})); };
+        return 0.5 * glm::dvec3(v(1, 0, 0) - v(-1, 0, 0), v(0, 1, 0) - v(0, -1, 0), v(0, 0, 1) - v(0, 0, -1));
+    }
+    double c[8];
+    const LeafNode* leaf = tree.leafAt(i);
+    for (int k = 0; k < 8; ++k) {
+        const int dx = k >> 2, dy = (k >> 1) & 1, dz = k & 1;
+        c[k] = leaf ? leaf->at((i.x & 7) + dx, (i.y & 7) + dy, (i.z & 7) + dz) : tree.valueAt({i.x + dx, i.y + dy, i.z + dz});
+    }
+    const glm::dvec3 u = q - glm::dvec3(i.x, i.y, i.z);
+    // c[(x << 2) | (y << 1) | z]: each partial derivative is the bilinear blend of the differences along it.
+    auto bilerp = [](double a, double b, double cc, double d, double s, double t) {
+        return (1 - s) * ((1 - t) * a + t * b) + s * ((1 - t) * cc + t * d);
+    };
+    return {bilerp(c[4] - c[0], c[5] - c[1], c[6] - c[2], c[7] - c[3], u.y, u.z),
+            bilerp(c[2] - c[0], c[3] - c[1], c[6] - c[4], c[7] - c[5], u.x, u.z),
+            bilerp(c[1] - c[0], c[3] - c[2], c[5] - c[4], c[7] - c[6], u.x, u.y)};
+}
+
+glm::dvec3 worldGradient(const Volume& vol, Filter filter, const glm::dvec3& x)
+{
+    glm::dvec3 q(vol.indexFromWorld * glm::dvec4(x, 1.0));
+    if (filter == Filter::Nearest) q += 0.5;
+    // index = M x + c, so d f / d x = M^T d f / d index.
+    return glm::transpose(glm::dmat3(vol.indexFromWorld)) * gradientAtCell(vol.tree, filter, q);
+}
+
+glm::dvec3 shadeEmission(const DvrShading& s, const glm::dvec3& E, double kappa, const glm::dvec3& g, const glm::dvec3& x,
+                         const glm::dvec3& d)
+{
+    const double mag = glm::length(g);
+    const double w = std::min(1.0, mag / s.gradientScale);
+    if (!(w > 0.0)) return E;
+    const glm::dvec3 n = g / mag;
+    glm::dvec3 diffuse(0.0), specular(0.0);
+    auto add = [&](const glm::dvec3& toLight, const glm::dvec3& radiance) {
+        const glm::dvec3 h = glm::normalize(toLight - d);
+        diffuse += radiance * std::abs(glm::dot(n, toLight));
+        specular += radiance * std::pow(std::abs(glm::dot(n, h)), s.shininess);
+    };
+    if (s.lights.empty()) {
+        add(-d, glm::dvec3(1.0));
+    } else {
+        for (const Light& l : s.lights) {
+            glm::dvec3 toLight, radiance;
+            double dist;
+            if (lightGeometry(l, x, toLight, dist, radiance)) add(toLight, radiance);
+        }
+    }
+    const glm::dvec3 shaded = E * (s.ambient + s.diffuse * diffuse) + kappa * s.specular * specular;
+    return (1.0 - w) * E + w * shaded;
+}
+
+} // namespace brume
