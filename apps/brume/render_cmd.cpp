@@ -208,6 +208,18 @@ const SceneOption kSceneOptions[] = {
              d.medium.shading.gradientScale = g;
          }
      }},
+    {"--tf-gradient", "G:A;G:A;...", kTransfer,
+     "VTK's gradient opacity: a factor A in [0, 1] over the gradient magnitude G (value per world unit), piecewise "
+     "linear, multiplying --tf's extinction at each sample (march or slices)", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         GradientOpacity go;
+         try {
+             go = parseGradientOpacity(v.back(), "--tf-gradient");
+         } catch (const ValueError& e) {
+             throw UsageError(e.what());
+         }
+         for (VolumeDesc& d : volumesFor(s, "--tf-gradient")) d.medium.gradientOpacity = go;
+     }},
     {"--tf-range", "LO,HI", kTransfer, "the values a colormap spans (its 0..1)", "the data's value range", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const auto r = parseList(v.back(), "--tf-range");

@@ -353,6 +353,7 @@ RayContext layerContext(const Layer& layer, Filter filter, double threshold)
     ctx.proportional = layer.medium->proportional(ctx.m);
     ctx.knots = layer.medium->knots();
     ctx.shaded = layer.shaded;
+    ctx.gradientOpacity = layer.gradientOpacity.get();
     if (!ctx.proportional) ctx.m = MediumCoeffs{glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0), 0.0};
     return ctx;
 }

@@ -382,12 +382,18 @@ SampleOptics sampleOptics(const LayeredContext& lc, const double* values, const 
         if (values[v] <= 0.0) continue;
         const RayContext& c = lc.layers[v];
         const Medium& med = *c.medium;
-        const glm::dvec3 kappa = med.extinction(values[v]);
+        glm::dvec3 kappa = med.extinction(values[v]), grad(0.0);
+        double factor = 1.0;
+        if (c.shaded || c.gradientOpacity) grad = worldGradient(*c.vol, c.filter, x);
+        if (c.gradientOpacity) {
+            factor = c.gradientOpacity->at(glm::length(grad));
+            kappa *= factor;
+        }
         s.sigmaT += kappa;
         if (med.emits()) {
             if (!med.absorbs()) ++counters.emissionLookups;
-            glm::dvec3 e = med.emission(values[v]);
-            if (c.shaded) e = shadeEmission(lc.shading, e, kappa.x, worldGradient(*c.vol, c.filter, x), x, d);
+            glm::dvec3 e = med.emission(values[v]) * factor;
+            if (c.shaded) e = shadeEmission(lc.shading, e, kappa.x, grad, x, d);
             s.source += e;
         }
     }

@@ -155,10 +155,18 @@ RenderPlan makePlan(const LoadedScene& scene)
         if (density && md.transfer) {
             const TransferFunction placed = placedTransfer(*md.transfer, *sv.density);
             if (md.preClassify) {
-                if (md.shading.on) throw UsageError(tag + "--shade applies to post-classification (the value's gradient): drop --classify pre");
+                if (md.shading.on || md.gradientOpacity)
+                    throw UsageError(tag + "--shade and --tf-gradient apply to post-classification (the value's gradient): drop --classify pre");
                 addPreClassified(plan, *sv.density, placed, tag, perVolume);
             } else {
                 plan.layers.push_back({sv.density, transferMedium(placed), tag + "grid '" + sv.density->gridName + "'", md.shading.on});
+                if (md.gradientOpacity) {
+                    if (integ.type != IntegratorType::March && integ.type != IntegratorType::Slices)
+                        throw UsageError(tag + "--tf-gradient makes extinction depend on the gradient, which no closed form or table "
+                                               "follows: use --integrator march or slices");
+                    plan.layers.back().gradientOpacity = std::make_shared<GradientOpacity>(*md.gradientOpacity);
+                    perVolume.push_back(tag + "gradient opacity: extinction and colour times a factor of |grad| at each sample");
+                }
             }
             if (md.shading.on) {
                 const Volume& v = *sv.density;

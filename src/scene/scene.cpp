@@ -202,7 +202,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 std::string mp = p + ".medium";
                 rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
                                      "temperature_grid", "temperature_scale", "temperature_offset", "color_grid",
-                                     "transfer_function", "classification", "shading"});
+                                     "transfer_function", "classification", "shading", "gradient_opacity"});
                 vd.medium.coefficientsGiven = m.contains("sigma_a") || m.contains("sigma_s") || m.contains("emission") ||
                                               m.contains("density_scale");
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
@@ -217,6 +217,14 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                     try {
                         vd.medium.transfer = isFile ? readTransferFunctionFile(text[0] == '/' ? text : folderOf(file) + text)
                                                   : parseTransferFunction(text, file + ": " + key);
+                    } catch (const ValueError& e) {
+                        throw IoError(e.what());
+                    }
+                }
+                if (m.contains("gradient_opacity")) {
+                    const std::string key = mp + ".gradient_opacity";
+                    try {
+                        vd.medium.gradientOpacity = parseGradientOpacity(rd.string(m["gradient_opacity"], key), file + ": " + key);
                     } catch (const ValueError& e) {
                         throw IoError(e.what());
                     }

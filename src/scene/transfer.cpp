@@ -217,4 +217,33 @@ TransferFunction readTransferFunctionFile(const std::string& path)
     return tf;
 }
 
+double GradientOpacity::at(double g) const
+{
+    if (g <= points.front().first) return points.front().second;
+    if (g >= points.back().first) return points.back().second;
+    const auto hi = std::upper_bound(points.begin(), points.end(), g, [](double x, const auto& p) { return x < p.first; });
+    const auto lo = hi - 1;
+    return lo->second + (hi->second - lo->second) * (g - lo->first) / (hi->first - lo->first);
+}
+
+GradientOpacity parseGradientOpacity(const std::string& text, const std::string& what)
+{
+    GradientOpacity go;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ';')) {
+        if (item.find_first_not_of(" \t") == std::string::npos) continue;
+        const size_t colon = item.find(':');
+        if (colon == std::string::npos) throw ValueError(what + ": expected g:a (a gradient magnitude and a factor), got '" + item + "'");
+        const double g = parseNum(item.substr(0, colon), what), a = parseNum(item.substr(colon + 1), what);
+        if (!(g >= 0.0) || !std::isfinite(g)) throw ValueError(what + ": gradient magnitudes must be 0 or more, got '" + item + "'");
+        if (!(a >= 0.0 && a <= 1.0)) throw ValueError(what + ": factors must be in [0, 1], got '" + item + "'");
+        if (!go.points.empty() && !(g > go.points.back().first))
+            throw ValueError(what + ": gradient magnitudes must be strictly increasing, got '" + item + "'");
+        go.points.push_back({g, a});
+    }
+    if (go.points.empty()) throw ValueError(what + ": no points");
+    return go;
+}
+
 } // namespace brume

@@ -2,6 +2,7 @@
 // table against the segment's closed form, the pre-integrated march where its assumption (a linear value
 // between samples) holds, the object-order renderer against the march, and pre-classification against the
 // grid of classified voxels it stands for.
+#include "brume/core/error.h"
 #include "brume/render/layered.h"
 #include "brume/render/preintegrate.h"
 #include "brume/render/renderer.h"
@@ -335,4 +336,37 @@ TEST(Shading, TrilinearGradientIsTheInterpolantsDerivative)
             EXPECT_NEAR(g[k], fd, 2e-7) << i << " " << k;
         }
     }
+}
+
+// Gradient opacity: in a tent field f = 1 + 0.02 min(z, 20 - z) the gradient's magnitude is 0.02 in every
+// cell where the transfer function is opaque at all (the ramps to 0 outside hold only values below 1), so
+// the factor "0:0;0.04:1" is 0.5 there and a march or the slices with it equal the same method with the
+// transfer function's opacities halved, to rounding (1e-6, float pixels). The exact integrator refuses it
+// (no closed form follows the gradient).
+TEST(GradientOpacity, ScalesExtinctionByTheFactorOfTheGradientsMagnitude)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 12; ++x)
+        for (int y = 0; y < 12; ++y)
+            for (int z = 0; z <= 20; ++z) b.setVoxel({x, y, z}, float(1.0 + 0.02 * std::min(z, 20 - z)));
+    Volume vol = b.build();
+    MediumDesc with = withTf("0:1,0.5,0.2,0;1.05:1,0.5,0.2,0;1.1:0.2,0.5,1,0.3;1.15:0.2,0.5,1,0.3;1.2:1,1,1,0");
+    with.gradientOpacity = parseGradientOpacity("0:0;0.04:1", "test");
+    MediumDesc halved = withTf("0:1,0.5,0.2,0;1.05:1,0.5,0.2,0;1.1:0.2,0.5,1,0.15;1.15:0.2,0.5,1,0.15;1.2:1,1,1,0");
+    Camera cam = orthoAlongZ();
+    for (IntegratorType t : {IntegratorType::March, IntegratorType::Slices}) {
+        IntegratorDesc integ;
+        integ.type = t;
+        integ.step = 0.3;
+        integ.threshold = 0.0;
+        RenderStats s;
+        const Image a = renderFrame(cam, LoadedScene::single(&vol, with, {}, integ), FilmDesc{}, {1, false}, s);
+        const Image h = renderFrame(cam, LoadedScene::single(&vol, halved, {}, integ), FilmDesc{}, {1, false}, s);
+        for (size_t i = 0; i < a.rgba.size(); ++i) EXPECT_NEAR(a.rgba[i], h.rgba[i], 1e-6) << int(t) << " " << i;
+        EXPECT_GT(a.pixel(0, 0)[3], 0.05f);
+    }
+    IntegratorDesc exact;
+    EXPECT_THROW(makePlan(LoadedScene::single(&vol, with, {}, exact)), UsageError);
+    EXPECT_THROW(parseGradientOpacity("1:0.5;0.5:1", "test"), ValueError);
+    EXPECT_THROW(parseGradientOpacity("0:1.5", "test"), ValueError);
 }

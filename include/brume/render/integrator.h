@@ -68,6 +68,7 @@ struct RayContext {
     MediumCoeffs m;  // the provider's coefficients where it is proportional (the closed-form kernels use them)
     bool proportional = false;
     bool shaded = false;  // the layer's emission is shaded (LayeredContext::shading)
+    const GradientOpacity* gradientOpacity = nullptr;  // the layer's, if any (sample-based integrators only)
     std::vector<double> knots;  // the provider's knots (medium.h), asked once
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;

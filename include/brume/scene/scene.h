@@ -40,6 +40,7 @@ struct MediumDesc {
     // colour interpolated (default: post-classification, the value interpolated and then classified).
     bool preClassify = false;
     ShadingDesc shading;
+    std::optional<GradientOpacity> gradientOpacity;  // multiplies the transfer function's extinction
     // False when neither the scene nor the command line gave sigma_a, sigma_s, emission or density_scale:
     // the renderer then chooses the coefficients from the volume (see chooseCoefficients).
     bool coefficientsGiven = false;

@@ -47,6 +47,17 @@ struct TransferFunction {
     std::string describe() const;
 };
 
+// VTK's gradient opacity: a factor in [0, 1] over the gradient's magnitude |grad f| (value per world unit),
+// piecewise linear between points and constant beyond, that multiplies the extinction (and so the
+// associated colour) of a transfer function at each sample; it hides homogeneous regions and keeps
+// boundaries. (VTK multiplies the opacity per unit distance; the two agree where opacities are small.)
+struct GradientOpacity {
+    std::vector<std::pair<double, double>> points;  // (magnitude, factor), magnitudes strictly increasing
+    double at(double g) const;
+};
+// "g:a;g:a;...", validated (magnitudes >= 0 and increasing, factors in [0, 1]); throws ValueError naming `what`.
+GradientOpacity parseGradientOpacity(const std::string& text, const std::string& what);
+
 // Checks a transfer function; throws ValueError naming `what` (an option or a file and key) for no points,
 // values that are not strictly increasing, NaN or infinite numbers, negative colours or opacities, an
 // opacity of 1 or more with a unit distance (it would be infinite extinction), or a bad unit distance.
