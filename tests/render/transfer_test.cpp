@@ -140,6 +140,24 @@ TEST(TransferFunction, PiecesAreSplitWhereTheCubicCrossesAControlValue)
     EXPECT_GT(std::abs(unsplit - inCell), 1e-5) << "the case must need the split";
 }
 
+// With a unit distance kappa = -ln(1 - a(v)) / d0 is not a polynomial: the same crossing cell as above, its
+// depth by adaptive Gauss-Legendre against the 2e6-step midpoint rule (error ~1e-13): 1e-10.
+TEST(TransferFunction, UnitDistanceDepthMatchesBruteForce)
+{
+    GridBuilder b(1.0);
+    const float c[8] = {0.0f, 0.9f, 0.2f, 0.7f, 0.8f, 0.1f, 0.6f, 1.0f};
+    for (int k = 0; k < 8; ++k) b.setVoxel({k >> 2, (k >> 1) & 1, k & 1}, c[k]);
+    Volume vol = b.build();
+    TransferFunction tf = parseTransferFunction("0:0;0.4:0.9;1:0.5", "test");
+    tf.unitDistance = 0.7;
+    Layer layer{&vol, transferMedium(tf), "test"};
+    RayContext ctx = layerContext(layer, Filter::Trilinear, 0.0);
+    const glm::dvec3 o(0.02, 0.05, 0.01), d = glm::normalize(glm::dvec3(1.0, 0.93, 0.97));
+    WalkCounters counters;
+    const double exact = -std::log(shapedTransmittance(ctx, o, d, 1.6, counters).x);
+    EXPECT_NEAR(exact, bruteDepth(vol, tf, Filter::Trilinear, o, d, 1.6, 2000000), 1e-10);
+}
+
 // VTK's opacity correction: with opacity per unit distance, the march's step of length h has opacity
 // 1 - (1 - a)^(h / d0), exact for a constant value: marches at steps 0.5 and 1 over a box of constant
 // value agree with each other and with the exact integral up to the box's boundary steps (nearest filter:
