@@ -198,6 +198,17 @@ const SceneOption kSceneOptions[] = {
              sh.shininess = f[3];
          }
      }},
+    {"--shade-normals", "smooth|exact", kTransfer,
+     "trilinear normals: smooth (central differences at the voxels, interpolated, as VTK) or exact (the interpolant's "
+     "own gradient, which jumps across cell faces)", "smooth", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& n = v.back();
+         if (n != "smooth" && n != "exact") throw UsageError("--shade-normals: expected smooth or exact, got '" + n + "'");
+         for (VolumeDesc& d : volumesFor(s, "--shade-normals")) {
+             d.medium.shading.on = true;
+             d.medium.shading.smoothNormals = n == "smooth";
+         }
+     }},
     {"--shade-gradient", "G", kTransfer, "the gradient magnitude (value per world unit) shaded fully; weaker gradients are blended "
      "towards the unshaded colour", "a tenth of the largest value per voxel", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {

@@ -249,7 +249,7 @@ glm::dvec3 emissionAt(const LayeredContext& lc, const LayerRay& lr, size_t v, co
     const RayContext& c = lc.layers[v];
     if (!c.shaded) return e;
     const glm::dvec3 x = o + t * d;
-    return shadeEmission(lc.shading, e, lr.medium->extinction(value).x, worldGradient(*c.vol, c.filter, x), x, d);
+    return shadeEmission(lc.shading, e, lr.medium->extinction(value).x, worldGradient(*c.vol, c.filter, x, lc.shading.smoothNormals), x, d);
 }
 
 glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const glm::dvec3& o, const glm::dvec3& d, const double* startAt,
@@ -384,7 +384,7 @@ SampleOptics sampleOptics(const LayeredContext& lc, const double* values, const 
         const Medium& med = *c.medium;
         glm::dvec3 kappa = med.extinction(values[v]), grad(0.0);
         double factor = 1.0;
-        if (c.shaded || c.gradientOpacity) grad = worldGradient(*c.vol, c.filter, x);
+        if (c.shaded || c.gradientOpacity) grad = worldGradient(*c.vol, c.filter, x, lc.shading.smoothNormals);
         if (c.gradientOpacity) {
             factor = c.gradientOpacity->at(glm::length(grad));
             kappa *= factor;

@@ -177,6 +177,7 @@ RenderPlan makePlan(const LoadedScene& scene)
                 sh.diffuse = md.shading.diffuse;
                 sh.specular = md.shading.specular;
                 sh.shininess = md.shading.shininess;
+                sh.smoothNormals = md.shading.smoothNormals;
                 sh.gradientScale = md.shading.gradientScale > 0 ? md.shading.gradientScale
                                                                 : std::max(1e-300, 0.1 * double(v.tree.valueRange().hi) / voxel);
                 sh.lights = plan.lights;
@@ -186,7 +187,9 @@ RenderPlan makePlan(const LoadedScene& scene)
                               "gradient, full at |grad| >= %g per world unit and blended towards unshaded below",
                               sh.ambient, sh.diffuse, sh.specular, sh.shininess,
                               plan.lights.empty() ? "a headlight" : (std::to_string(plan.lights.size()) + " scene light(s)").c_str(),
-                              integ.filter == Filter::Trilinear ? "trilinear interpolant's exact" : "voxels' central-difference",
+                              integ.filter == Filter::Nearest ? "voxels' central-difference"
+                              : sh.smoothNormals               ? "smooth (voxels' central differences interpolated)"
+                                                               : "trilinear interpolant's exact",
                               sh.gradientScale);
                 perVolume.push_back(tag + b);
             }
@@ -395,10 +398,13 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     const RayContext* one = lc.layers.size() == 1 ? &lc.layers[0] : nullptr;
     // Pre-integration: segments of a fixed world length, `step` of the layer's smallest voxel side.
     std::unique_ptr<PreIntegrationTable> table;
+    double tableSeconds = 0.0;  // part of the frame's time, like the caches'
     if (plan.kernel == RayKernel::PreIntegrated) {
+        const auto tableStart = std::chrono::steady_clock::now();
         const Volume& v = *one->vol;
         const double voxel = std::min(v.voxelSize.x, std::min(v.voxelSize.y, v.voxelSize.z));
         table = std::make_unique<PreIntegrationTable>(*one->medium, v.tree.valueRange().hi, integ.step * voxel, integ.tableSize);
+        tableSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tableStart).count();
     }
     const bool singleScatter = plan.scattering && !plan.multipleScattering;
     const ExactKernel kernel = plan.kernel == RayKernel::ClosedForm
@@ -448,7 +454,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         camera.ray(x + 0.5, y + 0.5, o, d);
         return camera1(o, d, singleScatter, jitter, counters);
     });
-    stats.seconds += stats.cacheSeconds;
+    stats.seconds += stats.cacheSeconds + tableSeconds;
     return img;
 }
 

@@ -29,12 +29,41 @@ glm::dvec3 gradientAtCell(const DensityTree& tree, Filter filter, const glm::dve
             bilerp(c[1] - c[0], c[3] - c[2], c[5] - c[4], c[7] - c[6], u.x, u.y)};
 }
 
-glm::dvec3 worldGradient(const Volume& vol, Filter filter, const glm::dvec3& x)
+glm::dvec3 smoothGradientAtCell(const DensityTree& tree, const glm::dvec3& q)
+{
+    const Coord i{int32_t(std::floor(q.x)), int32_t(std::floor(q.y)), int32_t(std::floor(q.z))};
+    // The 4^3 voxels from i - 1 to i + 2: from one leaf where they lie in it (its apron holds +1), else
+    // one lookup each.
+    float b[4][4][4];
+    const LeafNode* leaf = tree.leafAt(i);
+    const int lx = i.x & 7, ly = i.y & 7, lz = i.z & 7;
+    if (leaf && lx >= 1 && ly >= 1 && lz >= 1 && lx <= 6 && ly <= 6 && lz <= 6) {
+        for (int x = 0; x < 4; ++x)
+            for (int y = 0; y < 4; ++y)
+                for (int z = 0; z < 4; ++z) b[x][y][z] = leaf->at(lx - 1 + x, ly - 1 + y, lz - 1 + z);
+    } else {
+        for (int x = 0; x < 4; ++x)
+            for (int y = 0; y < 4; ++y)
+                for (int z = 0; z < 4; ++z) b[x][y][z] = tree.valueAt({i.x - 1 + x, i.y - 1 + y, i.z - 1 + z});
+    }
+    const glm::dvec3 u = q - glm::dvec3(i.x, i.y, i.z);
+    glm::dvec3 g(0.0);
+    for (int k = 0; k < 8; ++k) {
+        const int cx = 1 + (k >> 2), cy = 1 + ((k >> 1) & 1), cz = 1 + (k & 1);
+        const double w = ((k >> 2) ? u.x : 1 - u.x) * (((k >> 1) & 1) ? u.y : 1 - u.y) * ((k & 1) ? u.z : 1 - u.z);
+        g += w * 0.5 * glm::dvec3(double(b[cx + 1][cy][cz]) - b[cx - 1][cy][cz], double(b[cx][cy + 1][cz]) - b[cx][cy - 1][cz],
+                                  double(b[cx][cy][cz + 1]) - b[cx][cy][cz - 1]);
+    }
+    return g;
+}
+
+glm::dvec3 worldGradient(const Volume& vol, Filter filter, const glm::dvec3& x, bool smooth)
 {
     glm::dvec3 q(vol.indexFromWorld * glm::dvec4(x, 1.0));
     if (filter == Filter::Nearest) q += 0.5;
+    const glm::dvec3 g = filter == Filter::Trilinear && smooth ? smoothGradientAtCell(vol.tree, q) : gradientAtCell(vol.tree, filter, q);
     // index = M x + c, so d f / d x = M^T d f / d index.
-    return glm::transpose(glm::dmat3(vol.indexFromWorld)) * gradientAtCell(vol.tree, filter, q);
+    return glm::transpose(glm::dmat3(vol.indexFromWorld)) * g;
 }
 
 glm::dvec3 shadeEmission(const DvrShading& s, const glm::dvec3& E, double kappa, const glm::dvec3& g, const glm::dvec3& x,

@@ -232,7 +232,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 if (m.contains("shading")) {
                     const json& sh = m["shading"];
                     const std::string sp = mp + ".shading";
-                    rd.checkKeys(sh, sp, {"ambient", "diffuse", "specular", "shininess", "gradient_scale"});
+                    rd.checkKeys(sh, sp, {"ambient", "diffuse", "specular", "shininess", "gradient_scale", "normals"});
                     ShadingDesc& d = vd.medium.shading;
                     d.on = true;
                     if (sh.contains("ambient")) d.ambient = rd.number(sh["ambient"], sp + ".ambient");
@@ -240,6 +240,11 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                     if (sh.contains("specular")) d.specular = rd.number(sh["specular"], sp + ".specular");
                     if (sh.contains("shininess")) d.shininess = rd.number(sh["shininess"], sp + ".shininess");
                     if (sh.contains("gradient_scale")) d.gradientScale = rd.number(sh["gradient_scale"], sp + ".gradient_scale");
+                    if (sh.contains("normals")) {
+                        const std::string n = rd.string(sh["normals"], sp + ".normals");
+                        if (n != "smooth" && n != "exact") rd.fail(sp + ".normals", "expected \"smooth\" or \"exact\", got \"" + n + "\"");
+                        d.smoothNormals = n == "smooth";
+                    }
                     if (d.ambient < 0 || d.diffuse < 0 || d.specular < 0 || d.shininess < 0 || d.gradientScale < 0)
                         rd.fail(sp, "factors, shininess and gradient_scale must be 0 or more");
                 }

@@ -262,7 +262,8 @@ TEST(PreClassification, MappedTreesHoldTheMappedValues)
 // Shading against its closed form. The field f = 1 + 0.02 z is reproduced exactly by trilinear
 // interpolation, so its gradient is (0, 0, 0.02) everywhere inside, and the transfer function is opaque
 // (kappa 5 over the values 1.1 to 1.3, 10 voxels: transmittance e^-50) and transparent below, so a ray sees
-// only the interior. With a constant colour C the pixel is then the shaded colour itself:
+// only the interior (whose voxels' central differences are 0.02 too, so smooth and exact normals agree).
+// With a constant colour C the pixel is then the shaded colour itself:
 // (1 - w) C + w (C (ka + kd |N.L|) + ks |N.H|^n), N = +z, w = min(1, 0.02 / g0), for a headlight (L = -d)
 // and for a directional light. The exact integrator, the march and the slices all give it to 1e-6 (float
 // pixels; the opaque band leaves e^-50 of anything behind).
@@ -294,6 +295,7 @@ TEST(Shading, BlinnPhongOfALinearFieldMatchesItsClosedForm)
     for (bool headlight : {true, false})
         for (double g0 : {0.01, 0.04}) {
             m.shading.gradientScale = g0;
+            m.shading.smoothNormals = !m.shading.smoothNormals;  // both kinds: equal on a linear field
             const glm::dvec3 toLight = headlight ? -d : -lightDir, h = glm::normalize(toLight - d);
             const double w = std::min(1.0, 0.02 / g0);
             const glm::dvec3 want = (1 - w) * C + w * (C * (0.15 + 0.6 * std::abs(glm::dot(n, toLight))) +
@@ -319,8 +321,9 @@ TEST(Shading, BlinnPhongOfALinearFieldMatchesItsClosedForm)
 
 // The trilinear gradient is the interpolant's exact derivative: against central differences of
 // densityAtCell with a step of 1e-5 (truncation ~1e-10; densityAtCell forms its corner differences in float,
-// 6e-8 of a difference below 1, so 2e-7).
-TEST(Shading, TrilinearGradientIsTheInterpolantsDerivative)
+// 6e-8 of a difference below 1, so 2e-7). Smooth normals: at a voxel centre, the voxel's central
+// difference, and continuous across a cell face (both cells give the same value there).
+TEST(Shading, ExactAndSmoothTrilinearGradients)
 {
     Volume vol = randomGrid(4, 31);
     Random rnd(3);
@@ -336,10 +339,17 @@ TEST(Shading, TrilinearGradientIsTheInterpolantsDerivative)
             EXPECT_NEAR(g[k], fd, 2e-7) << i << " " << k;
         }
     }
+    const glm::dvec3 at = smoothGradientAtCell(vol.tree, glm::dvec3(2, 2, 1));
+    EXPECT_NEAR(at.x, 0.5 * (vol.tree.valueAt({3, 2, 1}) - double(vol.tree.valueAt({1, 2, 1}))), 1e-12);
+    EXPECT_NEAR(at.z, 0.5 * (vol.tree.valueAt({2, 2, 2}) - double(vol.tree.valueAt({2, 2, 0}))), 1e-12);
+    const glm::dvec3 below = smoothGradientAtCell(vol.tree, glm::dvec3(1.999999999999, 1.3, 1.6)),
+                     above = smoothGradientAtCell(vol.tree, glm::dvec3(2.0, 1.3, 1.6));
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(below[k], above[k], 1e-9) << k;
 }
 
 // Gradient opacity: in a tent field f = 1 + 0.02 min(z, 20 - z) the gradient's magnitude is 0.02 in every
-// cell where the transfer function is opaque at all (the ramps to 0 outside hold only values below 1), so
+// cell where the transfer function is opaque at all (values 1.05 to 1.15, voxels 2 to 8 and 12 to 18,
+// whose central differences are 0.02 too; the ramps to 0 outside hold only values below 1), so
 // the factor "0:0;0.04:1" is 0.5 there and a march or the slices with it equal the same method with the
 // transfer function's opacities halved, to rounding (1e-6, float pixels). The exact integrator refuses it
 // (no closed form follows the gradient).
@@ -350,9 +360,9 @@ TEST(GradientOpacity, ScalesExtinctionByTheFactorOfTheGradientsMagnitude)
         for (int y = 0; y < 12; ++y)
             for (int z = 0; z <= 20; ++z) b.setVoxel({x, y, z}, float(1.0 + 0.02 * std::min(z, 20 - z)));
     Volume vol = b.build();
-    MediumDesc with = withTf("0:1,0.5,0.2,0;1.05:1,0.5,0.2,0;1.1:0.2,0.5,1,0.3;1.15:0.2,0.5,1,0.3;1.2:1,1,1,0");
+    MediumDesc with = withTf("0:1,0.5,0.2,0;1.05:1,0.5,0.2,0;1.1:0.2,0.5,1,0.3;1.12:0.2,0.5,1,0.3;1.15:1,1,1,0");
     with.gradientOpacity = parseGradientOpacity("0:0;0.04:1", "test");
-    MediumDesc halved = withTf("0:1,0.5,0.2,0;1.05:1,0.5,0.2,0;1.1:0.2,0.5,1,0.15;1.15:0.2,0.5,1,0.15;1.2:1,1,1,0");
+    MediumDesc halved = withTf("0:1,0.5,0.2,0;1.05:1,0.5,0.2,0;1.1:0.2,0.5,1,0.15;1.12:0.2,0.5,1,0.15;1.15:1,1,1,0");
     Camera cam = orthoAlongZ();
     for (IntegratorType t : {IntegratorType::March, IntegratorType::Slices}) {
         IntegratorDesc integ;

@@ -21,6 +21,7 @@ struct DvrShading {
     bool on = false;
     double ambient = 0.2, diffuse = 0.8, specular = 0.3, shininess = 24.0;
     double gradientScale = 1.0;  // g0: the gradient magnitude (value per world unit) shaded fully
+    bool smoothNormals = true;   // trilinear: interpolated central differences; false: the exact gradient
     std::vector<Light> lights;   // empty: a headlight of radiance 1 along each camera ray
 };
 
@@ -28,8 +29,11 @@ struct DvrShading {
 // trilinear: the exact derivative of the interpolant in the cell holding q; nearest: central differences of
 // the voxels around the one holding q (the constant field has no gradient of its own).
 glm::dvec3 gradientAtCell(const DensityTree& tree, Filter filter, const glm::dvec3& q);
-// The gradient in world units at world point x.
-glm::dvec3 worldGradient(const Volume& vol, Filter filter, const glm::dvec3& x);
+// Smooth normals (trilinear only): central differences at the cell's eight voxels, interpolated trilinearly
+// (continuous across cell faces, as VTK's shading is; the exact gradient jumps there and shows the voxels).
+glm::dvec3 smoothGradientAtCell(const DensityTree& tree, const glm::dvec3& q);
+// The gradient in world units at world point x: smooth or exact (trilinear); nearest is central differences.
+glm::dvec3 worldGradient(const Volume& vol, Filter filter, const glm::dvec3& x, bool smooth);
 
 // E' above for emission E and extinction kappa at x, gradient g (world units), camera ray direction d.
 glm::dvec3 shadeEmission(const DvrShading& s, const glm::dvec3& E, double kappa, const glm::dvec3& g, const glm::dvec3& x,

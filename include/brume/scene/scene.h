@@ -19,6 +19,7 @@ struct ShadingDesc {
     bool on = false;
     double ambient = 0.2, diffuse = 0.8, specular = 0.3, shininess = 24.0;
     double gradientScale = 0.0;  // the gradient magnitude shaded fully; 0: a tenth of the largest value per voxel
+    bool smoothNormals = true;   // trilinear: central differences interpolated; false: the interpolant's gradient
 };
 
 struct MediumDesc {
