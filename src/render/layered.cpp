@@ -92,13 +92,17 @@ struct Walk {
     double cellsPerT = 0.0;
     double tEnd = kInf;  // past it the ray is below the threshold
 
-    void record(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, WalkCounters& counters)
+    // cutAtKnots: add the t where a provider's knot value is crossed (the exact integrator's pieces); the
+    // fixed-step methods sample and need no cuts. [from, to]: a window of the ray (the fixed-step kernels).
+    void record(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, WalkCounters& counters, bool cutAtKnots,
+                double from = 0.0, double to = kInf)
     {
         const size_t n = lc.layers.size();
         rays.resize(n);
         ts.clear();
         cellsPerT = 0.0;
-        tEnd = kInf;
+        tEnd = to;
+        const bool whole = from == 0.0 && to == kInf;  // a window's integrals start at its own start
         // Absorbing layers first: each stops once its own transmittance is below the threshold in every
         // channel, which bounds the product; the others are walked only that far.
         for (int pass = 0; pass < 2; ++pass) {
@@ -115,12 +119,12 @@ struct Walk {
                 lr.pb = -1.0;
                 lr.r = toCellRay(*c.vol, c.filter, o, d);
                 const double sigmaMin = std::min(c.m.sigmaT.x, std::min(c.m.sigmaT.y, c.m.sigmaT.z));
-                const double stopAt = absorbs && !lc.backToFront && lc.threshold > 0.0 && sigmaMin > 0.0
+                const double stopAt = whole && absorbs && !lc.backToFront && lc.threshold > 0.0 && sigmaMin > 0.0
                                           ? -std::log(lc.threshold) / sigmaMin
                                           : kInf;  // back to front walks the whole ray
-                tEnd = std::min(tEnd, recordProfile(*c.vol, c.filter, lr.r, stopAt, tEnd, lr.profile, counters));
+                tEnd = std::min(tEnd, recordProfile(*c.vol, c.filter, lr.r, stopAt, from, tEnd, lr.profile, counters));
                 lr.profile.boundaries(ts);
-                if (!c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
+                if (cutAtKnots && !c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
                 cellsPerT = std::max(cellsPerT, glm::length(lr.r.d));
             }
         }
@@ -205,7 +209,7 @@ glm::dvec3 shapedTransmittance(const RayContext& c, const glm::dvec3& o, const g
     lr.cursor = 0;
     lr.pb = -1.0;
     lr.r = toCellRay(*c.vol, c.filter, o, d);
-    recordProfile(*c.vol, c.filter, lr.r, kInf, tmax, lr.profile, counters);
+    recordProfile(*c.vol, c.filter, lr.r, kInf, 0.0, tmax, lr.profile, counters);
     ts.clear();
     lr.profile.boundaries(ts);
     if (!c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
@@ -232,12 +236,12 @@ glm::dvec3 transmittanceToLight(const LayeredContext& lc, size_t k, const glm::d
 namespace {
 
 // The emission of the shaped emitters (emission grids, transfer functions) over [a, b] inside one piece,
-// per unit of the transmittance at a: the integral of exp(-tau(a, t)) e(t) dt by 2-point Gauss-Legendre,
-// exact for cubics. Inside a piece e is smooth (pieces end where a transfer function has a kink) and at
-// most one cell long; what 2 nodes miss is then the attenuation's curvature, a relative error of about
-// tau^4 / 4320 for a piece of optical depth tau, so a piece is halved while tau > kMaxPieceDepth (at most
-// 8 times): below 3e-8 relative.
-constexpr double kMaxPieceDepth = 0.1;
+// per unit of the transmittance at a: the integral of exp(-tau(a, t)) e(t) dt by 3-point Gauss-Legendre,
+// exact for polynomials of degree 5. Inside a piece e is smooth (pieces end where a transfer function has
+// a kink) and at most one cell long; what 3 nodes miss is then chiefly the attenuation's curvature, a
+// relative error of about tau^6 / 2016000 for a piece of optical depth tau (the Gauss-Legendre remainder
+// for exp), so a piece is halved while tau > kMaxPieceDepth (at most 8 times): below 2.3e-8 relative.
+constexpr double kMaxPieceDepth = 0.6;
 // startAt: each proportional layer's integral up to a.
 // A shaped layer's emission at t (shaded where the plan says so).
 glm::dvec3 emissionAt(const LayeredContext& lc, const LayerRay& lr, size_t v, const glm::dvec3& o, const glm::dvec3& d, double t,
@@ -267,15 +271,16 @@ glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const glm::dv
         return shapedEmission(lc, w, o, d, startAt, a, mid, left, level + 1, counters) +
                expNeg(left) * shapedEmission(lc, w, o, d, atMid, mid, b, tau - left, level + 1, counters);
     }
-    const double mid = 0.5 * (a + b), off = 0.5 / 1.7320508075688772 * (b - a), weight = 0.5 * (b - a);
+    const double mid = 0.5 * (a + b), half = 0.5 * (b - a), off = 0.7745966692414834 * half;
+    const double ts[3] = {mid - off, mid, mid + off}, weights[3] = {5.0 / 9.0 * half, 8.0 / 9.0 * half, 5.0 / 9.0 * half};
     glm::dvec3 L(0.0);
-    for (double t : {mid - off, mid + off}) {
+    for (int i = 0; i < 3; ++i) {
         glm::dvec3 e(0.0);
         for (size_t v = 0; v < w.rays.size(); ++v) {
             const LayerRay& lr = w.rays[v];
-            if (lr.shaped && lr.covers(t)) e += emissionAt(lc, lr, v, o, d, t, counters);
+            if (lr.shaped && lr.covers(ts[i])) e += emissionAt(lc, lr, v, o, d, ts[i], counters);
         }
-        if (positive(e)) L += weight * expNeg(w.depthFrom(lc, startAt, a, t)) * e;
+        if (positive(e)) L += weights[i] * expNeg(w.depthFrom(lc, startAt, a, ts[i])) * e;
     }
     return L;
 }
@@ -300,76 +305,129 @@ RayResult compositeBackToFront(const glm::dvec3& T)
 
 } // namespace
 
+namespace {
+
+// The layered kernels record a ray in windows of kWindowCells cells of the finest layer where some
+// layer absorbs without a closed-form stop (a transfer function: the walk cannot know where the ray turns
+// opaque), so that a ray that turns opaque early records little past that point; otherwise in one go.
+constexpr double kWindowCells = 48.0;
+
+struct Windows {
+    bool on = false;
+    double length = kInf;  // in t
+    double end = kInf;     // past it no layer holds anything
+};
+
+Windows windowsFor(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d)
+{
+    Windows w;
+    if (lc.backToFront || !(lc.threshold > 0.0)) return w;
+    for (const RayContext& c : lc.layers) w.on = w.on || (c.medium->absorbs() && !c.proportional);
+    if (!w.on) return w;
+    double cellsPerT = 0.0, end = 0.0;
+    for (const RayContext& c : lc.layers) {
+        cellsPerT = std::max(cellsPerT, glm::length(glm::dmat3(c.vol->indexFromWorld) * d));
+        glm::dvec3 lo, hi;
+        c.vol->densityBoundsWorld(c.filter == Filter::Trilinear, lo, hi);
+        double t0 = 0.0, t1 = kInf;
+        for (int k = 0; k < 3; ++k) {
+            if (d[k] == 0.0) {
+                if (o[k] < lo[k] || o[k] > hi[k]) t1 = -1.0;
+                continue;
+            }
+            double ta = (lo[k] - o[k]) / d[k], tb = (hi[k] - o[k]) / d[k];
+            if (ta > tb) std::swap(ta, tb);
+            t0 = std::max(t0, ta);
+            t1 = std::min(t1, tb);
+        }
+        if (t1 >= t0) end = std::max(end, t1);
+    }
+    w.length = kWindowCells / std::max(cellsPerT, 1e-300);
+    w.end = end;
+    return w;
+}
+
+} // namespace
+
 RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters)
 {
     kept.clear();
     Walk& w = scratch();
-    w.record(lc, o, d, counters);
+    const Windows win = windowsFor(lc, o, d);
     const size_t n = lc.layers.size();
-    bool shaped = false;
-    for (const LayerRay& lr : w.rays) shaped = shaped || lr.shaped;
     RayResult res;
     auto depth = [&](double a, double b) { return w.depth(lc, a, b); };
-    const double nudge = 1e-6 / std::max(w.cellsPerT, 1e-300);
     thread_local std::vector<SourceSample> last;
     thread_local std::vector<double> start, end;  // each proportional layer's integral up to the piece's ends
     if (scatter) last.assign(lc.lights.size(), SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)});
-    start.assign(n, 0.0);
-    end.assign(n, 0.0);
-    for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
-        const double a = w.ts[k], b = w.ts[k + 1];
-        const int pieces = scatter || shaped ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * w.cellsPerT)))) : 1;
-        for (int i = 0; i < pieces; ++i) {
-            const double pa = a + (b - a) * i / pieces, pb = i + 1 == pieces ? b : a + (b - a) * (i + 1) / pieces;
-            const double mid = 0.5 * (pa + pb);
-            glm::dvec3 tau(0.0), E(0.0), own(0.0);  // own: the piece's radiance per unit transmittance in front
-            bool constant = true;  // every layer's value constant over the piece (nearest, tiles, gaps)
-            for (size_t v = 0; v < n; ++v) {
-                const LayerRay& lr = w.rays[v];
-                if (lr.absorbs && !lr.proportional) lr.beginPiece(pa, pb);  // many lookups per piece: one cubic
-                if (lr.proportional) {
-                    start[v] = end[v];
-                    end[v] = lr.at(pb);
-                    const double I = end[v] - start[v];
-                    tau += lc.layers[v].m.sigmaT * I;
-                    E += lc.layers[v].m.emission * I;
-                } else if (lr.absorbs) {
-                    tau += lr.depth(lc.layers[v].m, pa, pb);
-                }
-                if (shaped) constant = constant && (!lr.profile.covers(mid, lr.cursor) || lr.profile.constantAt(mid, lr.cursor));
-            }
-            if (shaped) {
-                if (constant) {
-                    // Every value constant: emission is distributed like the extinction, closed form below.
-                    for (size_t v = 0; v < n; ++v) {
-                        const LayerRay& lr = w.rays[v];
-                        if (lr.shaped && lr.covers(mid)) E += emissionAt(lc, lr, v, o, d, mid, counters) * (pb - pa);
+    bool opaque = false;
+    for (double from = 0.0; !opaque; from += win.length) {
+        const double to = win.on ? from + win.length : kInf;
+        w.record(lc, o, d, counters, true, from, to);
+        bool shaped = false;
+        for (const LayerRay& lr : w.rays) shaped = shaped || lr.shaped;
+        const double nudge = 1e-6 / std::max(w.cellsPerT, 1e-300);
+        start.assign(n, 0.0);  // a window's integrals start at its start
+        end.assign(n, 0.0);
+        for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
+            const double a = w.ts[k], b = w.ts[k + 1];
+            const int pieces = scatter || shaped ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * w.cellsPerT)))) : 1;
+            for (int i = 0; i < pieces; ++i) {
+                const double pa = a + (b - a) * i / pieces, pb = i + 1 == pieces ? b : a + (b - a) * (i + 1) / pieces;
+                const double mid = 0.5 * (pa + pb);
+                glm::dvec3 tau(0.0), E(0.0), own(0.0);  // own: the piece's radiance per unit transmittance in front
+                bool constant = true;  // every layer's value constant over the piece (nearest, tiles, gaps)
+                for (size_t v = 0; v < n; ++v) {
+                    const LayerRay& lr = w.rays[v];
+                    if (lr.absorbs && !lr.proportional) lr.beginPiece(pa, pb);  // many lookups per piece: one cubic
+                    if (lr.proportional) {
+                        start[v] = end[v];
+                        end[v] = lr.at(pb);
+                        const double I = end[v] - start[v];
+                        tau += lc.layers[v].m.sigmaT * I;
+                        E += lc.layers[v].m.emission * I;
+                    } else if (lr.absorbs) {
+                        tau += lr.depth(lc.layers[v].m, pa, pb);
                     }
-                } else {
-                    own += shapedEmission(lc, w, o, d, start.data(), pa, pb, tau, 0, counters);
+                    if (shaped) constant = constant && (!lr.profile.covers(mid, lr.cursor) || lr.profile.constantAt(mid, lr.cursor));
                 }
+                if (shaped) {
+                    if (constant) {
+                        // Every value constant: emission is distributed like the extinction, closed form below.
+                        for (size_t v = 0; v < n; ++v) {
+                            const LayerRay& lr = w.rays[v];
+                            if (lr.shaped && lr.covers(mid)) E += emissionAt(lc, lr, v, o, d, mid, counters) * (pb - pa);
+                        }
+                    } else {
+                        own += shapedEmission(lc, w, o, d, start.data(), pa, pb, tau, 0, counters);
+                    }
+                }
+                if (scatter && positive(tau))
+                    for (size_t l = 0; l < lc.lights.size(); ++l) {
+                        auto src = [&](double t) { return sourceAt(lc, w, l, o, d, t, mid, nudge, nullptr, counters); };
+                        SourceSample& sa = last[l];
+                        // Within an interval every value is one function, so a piece's start is the previous
+                        // piece's end; where an interval starts, the values may jump (nearest): taken afresh.
+                        if (sa.t != pa || i == 0) sa = {pa, src(pa)};
+                        bool onFace = false;
+                        SourceSample sb{pb, sourceAt(lc, w, l, o, d, pb, mid, -nudge, &onFace, counters)};
+                        own += inscatterPiece(sa, sb, tau, src, depth, lc.inscatter, 0, counters.inscatterLimited);
+                        sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
+                    }
+                // Emission distributed like the extinction inside the piece: exact for one volume.
+                if (positive(E))
+                    for (int c = 0; c < 3; ++c) own[c] += E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
+                const glm::dvec3 Tp = expNeg(tau);
+                if (lc.backToFront) kept.push_back({own, Tp});
+                else res.L += res.T * own;
+                res.T *= Tp;
             }
-            if (scatter && positive(tau))
-                for (size_t l = 0; l < lc.lights.size(); ++l) {
-                    auto src = [&](double t) { return sourceAt(lc, w, l, o, d, t, mid, nudge, nullptr, counters); };
-                    SourceSample& sa = last[l];
-                    // Within an interval every value is one function, so a piece's start is the previous
-                    // piece's end; where an interval starts, the values may jump (nearest): taken afresh.
-                    if (sa.t != pa || i == 0) sa = {pa, src(pa)};
-                    bool onFace = false;
-                    SourceSample sb{pb, sourceAt(lc, w, l, o, d, pb, mid, -nudge, &onFace, counters)};
-                    own += inscatterPiece(sa, sb, tau, src, depth, lc.inscatter, 0, counters.inscatterLimited);
-                    sa = onFace ? SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)} : sb;
-                }
-            // Emission distributed like the extinction inside the piece: exact for one volume.
-            if (positive(E))
-                for (int c = 0; c < 3; ++c) own[c] += E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
-            const glm::dvec3 Tp = expNeg(tau);
-            if (lc.backToFront) kept.push_back({own, Tp});
-            else res.L += res.T * own;
-            res.T *= Tp;
+            if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) {
+                opaque = true;
+                break;
+            }
         }
-        if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) break;
+        if (!win.on || to >= win.end) break;
     }
     return lc.backToFront ? compositeBackToFront(res.T) : res;
 }
@@ -409,39 +467,44 @@ void closeStep(const SampleOptics& s, double h, glm::dvec3& own, glm::dvec3& Tp)
     }
 }
 
+
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
                       bool scatter, WalkCounters& counters)
 {
     kept.clear();
     Walk& w = scratch();
-    w.record(lc, o, d, counters);
     RayResult res;
-    if (w.ts.size() < 2) return res;
-    const double h = stepVoxels / w.cellsPerT;
+    const Windows win = windowsFor(lc, o, d);
     const size_t n = lc.layers.size();
     thread_local std::vector<double> values;
     values.resize(n);
-    for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
-        const double a = w.ts[k], b = w.ts[k + 1], mid = 0.5 * (a + b);
-        bool any = false;  // the intervals between every layer's segments hold nothing
-        for (size_t v = 0; v < n && !any; ++v) any = w.rays[v].profile.covers(mid, w.rays[v].cursor);
-        if (!any) continue;
-        double j = std::ceil(a / h - jitter);
-        double t = (j + jitter) * h;
-        if (t < a) t = (++j + jitter) * h;
-        for (; t < b; t = (++j + jitter) * h) {
-            ++counters.samples;
-            for (size_t v = 0; v < n; ++v) values[v] = w.rays[v].value(t);
-            SampleOptics s = sampleOptics(lc, values.data(), o + t * d, d, counters);
-            if (scatter)
-                for (size_t l = 0; l < lc.lights.size(); ++l) s.source += s.sigmaT * sourceAt(lc, w, l, o, d, t, t, 0.0, nullptr, counters);
-            glm::dvec3 own, Tp;
-            closeStep(s, h, own, Tp);
-            if (lc.backToFront) kept.push_back({own, Tp});
-            else res.L += res.T * own;
-            res.T *= Tp;
-            if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+    for (double from = 0.0;; from += win.length) {
+        const double to = win.on ? from + win.length : kInf;
+        w.record(lc, o, d, counters, false, from, to);
+        const double h = stepVoxels / w.cellsPerT;
+        for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
+            const double a = w.ts[k], b = w.ts[k + 1], mid = 0.5 * (a + b);
+            bool any = false;  // the intervals between every layer's segments hold nothing
+            for (size_t v = 0; v < n && !any; ++v) any = w.rays[v].profile.covers(mid, w.rays[v].cursor);
+            if (!any) continue;
+            double j = std::ceil(a / h - jitter);
+            double t = (j + jitter) * h;
+            if (t < a) t = (++j + jitter) * h;
+            for (; t < b; t = (++j + jitter) * h) {
+                ++counters.samples;
+                for (size_t v = 0; v < n; ++v) values[v] = w.rays[v].value(t);
+                SampleOptics s = sampleOptics(lc, values.data(), o + t * d, d, counters);
+                if (scatter)
+                    for (size_t l = 0; l < lc.lights.size(); ++l) s.source += s.sigmaT * sourceAt(lc, w, l, o, d, t, t, 0.0, nullptr, counters);
+                glm::dvec3 own, Tp;
+                closeStep(s, h, own, Tp);
+                if (lc.backToFront) kept.push_back({own, Tp});
+                else res.L += res.T * own;
+                res.T *= Tp;
+                if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+            }
         }
+        if (!win.on || to >= win.end) break;
     }
     return lc.backToFront ? compositeBackToFront(res.T) : res;
 }
@@ -451,30 +514,35 @@ RayResult preintegratedMarch(const LayeredContext& lc, const PreIntegrationTable
 {
     kept.clear();
     Walk& w = scratch();
-    w.record(lc, o, d, counters);
     RayResult res;
-    if (w.ts.size() < 2) return res;
-    const LayerRay& lr = w.rays[0];
+    const Windows win = windowsFor(lc, o, d);
     const double h = table.segment();
     // Segments [t_j, t_j + h], t_j = (j + jitter) h, each read once: those overlapping an interval the
     // layer covers (the value is 0 at a segment's end outside it, as the table assumes it linear to there).
+    // A window holds the segments that start in it, recorded one segment further for their back values.
     double done = -kInf;  // segments with j <= done are composited
-    for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
-        const double a = w.ts[k], b = w.ts[k + 1];
-        if (!lr.profile.covers(0.5 * (a + b), lr.cursor)) continue;
-        for (double j = std::max(done + 1.0, std::floor(a / h - jitter)); (j + jitter) * h < b; ++j) {
-            done = j;
-            const double tf = (j + jitter) * h;
-            if (tf + h <= a) continue;
-            ++counters.samples;
-            glm::dvec3 tau, own;
-            table.lookup(std::max(0.0, lr.value(tf)), std::max(0.0, lr.value(tf + h)), tau, own);
-            const glm::dvec3 Tp = expNeg(tau);
-            if (lc.backToFront) kept.push_back({own, Tp});
-            else res.L += res.T * own;
-            res.T *= Tp;
-            if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+    for (double from = 0.0;; from += win.length) {
+        const double to = win.on ? from + win.length : kInf;
+        w.record(lc, o, d, counters, false, from, to + h);
+        const LayerRay& lr = w.rays[0];
+        for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
+            const double a = w.ts[k], b = std::min(w.ts[k + 1], to);
+            if (!(b > a) || !lr.profile.covers(0.5 * (a + w.ts[k + 1]), lr.cursor)) continue;
+            for (double j = std::max(done + 1.0, std::floor(a / h - jitter)); (j + jitter) * h < b; ++j) {
+                const double tf = (j + jitter) * h;
+                if (tf + h <= a) continue;
+                done = j;
+                ++counters.samples;
+                glm::dvec3 tau, own;
+                table.lookup(std::max(0.0, lr.value(tf)), std::max(0.0, lr.value(tf + h)), tau, own);
+                const glm::dvec3 Tp = expNeg(tau);
+                if (lc.backToFront) kept.push_back({own, Tp});
+                else res.L += res.T * own;
+                res.T *= Tp;
+                if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+            }
         }
+        if (!win.on || to >= win.end) break;
     }
     return lc.backToFront ? compositeBackToFront(res.T) : res;
 }

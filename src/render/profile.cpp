@@ -36,13 +36,13 @@ struct ProfileVisitor {
 
 } // namespace
 
-double recordProfile(const Volume& vol, Filter filter, const CellRay& r, double stopAt, double tmax, RayProfile& profile,
-                     WalkCounters& counters)
+double recordProfile(const Volume& vol, Filter filter, const CellRay& r, double stopAt, double tmin, double tmax,
+                     RayProfile& profile, WalkCounters& counters)
 {
     profile.clear();
     ProfileVisitor vis{r, profile, stopAt};
     TreeWalker<ProfileVisitor> walker(vol.tree, filter == Filter::Trilinear, vis, counters);
-    walker.walk(r, 0.0, tmax);
+    walker.walk(r, tmin, tmax);
     return vis.stoppedAt;
 }
 

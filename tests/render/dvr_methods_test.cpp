@@ -380,3 +380,46 @@ TEST(GradientOpacity, ScalesExtinctionByTheFactorOfTheGradientsMagnitude)
     EXPECT_THROW(parseGradientOpacity("1:0.5;0.5:1", "test"), ValueError);
     EXPECT_THROW(parseGradientOpacity("0:1.5", "test"), ValueError);
 }
+
+// A transfer function's layer is recorded in windows of 48 cells while front to back goes on, so that an
+// opaque ray stops recording soon after it turns opaque. Along a random grid 130 cells deep (three windows
+// and a part), front to back with windows equals back to front, which records the whole ray at once, for
+// the exact integrator, the march and the pre-integrated march: to what the threshold leaves out (1e-6 of
+// the transmittance) plus float pixels, 2e-6. Made opaque (opacities times 50), front to back walks
+// fewer than half the cells back to front walks.
+TEST(Windows, FrontToBackInWindowsEqualsTheWholeRay)
+{
+    GridBuilder b(1.0);
+    Random rnd(41);
+    for (int x = 0; x < 6; ++x)
+        for (int y = 0; y < 6; ++y)
+            for (int z = 0; z < 130; ++z) b.setVoxel({x, y, z}, float(rnd()));
+    Volume vol = b.build();
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {2.5, 2.5, -10};
+    cam.lookAt = {2.7, 2.6, 60};
+    cam.orthoWidth = 4;
+    cam.width = cam.height = 4;
+    cam.prepare();
+    const MediumDesc thin = withTf("0:0,0,0,0;0.3:0.2,0.4,1,0.01;0.55:1,0.3,0.1,0.06;0.7:1,0.6,0.2,0.01;1:1,1,1,0.03");
+    const MediumDesc thick = withTf("0:0,0,0,0;0.3:0.2,0.4,1,0.5;0.55:1,0.3,0.1,3;0.7:1,0.6,0.2,0.5;1:1,1,1,1.5");
+    for (IntegratorType t : {IntegratorType::Exact, IntegratorType::March, IntegratorType::PreIntegrated}) {
+        IntegratorDesc integ;
+        integ.type = t;
+        integ.step = 0.5;
+        RenderStats sf, sb;
+        const Image front = renderFrame(cam, LoadedScene::single(&vol, thin, {}, integ), FilmDesc{}, {1, false}, sf);
+        integ.backToFront = true;
+        const Image back = renderFrame(cam, LoadedScene::single(&vol, thin, {}, integ), FilmDesc{}, {1, false}, sb);
+        for (size_t i = 0; i < front.rgba.size(); ++i) EXPECT_NEAR(front.rgba[i], back.rgba[i], 2e-6) << int(t) << " " << i;
+        EXPECT_GT(front.pixel(1, 1)[3], 0.3f);
+        EXPECT_LT(front.pixel(1, 1)[3], 0.999f);  // light from the far end counts
+        RenderStats of, ob;
+        integ.backToFront = false;
+        renderFrame(cam, LoadedScene::single(&vol, thick, {}, integ), FilmDesc{}, {1, false}, of);
+        integ.backToFront = true;
+        renderFrame(cam, LoadedScene::single(&vol, thick, {}, integ), FilmDesc{}, {1, false}, ob);
+        EXPECT_LT(2 * of.cells, ob.cells) << int(t);
+    }
+}

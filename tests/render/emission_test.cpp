@@ -111,7 +111,7 @@ TEST(GridEmission, ProfileGivesTheExactDensityIntegral)
     CellRay r = toCellRay(vol, Filter::Trilinear, o, d);
     RayProfile profile;
     WalkCounters c;
-    recordProfile(vol, Filter::Trilinear, r, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+    recordProfile(vol, Filter::Trilinear, r, std::numeric_limits<double>::infinity(), 0.0, std::numeric_limits<double>::infinity(),
                   profile, c);
     size_t cursor = 0;  // moved forwards and back: the lookups do not depend on where it was
     for (double t : {0.0, 1.5, 3.7, 5.2, 9.0, 100.0, 3.7, 0.0, 5.2})

@@ -150,8 +150,11 @@ TEST(RealFiles, BackToFrontEqualsFrontToBack)
         for (size_t i = 3; i < front.rgba.size(); i += 4) alpha += front.rgba[i];
         EXPECT_LT(worst, 2e-6);
         EXPECT_GT(alpha, 10.0) << "the cloud is in view";
-        // The density's walk stops where front to back would; a transfer function's is whole in both.
-        if (lights.empty()) EXPECT_EQ(b.cells, a.cells);
+        // Back to front walks the whole ray. Front to back stops the density's walk where the ray turns
+        // opaque, and records a transfer function's in windows of 48 cells, each only while the ray is not
+        // opaque: on this thin cloud few rays turn opaque, so there the counts agree but for the cells
+        // that window edges split in two (5%).
+        if (lights.empty()) EXPECT_NEAR(double(a.cells), double(b.cells), 0.05 * double(b.cells));
         else EXPECT_GT(b.cells, a.cells) << "back to front walks past where front to back stops";
     }
 }

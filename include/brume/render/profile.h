@@ -52,9 +52,10 @@ private:
     std::vector<Seg> mSegs;
 };
 
-// Records grid `vol` along the cell-space ray r over [0, tmax] into `profile`, stopping after the segment
-// where the integral reaches `stopAt`. Returns the t where it stopped (infinity when it did not).
-double recordProfile(const Volume& vol, Filter filter, const CellRay& r, double stopAt, double tmax, RayProfile& profile,
-                     WalkCounters& counters);
+// Records grid `vol` along the cell-space ray r over [tmin, tmax] into `profile` (its integrals from tmin),
+// stopping after the segment where the integral reaches `stopAt`. Returns the t where it stopped (infinity
+// when it did not).
+double recordProfile(const Volume& vol, Filter filter, const CellRay& r, double stopAt, double tmin, double tmax,
+                     RayProfile& profile, WalkCounters& counters);
 
 } // namespace brume
