@@ -108,7 +108,8 @@ add_library(brume_render STATIC
   src/render/mip.cpp
   src/render/preintegrate.cpp
   src/render/slices.cpp
-  src/render/shading.cpp)
+  src/render/shading.cpp
+  src/render/iso.cpp)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp

@@ -18,6 +18,7 @@ set(BRUME_TEST_SOURCES
   render/inscatter_test.cpp
   render/transfer_test.cpp
   render/dvr_methods_test.cpp
+  render/iso_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})

@@ -17,6 +17,7 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <thread>
 
 namespace brume {
@@ -217,6 +218,49 @@ const SceneOption kSceneOptions[] = {
          for (VolumeDesc& d : volumesFor(s, "--shade-gradient")) {
              d.medium.shading.on = true;
              d.medium.shading.gradientScale = g;
+         }
+     }},
+    {"--iso", "V[,V...]", kTransfer,
+     "isosurfaces at the values V (positive, increasing): each ray's crossings of the reconstructed field, exact "
+     "(the cubic's roots in trilinear cells, voxel faces with nearest), shaded with the scene's lights or a headlight "
+     "(docs/isosurfaces.md)", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const auto vals = parseList(v.back(), "--iso");
+         for (VolumeDesc& d : volumesFor(s, "--iso")) {
+             d.medium.isosurfaces.clear();
+             for (double x : vals) {
+                 IsoSurface iso;
+                 iso.value = x;
+                 d.medium.isosurfaces.push_back(iso);
+             }
+             d.medium.coefficientsGiven = true;
+         }
+     }},
+    {"--iso-color", "R,G,B[;R,G,B...]", kTransfer, "the isosurfaces' colours, one for all or one per value", "0.75,0.75,0.75", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         std::vector<glm::dvec3> colours;
+         std::stringstream ss(v.back());
+         for (std::string item; std::getline(ss, item, ';');) {
+             const auto c = parseList(item, "--iso-color");
+             if (c.size() != 3 || c[0] < 0 || c[1] < 0 || c[2] < 0)
+                 throw UsageError("--iso-color: expected R,G,B (not negative), got '" + item + "'");
+             colours.push_back({c[0], c[1], c[2]});
+         }
+         for (VolumeDesc& d : volumesFor(s, "--iso-color")) {
+             if (d.medium.isosurfaces.empty()) throw UsageError("--iso-color: give --iso first");
+             if (colours.size() != 1 && colours.size() != d.medium.isosurfaces.size())
+                 throw UsageError("--iso-color: one colour, or one per --iso value");
+             for (size_t k = 0; k < d.medium.isosurfaces.size(); ++k) d.medium.isosurfaces[k].color = colours[colours.size() == 1 ? 0 : k];
+         }
+     }},
+    {"--iso-opacity", "A[,A...]", kTransfer, "the isosurfaces' opacities in (0, 1], one for all or one per value", "1", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const auto a = parseList(v.back(), "--iso-opacity");
+         for (VolumeDesc& d : volumesFor(s, "--iso-opacity")) {
+             if (d.medium.isosurfaces.empty()) throw UsageError("--iso-opacity: give --iso first");
+             if (a.size() != 1 && a.size() != d.medium.isosurfaces.size())
+                 throw UsageError("--iso-opacity: one opacity, or one per --iso value");
+             for (size_t k = 0; k < d.medium.isosurfaces.size(); ++k) d.medium.isosurfaces[k].opacity = a[a.size() == 1 ? 0 : k];
          }
      }},
     {"--tf-gradient", "G:A;G:A;...", kTransfer,

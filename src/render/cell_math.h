@@ -60,6 +60,39 @@ struct CellCubic {
     }
 };
 
+// The u in [u0, u1] where the cubic, monotone there with values g0 at u0 and g1 at u1, equals k (k strictly
+// between g0 and g1): Newton kept inside the bracket, bisection where a step would leave it, to 1e-14 of
+// the cell's crossing.
+inline double crossingIn(const CellCubic& cubic, double u0, double u1, double g0, double g1, double k)
+{
+    double lo = u0, hi = u1, u = u0 + (u1 - u0) * (k - g0) / (g1 - g0);
+    const bool rising = g1 > g0;
+    for (int it = 0; it < 64 && hi - lo > 1e-14 * cubic.len; ++it) {
+        const double fu = cubic.at(u) - k;
+        if (fu == 0.0) break;
+        ((fu < 0.0) == rising ? lo : hi) = u;
+        const double slope = cubic.slope(u);
+        const double next = slope != 0.0 ? u - fu / slope : 0.5 * (lo + hi);
+        const double moved = next > lo && next < hi ? next : 0.5 * (lo + hi);
+        const bool done = std::abs(moved - u) <= 1e-14 * cubic.len;
+        u = moved;
+        if (done) break;
+    }
+    return u;
+}
+
+// The cubic's monotone pieces on [0, len]: cuts[0] = 0 < ... < cuts[n - 1] = len; returns n (2 to 4).
+inline int monotonePieces(const CellCubic& cubic, double cuts[4])
+{
+    double inner[2];
+    const int m = cubic.critical(inner);
+    int n = 0;
+    cuts[n++] = 0.0;
+    for (int q = 0; q < m; ++q) cuts[n++] = inner[q];
+    cuts[n++] = cubic.len;
+    return n;
+}
+
 // Integral of the density over one cell crossing [t0, t1]. Along a ray the trilinear density is a cubic in t,
 // so Simpson's rule is exact.
 inline double cellIntegral(const CellRay& r, double t0, double t1, const Coord& ijk, const float* c)

@@ -118,32 +118,15 @@ void RayProfile::crossings(const std::vector<double>& knots, const CellRay& r, s
     for (const Seg& s : mSegs) {
         if (s.constant) continue;
         const CellCubic cubic(s.c, r.o - glm::dvec3(s.ijk.x, s.ijk.y, s.ijk.z), r.d, s.t0, s.t1);
-        const double len = cubic.len;
-        double cuts[4] = {0.0, 0.0, 0.0, 0.0}, inner[2];
-        const int m = cubic.critical(inner);
-        int n = 1;
-        for (int q = 0; q < m; ++q) cuts[n++] = inner[q];
-        cuts[n++] = len;
+        double cuts[4];
+        const int n = monotonePieces(cubic, cuts);
         // On each monotone piece, each knot strictly between its end values is crossed once.
         for (int p = 0; p + 1 < n; ++p) {
             const double u0 = cuts[p], u1 = cuts[p + 1];
             const double g0 = cubic.at(u0), g1 = cubic.at(u1);
             for (double k : knots) {
                 if (!((k > g0 && k < g1) || (k < g0 && k > g1))) continue;
-                // Newton on the cubic, kept inside the bracket (bisection where a step would leave it).
-                double lo = u0, hi = u1, u = u0 + (u1 - u0) * (k - g0) / (g1 - g0);
-                const bool rising = g1 > g0;
-                for (int it = 0; it < 64 && hi - lo > 1e-14 * len; ++it) {
-                    const double fu = cubic.at(u) - k;
-                    if (fu == 0.0) break;
-                    ((fu < 0.0) == rising ? lo : hi) = u;
-                    const double slope = cubic.slope(u);
-                    const double next = slope != 0.0 ? u - fu / slope : 0.5 * (lo + hi);
-                    const double moved = next > lo && next < hi ? next : 0.5 * (lo + hi);
-                    const bool done = std::abs(moved - u) <= 1e-14 * len;
-                    u = moved;
-                    if (done) break;
-                }
+                const double u = crossingIn(cubic, u0, u1, g0, g1, k);
                 out.push_back(s.t0 + u);
             }
         }

@@ -235,6 +235,52 @@ RenderPlan makePlan(const LoadedScene& scene)
     // Back to front is the layered integrators' (they keep each piece).
     const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs) && !integ.backToFront;
     const bool march = integ.type != IntegratorType::Exact;  // every fixed-step method
+    for (size_t i = 0; i < nVolumes; ++i) {
+        const SceneVolume& sv = scene.volumes[i];
+        if (sv.medium.isosurfaces.empty()) continue;
+        if (nVolumes > 1) throw UsageError("--iso shows one volume's surfaces (the scene has " + std::to_string(nVolumes) + " volumes)");
+        if (sv.medium.transfer) throw UsageError("--iso with --tf in one frame (surfaces inside direct volume rendering) is not built yet");
+        if (integ.blend != Blend::Composite) throw UsageError("--iso takes no --blend");
+        if (march) throw UsageError("--iso is exact: it takes no --integrator march, preintegrated or slices");
+        plan.layers.clear();
+        plan.emission = plan.scattering = plan.multipleScattering = plan.shadowCache = false;
+        plan.isosurfaces = sv.medium.isosurfaces;
+        DvrShading& sh = plan.shading;
+        sh.on = true;
+        sh.ambient = sv.medium.shading.ambient;
+        sh.diffuse = sv.medium.shading.diffuse;
+        sh.specular = sv.medium.shading.specular;
+        sh.shininess = sv.medium.shading.shininess;
+        sh.smoothNormals = sv.medium.shading.smoothNormals;
+        sh.lights = plan.lights;
+        x.clear();
+        if (sv.density && sv.density->tree.hasDensity()) {
+            plan.kernel = RayKernel::Isosurface;
+            plan.layers.push_back({sv.density, densityMedium(MediumCoeffs{}), "grid '" + sv.density->gridName + "'"});
+            std::string vals;
+            for (const IsoSurface& s : plan.isosurfaces) {
+                char b[96];
+                std::snprintf(b, sizeof b, "%s%g (opacity %g)", vals.empty() ? "" : ", ", s.value, s.opacity);
+                vals += b;
+            }
+            char b[300];
+            std::snprintf(b, sizeof b, "Blinn-Phong (ambient %g, diffuse %g, specular %g, shininess %g) with %s",
+                          sh.ambient, sh.diffuse, sh.specular, sh.shininess,
+                          plan.lights.empty() ? "a headlight" : (std::to_string(plan.lights.size()) + " scene light(s)").c_str());
+            x.push_back("isosurfaces: " + vals + ": each ray's crossings of the " +
+                        (integ.filter == Filter::Trilinear ? std::string("trilinear field, the cubic's exact roots per cell")
+                                                           : std::string("nearest field, at the voxel faces")) +
+                        ", passing over every node whose value range holds no isovalue; normals from the " +
+                        (integ.filter == Filter::Nearest ? "crossed faces"
+                         : sh.smoothNormals               ? "voxels' central differences, interpolated (smooth)"
+                                                          : "interpolant's exact gradient") + "; shaded " + b +
+                        "; no shadows");
+        } else {
+            plan.kernel = RayKernel::Background;
+            x.push_back("isosurfaces: the grid is empty: the background");
+        }
+        return plan;
+    }
     if (integ.blend != Blend::Composite) {
         const char* what = integ.blend == Blend::Maximum ? "maximum intensity projection, the largest value along each ray"
                            : integ.blend == Blend::Minimum ? "minimum intensity projection, the smallest value of the data each ray crosses"
@@ -283,7 +329,8 @@ RenderPlan makePlan(const LoadedScene& scene)
     const std::string filter = integ.filter == Filter::Trilinear ? "trilinear" : "nearest";
     switch (plan.kernel) {
     case RayKernel::Background:
-    case RayKernel::Projection: break;  // planned above
+    case RayKernel::Projection:
+    case RayKernel::Isosurface: break;  // planned above
     case RayKernel::ClosedForm:
         x.push_back("volume: on, exact integrator, " + filter + " filter: closed form per cell (one layer, extinction and emission proportional to density)");
         break;
@@ -423,6 +470,8 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         case RayKernel::Projection: return projectRay(*one->vol, integ.filter, plan.projection, o, d, counters);
         case RayKernel::PreIntegrated: return preintegratedMarch(lc, *table, o, d, jitter, counters);
         case RayKernel::Slices: break;  // object order: renderSlices
+        case RayKernel::Isosurface:
+            return traceIsosurfaces(*one->vol, integ.filter, plan.isosurfaces, plan.shading, o, d, integ.threshold, counters);
         }
         return RayResult{};
     };

@@ -66,14 +66,13 @@ glm::dvec3 worldGradient(const Volume& vol, Filter filter, const glm::dvec3& x, 
     return glm::transpose(glm::dmat3(vol.indexFromWorld)) * g;
 }
 
-glm::dvec3 shadeEmission(const DvrShading& s, const glm::dvec3& E, double kappa, const glm::dvec3& g, const glm::dvec3& x,
-                         const glm::dvec3& d)
+namespace {
+
+// The lights' diffuse and specular sums at x for unit normal n (two sided), camera ray direction d.
+void blinnPhong(const DvrShading& s, const glm::dvec3& n, const glm::dvec3& x, const glm::dvec3& d, glm::dvec3& diffuse,
+                glm::dvec3& specular)
 {
-    const double mag = glm::length(g);
-    const double w = std::min(1.0, mag / s.gradientScale);
-    if (!(w > 0.0)) return E;
-    const glm::dvec3 n = g / mag;
-    glm::dvec3 diffuse(0.0), specular(0.0);
+    diffuse = specular = glm::dvec3(0.0);
     auto add = [&](const glm::dvec3& toLight, const glm::dvec3& radiance) {
         const glm::dvec3 h = glm::normalize(toLight - d);
         diffuse += radiance * std::abs(glm::dot(n, toLight));
@@ -81,15 +80,34 @@ glm::dvec3 shadeEmission(const DvrShading& s, const glm::dvec3& E, double kappa,
     };
     if (s.lights.empty()) {
         add(-d, glm::dvec3(1.0));
-    } else {
-        for (const Light& l : s.lights) {
-            glm::dvec3 toLight, radiance;
-            double dist;
-            if (lightGeometry(l, x, toLight, dist, radiance)) add(toLight, radiance);
-        }
+        return;
     }
+    for (const Light& l : s.lights) {
+        glm::dvec3 toLight, radiance;
+        double dist;
+        if (lightGeometry(l, x, toLight, dist, radiance)) add(toLight, radiance);
+    }
+}
+
+} // namespace
+
+glm::dvec3 shadeEmission(const DvrShading& s, const glm::dvec3& E, double kappa, const glm::dvec3& g, const glm::dvec3& x,
+                         const glm::dvec3& d)
+{
+    const double mag = glm::length(g);
+    const double w = std::min(1.0, mag / s.gradientScale);
+    if (!(w > 0.0)) return E;
+    glm::dvec3 diffuse, specular;
+    blinnPhong(s, g / mag, x, d, diffuse, specular);
     const glm::dvec3 shaded = E * (s.ambient + s.diffuse * diffuse) + kappa * s.specular * specular;
     return (1.0 - w) * E + w * shaded;
+}
+
+glm::dvec3 shadeSurface(const DvrShading& s, const glm::dvec3& C, const glm::dvec3& n, const glm::dvec3& x, const glm::dvec3& d)
+{
+    glm::dvec3 diffuse, specular;
+    blinnPhong(s, n, x, d, diffuse, specular);
+    return C * (s.ambient + s.diffuse * diffuse) + s.specular * specular;
 }
 
 } // namespace brume

@@ -202,7 +202,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 std::string mp = p + ".medium";
                 rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
                                      "temperature_grid", "temperature_scale", "temperature_offset", "color_grid",
-                                     "transfer_function", "classification", "shading", "gradient_opacity"});
+                                     "transfer_function", "classification", "shading", "gradient_opacity", "isosurfaces"});
                 vd.medium.coefficientsGiven = m.contains("sigma_a") || m.contains("sigma_s") || m.contains("emission") ||
                                               m.contains("density_scale");
                 if (m.contains("sigma_a")) vd.medium.sigmaA = rd.color(m["sigma_a"], mp + ".sigma_a");
@@ -220,6 +220,22 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                     } catch (const ValueError& e) {
                         throw IoError(e.what());
                     }
+                }
+                if (m.contains("isosurfaces")) {
+                    const json& list = m["isosurfaces"];
+                    const std::string ip = mp + ".isosurfaces";
+                    if (!list.is_array() || list.empty()) rd.fail(ip, "expected a non-empty array of {\"value\", \"color\", \"opacity\"}");
+                    for (size_t i = 0; i < list.size(); ++i) {
+                        const std::string q = ip + "[" + std::to_string(i) + "]";
+                        rd.checkKeys(list[i], q, {"value", "color", "opacity"});
+                        IsoSurface iso;
+                        if (!list[i].contains("value")) rd.fail(q, "needs a value");
+                        iso.value = rd.number(list[i]["value"], q + ".value");
+                        if (list[i].contains("color")) iso.color = rd.color(list[i]["color"], q + ".color");
+                        if (list[i].contains("opacity")) iso.opacity = rd.number(list[i]["opacity"], q + ".opacity");
+                        vd.medium.isosurfaces.push_back(iso);
+                    }
+                    vd.medium.coefficientsGiven = true;
                 }
                 if (m.contains("gradient_opacity")) {
                     const std::string key = mp + ".gradient_opacity";
@@ -370,6 +386,15 @@ void validateScene(const SceneDesc& s)
         if (!nonNegative(m.sigmaS)) throw ValueError(p + "sigma_s must not be negative");
         if (!(m.emissionScale >= 0.0)) throw ValueError(p + "emission_scale must not be negative");
         if (!(m.g >= -1.0 && m.g <= 1.0)) throw ValueError(p + "g must be in [-1, 1]");
+        for (size_t k = 0; k < m.isosurfaces.size(); ++k) {
+            const IsoSurface& iso = m.isosurfaces[k];
+            const std::string q = p + "isosurfaces[" + std::to_string(k) + "]";
+            if (!(iso.value > 0.0) || !std::isfinite(iso.value))
+                throw ValueError(q + ": the value must be positive and finite (0 is empty space: the tree holds no values below 0)");
+            if (k > 0 && !(iso.value > m.isosurfaces[k - 1].value)) throw ValueError(q + ": values must increase strictly");
+            if (!(iso.opacity > 0.0 && iso.opacity <= 1.0)) throw ValueError(q + ": the opacity must be in (0, 1]");
+            if (!nonNegative(iso.color)) throw ValueError(q + ": the colour must not be negative");
+        }
     }
     for (size_t i = 0; i < s.lights.size(); ++i) {
         const LightDesc& l = s.lights[i];

@@ -81,7 +81,7 @@ struct Layer {
     std::shared_ptr<const Medium> medium;
     std::string name;  // for --explain: "density 'density'", "temperature grid 'temperature'"
     bool shaded = false;  // its emission is shaded by the plan's DVR shading (render/shading.h)
-    std::shared_ptr<const GradientOpacity> gradientOpacity;  // multiplies extinction and emission per sample
+    std::shared_ptr<const GradientOpacity> gradientOpacity = nullptr;  // multiplies extinction and emission per sample
 };
 
 } // namespace brume

@@ -2,6 +2,7 @@
 #pragma once
 #include "brume/io/image.h"
 #include "brume/render/integrator.h"
+#include "brume/render/iso.h"
 #include "brume/render/layered.h"
 #include "brume/render/medium.h"
 #include "brume/render/mip.h"
@@ -53,7 +54,8 @@ enum class RayKernel {
     LayeredMarch, // the march through any layers and providers, with single scattering (layered.h)
     Projection,  // maximum, minimum or average along each ray of one grid, exact (mip.h)
     PreIntegrated, // one layer, fixed segments read from a pre-integration table (preintegrate.h)
-    Slices       // object order: view-aligned slices composited back to front (slices.h)
+    Slices,      // object order: view-aligned slices composited back to front (slices.h)
+    Isosurface   // one grid's isosurfaces, exact crossings, shaded (iso.h)
 };
 
 // The whole plan of a frame, decided once from the loaded scene: effects that contribute nothing are off
@@ -71,7 +73,8 @@ struct RenderPlan {
     glm::dvec3 environment{0.0}; // radiance seen behind the volume
     std::vector<std::string> explain;  // one line per effect: on or off, and why
     ProjectionMapping projection;      // RayKernel::Projection: which value, and how it becomes a pixel
-    DvrShading shading;  // for the layers marked shaded
+    DvrShading shading;  // for the layers marked shaded, and the isosurfaces
+    std::vector<IsoSurface> isosurfaces;  // RayKernel::Isosurface
     std::vector<std::shared_ptr<const Volume>> owned;  // grids the plan derived (pre-classification)
 };
 

@@ -39,4 +39,7 @@ glm::dvec3 worldGradient(const Volume& vol, Filter filter, const glm::dvec3& x, 
 glm::dvec3 shadeEmission(const DvrShading& s, const glm::dvec3& E, double kappa, const glm::dvec3& g, const glm::dvec3& x,
                          const glm::dvec3& d);
 
+// A surface of colour C with unit normal n at x: C (ka + kd sum |N.L| R) + ks sum |N.H|^n R.
+glm::dvec3 shadeSurface(const DvrShading& s, const glm::dvec3& C, const glm::dvec3& n, const glm::dvec3& x, const glm::dvec3& d);
+
 } // namespace brume

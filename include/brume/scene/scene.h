@@ -22,6 +22,13 @@ struct ShadingDesc {
     bool smoothNormals = true;   // trilinear: central differences interpolated; false: the interpolant's gradient
 };
 
+// One isosurface of a volume (render/iso.h).
+struct IsoSurface {
+    double value = 0.5;
+    glm::dvec3 color{0.75, 0.75, 0.75};
+    double opacity = 1.0;  // 1: opaque (the ray ends there); below 1, what lies behind shows through
+};
+
 struct MediumDesc {
     glm::dvec3 sigmaA{1.0};
     glm::dvec3 sigmaS{0.0};
@@ -42,6 +49,7 @@ struct MediumDesc {
     bool preClassify = false;
     ShadingDesc shading;
     std::optional<GradientOpacity> gradientOpacity;  // multiplies the transfer function's extinction
+    std::vector<IsoSurface> isosurfaces;  // surface-shaded display instead of the medium (render/iso.h)
     // False when neither the scene nor the command line gave sigma_a, sigma_s, emission or density_scale:
     // the renderer then chooses the coefficients from the volume (see chooseCoefficients).
     bool coefficientsGiven = false;

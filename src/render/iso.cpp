@@ -1,0 +1,206 @@
+#include "brume/render/iso.h"
+#include "brume/render/integrator.h"
+#include "brume/volume/volume.h"
+#include "cell_math.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace brume {
+namespace {
+
+// The exact gradient of the trilinear interpolant of corners c at local u, in index units.
+glm::dvec3 cellGradient(const float* c, const glm::dvec3& u)
+{
+    auto bilerp = [](double a, double b, double cc, double d, double s, double t) {
+        return (1 - s) * ((1 - t) * a + t * b) + s * ((1 - t) * cc + t * d);
+    };
+    return {bilerp(double(c[4]) - c[0], double(c[5]) - c[1], double(c[6]) - c[2], double(c[7]) - c[3], u.y, u.z),
+            bilerp(double(c[2]) - c[0], double(c[3]) - c[1], double(c[6]) - c[4], double(c[7]) - c[5], u.x, u.z),
+            bilerp(double(c[1]) - c[0], double(c[3]) - c[2], double(c[5]) - c[4], double(c[7]) - c[6], u.x, u.y)};
+}
+
+struct IsoVisitor {
+    const Volume& vol;
+    const CellRay& r;
+    const glm::dvec3& d;  // the world direction
+    bool trilinear;
+    const std::vector<double>& values;
+    const std::function<bool(const IsoHit&)>& visit;
+    // Nearest: each isovalue's side (value above it) at the end of the last segment, and where that was.
+    std::vector<char> above;
+    double lastEnd = -1.0;
+    int lastAxis = 2;  // the axis of the face the last segment ended on (nearest)
+    bool stopped = false;
+
+    bool skip(const Range& range) const
+    {
+        // Nearest: only ranges below every isovalue, where the sides are those of empty space.
+        if (!trilinear) return double(range.hi) < values.front();
+        for (double v : values)
+            if (v >= range.lo && v <= range.hi) return false;
+        return true;
+    }
+
+    glm::dvec3 worldNormal(const glm::dvec3& gIndex) const
+    {
+        glm::dvec3 n = glm::transpose(glm::dmat3(vol.indexFromWorld)) * gIndex;
+        const double len = glm::length(n);
+        if (!(len > 0.0)) return -d;
+        n /= len;
+        return glm::dot(n, d) > 0.0 ? -n : n;
+    }
+
+    bool emit(double t, size_t s, const glm::dvec3& gIndex)
+    {
+        IsoHit h;
+        h.t = t;
+        h.surface = s;
+        h.normal = worldNormal(gIndex);
+        h.gradient = glm::transpose(glm::dmat3(vol.indexFromWorld)) * gIndex;
+        if (!visit(h)) stopped = true;
+        return !stopped;
+    }
+
+    // Nearest: the face at t between a stretch whose sides were `above` and one of value v.
+    bool faces(double t, double v, int axis)
+    {
+        for (size_t s = 0; s < values.size(); ++s) {
+            const bool now = v >= values[s];
+            if (now == bool(above[s])) continue;
+            above[s] = now;
+            glm::dvec3 g(0.0);
+            g[axis] = now ? 1.0 : -1.0;  // along the ray's side of the face, the sign fixed by worldNormal
+            if (!emit(t, s, g * (r.d[axis] >= 0 ? 1.0 : -1.0))) return false;
+        }
+        return true;
+    }
+
+    // The axis of the cell face nearest to cell-space point p (where a segment starts or ends).
+    static int faceAxis(const glm::dvec3& p)
+    {
+        int best = 0;
+        double gap = 1e300;
+        for (int k = 0; k < 3; ++k) {
+            const double g = std::abs(p[k] - std::round(p[k]));
+            if (g < gap) { gap = g; best = k; }
+        }
+        return best;
+    }
+
+    bool constantNearest(double t0, double t1, float v)
+    {
+        // Something below every isovalue (empty space, skipped nodes) lay between the last segment and this.
+        if (lastEnd >= 0.0 && t0 > lastEnd + 1e-9 * (1.0 + t0) && !faces(lastEnd, 0.0, lastAxis)) return false;
+        if (!faces(t0, v, faceAxis(r.o + t0 * r.d))) return false;
+        lastEnd = t1;
+        lastAxis = faceAxis(r.o + t1 * r.d);
+        return true;
+    }
+
+    bool constant(double t0, double t1, float v)
+    {
+        if (!trilinear) return constantNearest(t0, t1, v);
+        for (size_t s = 0; s < values.size(); ++s)
+            if (double(v) == values[s] && !emit(t0, s, glm::dvec3(0.0))) return false;  // on the surface: degenerate
+        return true;
+    }
+
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        if (!trilinear) return constantNearest(t0, t1, c[0]);
+        float lo = c[0], hi = c[0];
+        for (int k = 1; k < 8; ++k) {
+            lo = std::min(lo, c[k]);
+            hi = std::max(hi, c[k]);
+        }
+        const glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        const CellCubic cubic(c, base, r.d, t0, t1);
+        double cuts[4];
+        const int n = monotonePieces(cubic, cuts);
+        // Every crossing in the cell, of every isovalue, in order along the ray.
+        struct Found {
+            double u;
+            size_t s;
+        } found[12];
+        int count = 0;
+        for (size_t s = 0; s < values.size() && count < 12; ++s) {
+            const double k = values[s];
+            if (k < lo || k > hi) continue;
+            for (int p = 0; p + 1 < n && count < 12; ++p) {
+                const double u0 = cuts[p], u1 = cuts[p + 1], g0 = cubic.at(u0), g1 = cubic.at(u1);
+                if (g0 == k) {
+                    // On the surface at the piece's start: a hit unless the previous piece ended there.
+                    if (p == 0 || cubic.at(cuts[p - 1]) != k) found[count++] = {u0, s};
+                } else if ((g0 < k && g1 > k) || (g0 > k && g1 < k)) {
+                    found[count++] = {crossingIn(cubic, u0, u1, g0, g1, k), s};
+                } else if (g1 == k && p + 2 == n) {
+                    found[count++] = {u1, s};  // at the cell's end (the next cell starts off the surface)
+                }
+            }
+        }
+        std::sort(found, found + count, [](const Found& a, const Found& b) { return a.u < b.u; });
+        for (int i = 0; i < count; ++i) {
+            const double t = t0 + found[i].u;
+            // The next cell reports a root at its own start where this one ended on it: keep the first.
+            if (t <= lastHit) continue;
+            lastHit = t;
+            if (!emit(t, found[i].s, cellGradient(c, base + t * r.d))) return false;
+        }
+        return true;
+    }
+    double lastHit = -1.0;
+};
+
+} // namespace
+
+void isoCrossings(const Volume& vol, Filter filter, const std::vector<double>& values, const glm::dvec3& o,
+                  const glm::dvec3& d, const std::function<bool(const IsoHit&)>& visit, TraversalCounters& counters)
+{
+    if (values.empty()) return;
+    const CellRay r = toCellRay(vol, filter, o, d);
+    IsoVisitor vis{vol, r, d, filter == Filter::Trilinear, values, visit, std::vector<char>(values.size(), 0)};
+    TreeWalker<IsoVisitor> walker(vol.tree, filter == Filter::Trilinear, vis, counters);
+    walker.walk(r, 0.0, std::numeric_limits<double>::infinity());
+    // Nearest: the ray leaves the data above an isovalue: a face where the last segment ended.
+    if (!vis.trilinear && !vis.stopped && vis.lastEnd >= 0.0) vis.faces(vis.lastEnd, 0.0, vis.lastAxis);
+}
+
+bool firstIsoHit(const Volume& vol, Filter filter, double value, const glm::dvec3& o, const glm::dvec3& d, IsoHit& hit,
+                 TraversalCounters& counters)
+{
+    bool any = false;
+    isoCrossings(vol, filter, {value}, o, d, [&](const IsoHit& h) {
+        hit = h;
+        any = true;
+        return false;
+    }, counters);
+    return any;
+}
+
+RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<IsoSurface>& surfaces, const DvrShading& shading,
+                           const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters)
+{
+    thread_local std::vector<double> values;
+    values.clear();
+    for (const IsoSurface& s : surfaces) values.push_back(s.value);
+    RayResult res;
+    isoCrossings(vol, filter, values, o, d, [&](const IsoHit& h) {
+        const IsoSurface& s = surfaces[h.surface];
+        const glm::dvec3 x = o + h.t * d;
+        glm::dvec3 n = h.normal;
+        if (shading.smoothNormals && filter == Filter::Trilinear) {
+            // The voxels' central differences interpolated: continuous across cell faces, where the exact
+            // gradient jumps and draws the voxel grid on the surface.
+            const glm::dvec3 g = worldGradient(vol, filter, x, true);
+            if (glm::length(g) > 0.0) n = glm::dot(g, d) > 0.0 ? -glm::normalize(g) : glm::normalize(g);
+        }
+        res.L += res.T * s.opacity * shadeSurface(shading, s.color, n, x, d);
+        res.T *= 1.0 - s.opacity;
+        return std::max(res.T.x, std::max(res.T.y, res.T.z)) >= threshold && s.opacity < 1.0;
+    }, counters);
+    return res;
+}
+
+} // namespace brume

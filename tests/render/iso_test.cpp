@@ -1,0 +1,247 @@
+// Isosurfaces against closed forms and brute force: a linear field's plane, the Marschner-Lobb signal
+// against a fine search on the same trilinear field (with rays along cell faces and edges), an isovalue
+// exactly at a voxel, the nearest filter's faces, and node skipping.
+#include "brume/render/iso.h"
+#include "brume/render/integrator.h"
+#include "brume/render/renderer.h"
+#include "brume/volume/builder.h"
+#include "scenes.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace brume;
+using namespace brume::test;
+
+namespace {
+
+struct Random {
+    uint64_t state;
+    explicit Random(uint64_t seed) : state(seed) {}
+    double operator()()
+    {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    }
+};
+
+// Brute force on the same field: the trilinear value at o + t d in steps of h, the first sign change of
+// f - V, then bisection to 1e-13.
+bool bruteHit(const Volume& vol, double V, const glm::dvec3& o, const glm::dvec3& d, double tmax, double h, double& t)
+{
+    auto f = [&](double s) {
+        const glm::dvec3 q(vol.indexFromWorld * glm::dvec4(o + s * d, 1.0));
+        return densityAtCell(vol.tree, Filter::Trilinear, q) - V;
+    };
+    double a = 0.0, fa = f(0.0);
+    for (double b = h; b <= tmax; b += h) {
+        const double fb = f(b);
+        if (fa == 0.0) { t = a; return true; }
+        if ((fa < 0.0) != (fb < 0.0)) {
+            double lo = a, hi = b;
+            for (int i = 0; i < 200 && hi - lo > 1e-13; ++i) {
+                const double m = 0.5 * (lo + hi);
+                ((f(m) < 0.0) == (fa < 0.0) ? lo : hi) = m;
+            }
+            t = 0.5 * (lo + hi);
+            return true;
+        }
+        a = b;
+        fa = fb;
+    }
+    return false;
+}
+
+// Marschner and Lobb (1994): f_M = 6, alpha = 0.25, on [-1, 1]^3, values in [0, 1].
+double marschnerLobb(double x, double y, double z)
+{
+    const double pi = 3.14159265358979323846, fM = 6.0, alpha = 0.25;
+    const double r = std::sqrt(x * x + y * y);
+    const double rho = std::cos(2.0 * pi * fM * std::cos(pi * r / 2.0));
+    return (1.0 - std::sin(pi * z / 2.0) + alpha * (1.0 + rho)) / (2.0 * (1.0 + alpha));
+}
+
+} // namespace
+
+// f = 0.3 + 0.02 x + 0.01 y + 0.015 z is reproduced exactly by trilinear interpolation, so the surface
+// f = 0.5 is the plane 0.02 x + 0.01 y + 0.015 z = 0.2: every hit lies on it to 1e-6 (the ray's
+// distance to the analytic plane), for rays from all sides, and the normal is the plane's.
+TEST(Isosurface, LinearFieldGivesTheAnalyticPlane)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 24; ++x)
+        for (int y = 0; y < 24; ++y)
+            for (int z = 0; z < 24; ++z) b.setVoxel({x, y, z}, float(0.3 + 0.02 * x + 0.01 * y + 0.015 * z));
+    Volume vol = b.build();
+    const glm::dvec3 a(0.02, 0.01, 0.015);
+    Random rnd(7);
+    int hits = 0;
+    for (int i = 0; i < 400; ++i) {
+        // From inside, where f < 0.5: the first crossing is the plane's (the faces of the box, where the
+        // field falls to 0, are crossed downwards only from there).
+        const glm::dvec3 o(1 + 3 * rnd(), 1 + 3 * rnd(), 1 + 3 * rnd());
+        const glm::dvec3 d = glm::normalize(glm::dvec3(rnd(), rnd(), rnd()) + 0.05);
+        IsoHit h;
+        TraversalCounters c;
+        if (!firstIsoHit(vol, Filter::Trilinear, 0.5, o, d, h, c)) continue;
+        const glm::dvec3 x = o + h.t * d;
+        if (x.x < 1 || x.y < 1 || x.z < 1 || x.x > 22 || x.y > 22 || x.z > 22) continue;  // inside the field
+        ++hits;
+        EXPECT_NEAR(glm::dot(a, x), 0.2, 1e-6 * glm::length(a)) << i;
+        EXPECT_NEAR(std::abs(glm::dot(h.normal, glm::normalize(a))), 1.0, 1e-9) << i;
+        EXPECT_LE(glm::dot(h.normal, d), 0.0);  // facing the ray
+    }
+    EXPECT_GT(hits, 100);
+}
+
+// The Marschner-Lobb signal sampled 41^3 on [-1, 1]^3 at isovalue 0.5: every first hit equals a brute-force
+// search on the same trilinear field (steps of 1e-3 voxels, then bisection) within 1e-6; also for rays
+// that run along cell faces and along cell edges. Where a ray grazes the surface, two roots may lie closer
+// than the search's step, which then misses both: there the exact hit must come first and be confirmed by
+// a search 1000 times finer around it (at most 3 such rays of 153).
+TEST(Isosurface, MarschnerLobbMatchesABruteForceRootSearch)
+{
+    const int n = 41;
+    const double h = 2.0 / (n - 1);
+    GridBuilder b(h);
+    glm::dmat4 xf(1.0);
+    xf[0][0] = xf[1][1] = xf[2][2] = h;
+    xf[3] = glm::dvec4(-1.0, -1.0, -1.0, 1.0);
+    b.setTransform(xf);
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+            for (int k = 0; k < n; ++k) b.setVoxel({i, j, k}, float(marschnerLobb(-1 + i * h, -1 + j * h, -1 + k * h)));
+    Volume vol = b.build();
+    Random rnd(3);
+    std::vector<std::pair<glm::dvec3, glm::dvec3>> rays;
+    for (int i = 0; i < 150; ++i) {
+        glm::dvec3 d = glm::normalize(glm::dvec3(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5));
+        rays.push_back({glm::dvec3(0.8 * (rnd() - 0.5), 0.8 * (rnd() - 0.5), 0.8 * (rnd() - 0.5)) - 3.0 * d, d});
+    }
+    // Along a cell face (y on a voxel plane) and along a cell edge (x and y on voxel planes).
+    rays.push_back({glm::dvec3(-1.5, -1 + 17 * h, 0.13), glm::normalize(glm::dvec3(1, 0, 0.2))});
+    rays.push_back({glm::dvec3(-1 + 22 * h, -1 + 9 * h, -1.5), glm::dvec3(0, 0, 1)});
+    rays.push_back({glm::dvec3(-1 + 20 * h, -1.5, -1 + 20 * h), glm::dvec3(0, 1, 0)});
+    int hits = 0, grazing = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+        const auto& [o, d] = rays[i];
+        IsoHit hit;
+        TraversalCounters c;
+        const bool exact = firstIsoHit(vol, Filter::Trilinear, 0.5, o, d, hit, c);
+        double t = 0;
+        const bool brute = bruteHit(vol, 0.5, o, d, 6.0, 1e-3 * h, t);
+        ASSERT_EQ(exact, brute) << i;
+        if (!exact) continue;
+        ++hits;
+        if (std::abs(hit.t - t) <= 1e-6) continue;
+        // The steps missed a pair of roots closer than a step (a ray grazing the surface): the exact hit
+        // must come first and be found by a search 1000 times finer around it.
+        ++grazing;
+        EXPECT_LT(hit.t, t) << i;
+        double fine = 0;
+        ASSERT_TRUE(bruteHit(vol, 0.5, o + (hit.t - 2e-3 * h) * d, d, 4e-3 * h, 1e-6 * h, fine)) << i;
+        EXPECT_NEAR(hit.t, hit.t - 2e-3 * h + fine, 1e-6) << i;
+    }
+    EXPECT_LE(grazing, 3);
+    EXPECT_GT(hits, 100);
+}
+
+// An isovalue that a voxel holds exactly, on a ray through that voxel's centre along an axis where the
+// value rises through it: the hit is at the voxel, to rounding; at the range's ends (the largest value,
+// reached at one voxel only) the ray that passes through it hits there.
+TEST(Isosurface, IsovalueExactlyAtAVoxelAndAtTheRangeEnds)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 5; ++x)
+        for (int y = 0; y < 5; ++y)
+            for (int z = 0; z < 9; ++z) b.setVoxel({x, y, z}, float(0.125 * (z + 1) + (x == 2 && y == 2 && z == 8 ? 0.5 : 0.0)));
+    Volume vol = b.build();
+    IsoHit h;
+    TraversalCounters c;
+    // 0.125 (z + 1) = 0.5 at z = 3: from z = -2 along +z through x = y = 1.
+    ASSERT_TRUE(firstIsoHit(vol, Filter::Trilinear, 0.5, glm::dvec3(1, 1, -2), glm::dvec3(0, 0, 1), h, c));
+    EXPECT_NEAR(h.t, 5.0, 1e-12);
+    // The largest value 1.625 only at voxel (2, 2, 8).
+    ASSERT_TRUE(firstIsoHit(vol, Filter::Trilinear, 1.625, glm::dvec3(2, 2, -2), glm::dvec3(0, 0, 1), h, c));
+    EXPECT_NEAR(h.t, 10.0, 1e-12);
+    EXPECT_FALSE(firstIsoHit(vol, Filter::Trilinear, 1.625, glm::dvec3(1, 1, -2), glm::dvec3(0, 0, 1), h, c));
+}
+
+// Nearest: each voxel a cube, so a box of value 1 over z = 0..19 has its surface at the face z = -0.5,
+// with the face's normal; the ray leaving the box through z = 19.5 crosses it again (a semi-opaque
+// surface sees both).
+TEST(Isosurface, NearestFilterHitsTheVoxelFaces)
+{
+    Volume box = zBox(0, 19, 1.0f);
+    std::vector<double> ts;
+    std::vector<glm::dvec3> normals;
+    TraversalCounters c;
+    const glm::dvec3 d = glm::normalize(glm::dvec3(0.1, 0.05, 1.0));
+    isoCrossings(box, Filter::Nearest, {0.5}, glm::dvec3(4.2, 4.3, -5), d, [&](const IsoHit& h) {
+        ts.push_back(h.t);
+        normals.push_back(h.normal);
+        return true;
+    }, c);
+    ASSERT_EQ(ts.size(), 2u);
+    EXPECT_NEAR(-5 + ts[0] * d.z, -0.5, 1e-12);
+    EXPECT_NEAR(-5 + ts[1] * d.z, 19.5, 1e-12);
+    EXPECT_NEAR(normals[0].z, -1.0, 1e-12);
+    EXPECT_NEAR(normals[1].z, -1.0, 1e-12);  // facing the ray on the way out too
+}
+
+// Skipping: a grid of value 0.2 everywhere but a small bump to 0.9; the walk for the isovalue 0.5 enters
+// only the nodes around the bump, far fewer cells than a walk that visits everything (the average
+// projection), and the frame shows the bump.
+TEST(Isosurface, NodesWhoseRangeHoldsNoIsovalueArePassedOver)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 64; ++x)
+        for (int y = 0; y < 64; ++y)
+            for (int z = 0; z < 64; ++z) {
+                const double r2 = (x - 40) * (x - 40) + (y - 40) * (y - 40) + (z - 40) * (z - 40);
+                b.setVoxel({x, y, z}, float(0.2 + 0.7 * std::exp(-r2 / 8.0)));
+            }
+    Volume vol = b.build();
+    TraversalCounters iso, all;
+    double sumT = 0;
+    int hits = 0;
+    for (int i = 0; i < 64; ++i)
+        for (int j = 0; j < 64; ++j) {
+            const glm::dvec3 o(i + 0.5, j + 0.5, -10), d(0, 0, 1);
+            IsoHit h;
+            if (firstIsoHit(vol, Filter::Trilinear, 0.5, o, d, h, iso)) {
+                ++hits;
+                sumT += h.t;
+            }
+            double v;
+            projectAlong(vol, Filter::Trilinear, Blend::Average, o, d, v, all);
+        }
+    EXPECT_GT(hits, 10);
+    EXPECT_LT(hits, 200);
+    EXPECT_LT(5 * iso.cells, all.cells) << iso.cells << " " << all.cells;
+}
+
+// The plan: --iso makes an Isosurface frame, shaded; a plane facing the headlight shows
+// C (ka + kd) + ks where the field's gradient points at the camera (closed form of shadeSurface).
+TEST(Isosurface, FrameShadesAPlaneFacingTheHeadlight)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
+    Volume vol = b.build();
+    MediumDesc m;
+    IsoSurface s;
+    s.value = 0.5;
+    s.color = {0.6, 0.4, 0.2};
+    m.isosurfaces.push_back(s);
+    IntegratorDesc integ;
+    RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, integ));
+    ASSERT_EQ(plan.kernel, RayKernel::Isosurface);
+    RenderStats st;
+    const Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, st);
+    const DvrShading& sh = plan.shading;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], s.color[c] * (sh.ambient + sh.diffuse) + sh.specular, 1e-6) << c;
+    EXPECT_NEAR(img.pixel(0, 0)[3], 1.0, 1e-6);
+}
