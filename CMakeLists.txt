@@ -109,11 +109,12 @@ add_library(brume_render STATIC
   src/render/preintegrate.cpp
   src/render/slices.cpp
   src/render/shading.cpp
-  src/render/iso.cpp)
+  src/render/iso.cpp
+  src/render/reslice.cpp)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
-  apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/render_json.cpp apps/brume/cli.cpp)
+  apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/slice_cmd.cpp apps/brume/render_json.cpp apps/brume/cli.cpp)
 target_link_libraries(brume PRIVATE brume_render brume_convert nlohmann_json::nlohmann_json CLI11::CLI11)
 
 add_executable(brume_samples samples/make_samples.cpp)

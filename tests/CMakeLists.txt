@@ -19,6 +19,7 @@ set(BRUME_TEST_SOURCES
   render/transfer_test.cpp
   render/dvr_methods_test.cpp
   render/iso_test.cpp
+  render/reslice_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})

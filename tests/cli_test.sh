@@ -174,5 +174,23 @@ jcheck stats-json "$dir/stats.json" 'd["stats"]["rays"] == 32 * 16 and d["width"
 ls "$dir" | grep -q 'stats.json.tmp' && { echo "FAIL: stats temporary left"; fails=$((fails + 1)); }
 check json-alone 2 "$brume" render "$dir/cloud.vdb" -o "$dir/j2.exr" --json
 
+
+# brume slice: outputs, and one-line refusals of bad flags.
+check slice-png 0 "$brume" slice "$dir/cloud.vdb" -o "$dir/s.png" --axis y --quiet
+check slice-exr 0 "$brume" slice "$dir/cloud.vdb" -o "$dir/s.exr" --plane 0,0,0,1,1,0 --quiet
+check slice-ortho3 0 "$brume" slice "$dir/cloud.vdb" -o "$dir/s3.png" --ortho3 --colormap viridis --window 0.5 --level 0.3 --quiet
+[ -s "$dir/s.png" ] && [ -s "$dir/s.exr" ] && [ -s "$dir/s3.png" ] || { echo "FAIL: slice wrote no image"; fails=$((fails + 1)); }
+check slice-bad-axis 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/b.png" --axis w
+check slice-two-planes 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/b.png" --axis x --ortho3
+check slice-bad-plane 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/b.png" --plane 0,0,0,0,0,0
+check slice-bad-colormap 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/b.png" --colormap jet
+check slice-bad-output 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/b.jpg"
+check slice-missing-file 1 "$brume" slice "$dir/none.vdb" -o "$dir/b.png"
+[ -e "$dir/b.png" ] && { echo "FAIL: a refused slice left an image"; fails=$((fails + 1)); }
+# brume render --iso: a frame, and the refusals.
+check iso-render 0 "$brume" render "$dir/cloud.vdb" -o "$dir/iso.png" --res 64x36 --iso 0.3 --quiet
+check iso-bad-value 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0
+check iso-with-march 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --integrator march
+
 echo "$pass passed, $fails failed"
 [ "$fails" = 0 ]

@@ -9,5 +9,6 @@ int renderCommand(const std::vector<std::string>& args);
 int infoCommand(const std::vector<std::string>& args);
 int benchCommand(const std::vector<std::string>& args);
 int convertCommand(const std::vector<std::string>& args);
+int sliceCommand(const std::vector<std::string>& args);
 
 } // namespace brume

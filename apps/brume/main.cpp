@@ -18,6 +18,7 @@ const char* kHelp =
     "  brume info FILE.vdb\n"
     "  brume bench FILE.vdb|SCENE.json [--out DIR] [--peer] [--scaling] [render options]\n"
     "  brume convert IN OUT.vdb|OUT.nvdb [options] [operations]\n"
+    "  brume slice FILE -o OUT.png|OUT.exr [--axis x|y|z --at W | --plane P,N | --ortho3] [options]\n"
     "  brume --help | --version\n"
     "\n"
     "Commands:\n"
@@ -25,6 +26,7 @@ const char* kHelp =
     "  info     list the grids of a .vdb file\n"
     "  bench    measure error against time for every quality setting (or --scaling)\n"
     "  convert  NIfTI, NRRD, MRC/CCP4, raw arrays, meshes, .vdb, .nvdb in; sparse .vdb or .nvdb out\n"
+    "  slice    the field on a plane (multi-planar reformatting): windowed PNG or raw-value EXR\n"
     "\n"
     "Run 'brume COMMAND --help' for a command's options. Exit status: 0 success, 1 run-time failure,\n"
     "2 usage error.\n";
@@ -54,6 +56,7 @@ int main(int argc, char** argv)
         if (cmd == "info") return brume::infoCommand(rest);
         if (cmd == "bench") return brume::benchCommand(rest);
         if (cmd == "convert") return brume::convertCommand(rest);
+        if (cmd == "slice") return brume::sliceCommand(rest);
         throw brume::UsageError("unknown command '" + cmd + "' (try 'brume --help')");
     } catch (const brume::UsageError& e) {
         std::fprintf(stderr, "brume: %s\n", e.what());

@@ -223,7 +223,7 @@ const SceneOption kSceneOptions[] = {
     {"--iso", "V[,V...]", kTransfer,
      "isosurfaces at the values V (positive, increasing): each ray's crossings of the reconstructed field, exact "
      "(the cubic's roots in trilinear cells, voxel faces with nearest), shaded with the scene's lights or a headlight "
-     "(docs/isosurfaces.md)", "", false,
+     "(docs/isosurfaces-and-slices.md)", "", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const auto vals = parseList(v.back(), "--iso");
          for (VolumeDesc& d : volumesFor(s, "--iso")) {

@@ -28,6 +28,22 @@ void writeExr(const std::string& path, const Image& img)
     }
 }
 
+void writeExrChannel(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel)
+{
+    try {
+        Imf::Header header(width, height);
+        header.compression() = Imf::ZIP_COMPRESSION;
+        header.channels().insert(channel.c_str(), Imf::Channel(Imf::FLOAT));
+        Imf::FrameBuffer fb;
+        fb.insert(channel.c_str(), Imf::Slice(Imf::FLOAT, (char*)values.data(), sizeof(float), sizeof(float) * size_t(width)));
+        Imf::OutputFile out(path.c_str(), header);
+        out.setFrameBuffer(fb);
+        out.writePixels(height);
+    } catch (const std::exception& e) {
+        throw IoError(path + ": cannot write EXR: " + e.what());
+    }
+}
+
 Image readExr(const std::string& path)
 {
     try {

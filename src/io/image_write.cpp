@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -93,10 +94,12 @@ void checkWritable(const std::string& path)
     if (access(dir.c_str(), W_OK) != 0) throw IoError(path + ": folder " + dir + " is not writable");
 }
 
-void writeImage(const std::string& path, const Image& img)
+namespace {
+
+// Writes through `write` (given the temporary file's path and descriptor, which it closes) to a temporary
+// file beside `path`, then renames it into place: the file is whole or absent.
+void writeAtomically(const std::string& path, const std::function<void(const std::string& tmp, int fd)>& write)
 {
-    checkWritable(path);
-    std::string ext = extensionOf(path);
     std::string dir = folderOf(path);
     std::string base = path.substr(path.rfind('/') == std::string::npos ? 0 : path.rfind('/') + 1);
     std::string tmpl = dir + "/." + base + ".tmpXXXXXX";
@@ -106,6 +109,28 @@ void writeImage(const std::string& path, const Image& img)
     if (fd < 0) throw IoError(path + ": cannot create a temporary file in " + dir + ": " + std::strerror(errno));
     std::string tmp(name.data());
     try {
+        write(tmp, fd);
+        if (chmod(tmp.c_str(), 0644) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0)
+            throw IoError(path + ": cannot move the finished image into place: " + std::strerror(errno));
+    } catch (const Error& e) {
+        std::remove(tmp.c_str());
+        // Messages from the writers name the temporary file; the user knows only the output's name.
+        std::string msg = e.what();
+        for (size_t at; (at = msg.find(tmp)) != std::string::npos;) msg.replace(at, tmp.size(), path);
+        throw IoError(msg);
+    } catch (...) {
+        std::remove(tmp.c_str());
+        throw;
+    }
+}
+
+} // namespace
+
+void writeImage(const std::string& path, const Image& img)
+{
+    checkWritable(path);
+    const std::string ext = extensionOf(path);
+    writeAtomically(path, [&](const std::string& tmp, int fd) {
         if (ext == "png") {
             FILE* f = fdopen(fd, "wb");
             if (!f) throw IoError(path + ": cannot open temporary file");
@@ -124,18 +149,17 @@ void writeImage(const std::string& path, const Image& img)
             close(fd);
             writeExr(tmp, img);
         }
-        if (chmod(tmp.c_str(), 0644) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0)
-            throw IoError(path + ": cannot move the finished image into place: " + std::strerror(errno));
-    } catch (const Error& e) {
-        std::remove(tmp.c_str());
-        // Messages from the writers name the temporary file; the user knows only the output's name.
-        std::string msg = e.what();
-        for (size_t at; (at = msg.find(tmp)) != std::string::npos;) msg.replace(at, tmp.size(), path);
-        throw IoError(msg);
-    } catch (...) {
-        std::remove(tmp.c_str());
-        throw;
-    }
+    });
+}
+
+void writeValueExr(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel)
+{
+    checkWritable(path);
+    if (extensionOf(path) != "exr") throw IoError(path + ": raw values go to an .exr file");
+    writeAtomically(path, [&](const std::string& tmp, int fd) {
+        close(fd);
+        writeExrChannel(tmp, width, height, values, channel);
+    });
 }
 
 } // namespace brume

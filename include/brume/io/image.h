@@ -22,6 +22,10 @@ void writeImage(const std::string& path, const Image& img);
 void checkWritable(const std::string& path);
 
 void writeExr(const std::string& path, const Image& img);  // to exactly this path, not atomic
+// One float channel (e.g. a slice's raw values), row-major from the top-left: atomically to an .exr, or to
+// exactly this path (writeExrChannel).
+void writeValueExr(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel);
+void writeExrChannel(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel);
 Image readExr(const std::string& path);                    // R, G, B, A float or half channels
 
 // How far image b is from reference a: RMSE and largest absolute difference over RGBA and over alpha alone,
