@@ -688,15 +688,27 @@ int renderWith(const RenderArgs& ra)
     MediumDesc medium;
     if (!scene.volumes.empty()) {
         vol = load(0, scene.volumes[0].grid);
-        medium = scene.volumes[0].medium;
+        // A level set with nothing else asked of it shows its zero surface (the value levelSetZero, volume.h).
+        MediumDesc& first = scene.volumes[0].medium;
+        const bool zeroSurface = vol->levelSetZero > 0.0 && !first.coefficientsGiven && first.isosurfaces.empty() &&
+                                 scene.integrator.blend == Blend::Composite && scene.integrator.type == IntegratorType::Exact;
+        if (zeroSurface) {
+            IsoSurface iso;
+            iso.value = vol->levelSetZero;
+            first.isosurfaces.push_back(iso);
+            first.coefficientsGiven = true;
+        }
+        medium = first;
         if (!ra.quiet) {
             for (const std::string& n : vol->notes) std::fprintf(stderr, "brume: %s\n", n.c_str());
             if (!vol->tree.hasDensity())
                 std::fprintf(stderr, "brume: note: %s: grid '%s' holds no density; the image is the background\n",
                              vol->file.c_str(), vol->gridName.c_str());
-            if (vol->levelSetConverted)
-                std::fprintf(stderr, "brume: note: %s: grid '%s' is a level set; rendering its interior as density 1\n",
-                             vol->file.c_str(), vol->gridName.c_str());
+            if (vol->levelSetZero > 0.0)
+                std::fprintf(stderr, "brume: note: %s: grid '%s' is a level set, stored as %g - distance: %s\n", vol->file.c_str(),
+                             vol->gridName.c_str(), vol->levelSetZero,
+                             zeroSurface ? ("rendering its zero surface (--iso " + std::to_string(vol->levelSetZero) + ")").c_str()
+                                         : "rendered as that field (--iso at the half-width shows its zero surface)");
         }
     }
 

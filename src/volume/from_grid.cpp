@@ -133,8 +133,13 @@ Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file, const T
     for (int k = 0; k < 3; ++k) vol.voxelSize[k] = glm::length(glm::dvec3(vol.worldFromIndex[k]));
 
     if (grid.getGridClass() == openvdb::GRID_LEVEL_SET) {
-        openvdb::tools::sdfToFogVolume(grid);
-        vol.levelSetConverted = true;
+        const float bg = grid.background();
+        if (!(bg > 0.f) || !std::isfinite(bg))
+            throw IoError(file + ": grid '" + vol.gridName + "' is a level set whose background " + std::to_string(bg) +
+                          " is not a positive half-width");
+        for (auto it = grid.beginValueAll(); it; ++it) it.setValue(bg - *it);
+        grid.tree().root().setBackground(0.f, /*updateChildNodes=*/true);
+        vol.levelSetZero = bg;
     }
     // Outside its tree a grid holds its background everywhere, out to infinity. brume's medium is empty
     // there; a grid whose background is not 0 would need a medium filling all space, so it is refused

@@ -82,7 +82,7 @@ std::vector<unsigned char> describe(const Volume& v)
     w.put(v.worldFromIndex);
     w.put(v.indexFromWorld);
     w.put(v.voxelSize);
-    w.put(uint8_t(v.levelSetConverted));
+    w.put(v.levelSetZero);
     w.put(uint64_t(v.sanitized.nan));
     w.put(uint64_t(v.sanitized.infinite));
     w.put(uint64_t(v.sanitized.negative));
@@ -101,9 +101,7 @@ void undescribe(const std::vector<unsigned char>& bytes, Volume& v, const std::s
     r.get(v.worldFromIndex);
     r.get(v.indexFromWorld);
     r.get(v.voxelSize);
-    uint8_t ls = 0;
-    r.get(ls);
-    v.levelSetConverted = ls != 0;
+    r.get(v.levelSetZero);
     uint64_t nan = 0, inf = 0, neg = 0, notes = 0;
     r.get(nan);
     r.get(inf);

@@ -245,3 +245,29 @@ TEST(Isosurface, FrameShadesAPlaneFacingTheHeadlight)
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], s.color[c] * (sh.ambient + sh.diffuse) + sh.specular, 1e-6) << c;
     EXPECT_NEAR(img.pixel(0, 0)[3], 1.0, 1e-6);
 }
+
+// A level set renders as its zero surface: OpenVDB's sphere of radius 6 at voxel 0.5, stored as
+// (half-width - distance), hit at the value levelSetZero. Trilinear interpolation of the distance |x| - r
+// is off by at most h^2 / 8 times the sum of its second derivatives' bounds, 2 / r over the cell, and the
+// cells that hold the surface reach r >= R - sqrt(3) h: every hit lies within h^2 / (4 (R - sqrt(3) h))
+// of the sphere (0.0122; the gradient's magnitude is 1).
+TEST(Isosurface, LevelSetSphereHitsLieWithinItsInterpolationError)
+{
+    const double R = 6.0, h = 0.5;
+    GridBuilder b;
+    b.makeLevelSetSphere(R, h);
+    Volume vol = b.build();
+    ASSERT_GT(vol.levelSetZero, 0.0);
+    Random rnd(5);
+    double worst = 0;
+    for (int i = 0; i < 300; ++i) {
+        const glm::dvec3 d = glm::normalize(glm::dvec3(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5));
+        const glm::dvec3 aim(2 * (rnd() - 0.5), 2 * (rnd() - 0.5), 2 * (rnd() - 0.5));
+        IsoHit hit;
+        TraversalCounters c;
+        ASSERT_TRUE(firstIsoHit(vol, Filter::Trilinear, vol.levelSetZero, aim - 20.0 * d, d, hit, c)) << i;
+        worst = std::max(worst, std::abs(glm::length(aim - 20.0 * d + hit.t * d) - R));
+    }
+    EXPECT_LT(worst, h * h / (4 * (R - std::sqrt(3.0) * h)));
+    EXPECT_GT(worst, 1e-5);  // the bound is about interpolation, which is not exact here
+}

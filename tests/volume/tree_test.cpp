@@ -75,12 +75,16 @@ TEST(Tree, HaloRangesBoundEveryValueTheTrilinearFilterReads)
     }
 }
 
-TEST(Tree, LevelSetBecomesFogWithDensityOneInside)
+// A level set is stored as (half-width - distance): twice the half-width deep inside, 0 outside the band,
+// the half-width on the surface (OpenVDB's sphere of radius 6 at voxel 1 has a half-width of 3 voxels).
+TEST(Tree, LevelSetIsStoredSoThatItsHalfWidthIsTheZeroSurface)
 {
     GridBuilder b;
     b.makeLevelSetSphere(6.0, 1.0);
     Volume vol = b.build();
-    EXPECT_TRUE(vol.levelSetConverted);
-    EXPECT_EQ(vol.tree.valueAt({0, 0, 0}), 1.f);
+    EXPECT_FLOAT_EQ(vol.levelSetZero, 3.0);
+    EXPECT_EQ(vol.tree.valueAt({0, 0, 0}), 6.f);
     EXPECT_EQ(vol.tree.valueAt({9, 9, 9}), 0.f);
+    EXPECT_FLOAT_EQ(vol.tree.valueAt({6, 0, 0}), 3.f);  // on the sphere: distance 0
+    EXPECT_FLOAT_EQ(vol.tree.valueAt({7, 0, 0}), 2.f);  // one voxel outside
 }

@@ -23,7 +23,11 @@ struct Volume {
     glm::dmat4 worldFromIndex{1.0};  // affine; voxel i is centred on index point i
     glm::dmat4 indexFromWorld{1.0};
     glm::dvec3 voxelSize{1.0};       // lengths of the index axes in world units
-    bool levelSetConverted = false;  // a level set was turned into a fog volume (interior density 1)
+    // A level set (signed distance, negative inside) is stored as (background - distance): 0 outside its
+    // band, rising through the band to twice the background inside, an affine map that trilinear
+    // interpolation commutes with, so that the value levelSetZero (the background, in world units) is
+    // exactly its zero surface. 0: not a level set.
+    double levelSetZero = 0.0;
     SanitizeReport sanitized;
     std::vector<std::string> notes;  // what reading did that a user should know: "note: FILE: ..." lines
     // Where the load's time went: reading the file (and converting its grid to float density), then
