@@ -95,6 +95,14 @@ const SceneOption kSceneOptions[] = {
          if (b.size() != 4) throw UsageError("--background: expected R,G,B,A");
          s.film.background = {b[0], b[1], b[2], b[3]};
      }},
+    {"--aov", "depth,normal,position", kOutput,
+     "extra EXR layers at each pixel's first isosurface (--iso): depth.Z (distance along the view direction; "
+     "infinite where there is none), N.X/Y/Z (world normal), P.X/Y/Z (world position)", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         s.film.aovs.clear();
+         std::stringstream ss(v.back());
+         for (std::string a; std::getline(ss, a, ',');) s.film.aovs.push_back(a);
+     }},
     {"--camera", "persp|ortho", kCamera, "projection", "persp", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          const std::string& c = v.back();

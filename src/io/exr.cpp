@@ -16,10 +16,13 @@ void writeExr(const std::string& path, const Image& img)
         header.compression() = Imf::ZIP_COMPRESSION;
         const char* names[4] = {"R", "G", "B", "A"};
         for (const char* n : names) header.channels().insert(n, Imf::Channel(Imf::FLOAT));
+        for (const ImageChannel& c : img.channels) header.channels().insert(c.name.c_str(), Imf::Channel(Imf::FLOAT));
         Imf::FrameBuffer fb;
         size_t xs = 4 * sizeof(float), ys = xs * size_t(img.width);
         for (int c = 0; c < 4; ++c)
             fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(img.rgba.data() + c), xs, ys));
+        for (const ImageChannel& c : img.channels)
+            fb.insert(c.name.c_str(), Imf::Slice(Imf::FLOAT, (char*)c.values.data(), sizeof(float), sizeof(float) * size_t(img.width)));
         Imf::OutputFile out(path.c_str(), header);
         out.setFrameBuffer(fb);
         out.writePixels(img.height);
@@ -56,6 +59,16 @@ Image readExr(const std::string& path)
         Imf::FrameBuffer fb;
         for (int c = 0; c < 4; ++c)
             fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
+        // Every other channel (AOVs), in the file's order.
+        for (auto it = in.header().channels().begin(); it != in.header().channels().end(); ++it) {
+            const std::string name = it.name();
+            if (name == "R" || name == "G" || name == "B" || name == "A") continue;
+            img.channels.push_back({name, std::vector<float>(size_t(img.width) * size_t(img.height))});
+        }
+        for (ImageChannel& c : img.channels) {
+            char* cb = (char*)c.values.data() - (size_t(dw.min.x) + size_t(dw.min.y) * size_t(img.width)) * sizeof(float);
+            fb.insert(c.name.c_str(), Imf::Slice(Imf::FLOAT, cb, sizeof(float), sizeof(float) * size_t(img.width)));
+        }
         in.setFrameBuffer(fb);
         in.readPixels(dw.min.y, dw.max.y);
         return img;

@@ -180,8 +180,9 @@ bool firstIsoHit(const Volume& vol, Filter filter, double value, const glm::dvec
 }
 
 RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<IsoSurface>& surfaces, const DvrShading& shading,
-                           const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters)
+                           const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters, IsoHit* first)
 {
+    if (first) first->t = std::numeric_limits<double>::infinity();
     thread_local std::vector<double> values;
     values.clear();
     for (const IsoSurface& s : surfaces) values.push_back(s.value);
@@ -195,6 +196,10 @@ RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<I
             // gradient jumps and draws the voxel grid on the surface.
             const glm::dvec3 g = worldGradient(vol, filter, x, true);
             if (glm::length(g) > 0.0) n = glm::dot(g, d) > 0.0 ? -glm::normalize(g) : glm::normalize(g);
+        }
+        if (first && std::isinf(first->t)) {
+            *first = h;
+            first->normal = n;
         }
         res.L += res.T * s.opacity * shadeSurface(shading, s.color, n, x, d);
         res.T *= 1.0 - s.opacity;

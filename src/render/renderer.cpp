@@ -441,7 +441,25 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         stats.cacheRays += built.shadowRays;
         stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
+    if (!film.aovs.empty() && plan.kernel != RayKernel::Isosurface && plan.kernel != RayKernel::Background)
+        throw UsageError("--aov: depth, normal and position layers come from isosurface frames (--iso) for now");
     if (plan.kernel == RayKernel::Slices) return renderSlices(camera, plan, film, opts, stats);
+    // The extra layers (FilmDesc::aovs): each pixel writes its own entries.
+    std::vector<ImageChannel> aovs;
+    const size_t nPixels = size_t(camera.width) * size_t(camera.height);
+    bool wantDepth = false, wantNormal = false, wantPosition = false;
+    for (const std::string& a : film.aovs) {
+        wantDepth = wantDepth || a == "depth";
+        wantNormal = wantNormal || a == "normal";
+        wantPosition = wantPosition || a == "position";
+    }
+    if (wantDepth) aovs.push_back({"depth.Z", std::vector<float>(nPixels, std::numeric_limits<float>::infinity())});
+    const size_t normalAt = aovs.size();
+    if (wantNormal)
+        for (const char* n : {"N.X", "N.Y", "N.Z"}) aovs.push_back({n, std::vector<float>(nPixels, 0.f)});
+    const size_t positionAt = aovs.size();
+    if (wantPosition)
+        for (const char* n : {"P.X", "P.Y", "P.Z"}) aovs.push_back({n, std::vector<float>(nPixels, 0.f)});
     const RayContext* one = lc.layers.size() == 1 ? &lc.layers[0] : nullptr;
     // Pre-integration: segments of a fixed world length, `step` of the layer's smallest voxel side.
     std::unique_ptr<PreIntegrationTable> table;
@@ -470,8 +488,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         case RayKernel::Projection: return projectRay(*one->vol, integ.filter, plan.projection, o, d, counters);
         case RayKernel::PreIntegrated: return preintegratedMarch(lc, *table, o, d, jitter, counters);
         case RayKernel::Slices: break;  // object order: renderSlices
-        case RayKernel::Isosurface:
-            return traceIsosurfaces(*one->vol, integ.filter, plan.isosurfaces, plan.shading, o, d, integ.threshold, counters);
+        case RayKernel::Isosurface: break;  // with its layers, below
         }
         return RayResult{};
     };
@@ -501,9 +518,23 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
             });
         glm::dvec3 o, d;
         camera.ray(x + 0.5, y + 0.5, o, d);
+        if (plan.kernel == RayKernel::Isosurface) {
+            IsoHit hit;
+            const RayResult r = traceIsosurfaces(*one->vol, integ.filter, plan.isosurfaces, plan.shading, o, d, integ.threshold,
+                                                 counters, &hit);
+            const size_t i = size_t(y) * size_t(camera.width) + size_t(x);
+            if (!aovs.empty() && std::isfinite(hit.t)) {
+                const glm::dvec3 p = o + hit.t * d;
+                if (wantDepth) aovs[0].values[i] = float(hit.t * glm::dot(d, camera.forward()));
+                for (int k = 0; k < 3 && wantNormal; ++k) aovs[normalAt + size_t(k)].values[i] = float(hit.normal[k]);
+                for (int k = 0; k < 3 && wantPosition; ++k) aovs[positionAt + size_t(k)].values[i] = float(p[k]);
+            }
+            return r;
+        }
         return camera1(o, d, singleScatter, jitter, counters);
     });
     stats.seconds += stats.cacheSeconds + tableSeconds;
+    img.channels = std::move(aovs);
     return img;
 }
 

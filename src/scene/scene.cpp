@@ -178,11 +178,15 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("film")) {
         const json& f = root["film"];
-        rd.checkKeys(f, "film", {"width", "height", "output", "background"});
+        rd.checkKeys(f, "film", {"width", "height", "output", "background", "aovs"});
         if (f.contains("width")) s.camera.width = int(rd.integer(f["width"], "film.width", 1, 32768));
         if (f.contains("height")) s.camera.height = int(rd.integer(f["height"], "film.height", 1, 32768));
         if (f.contains("output")) s.film.output = rd.string(f["output"], "film.output");
         if (f.contains("background")) s.film.background = rd.vec4(f["background"], "film.background");
+        if (f.contains("aovs")) {
+            if (!f["aovs"].is_array()) rd.fail("film.aovs", "expected an array of \"depth\", \"normal\", \"position\"");
+            for (size_t i = 0; i < f["aovs"].size(); ++i) s.film.aovs.push_back(rd.string(f["aovs"][i], "film.aovs"));
+        }
     }
     if (root.contains("volumes")) {
         const json& vs = root["volumes"];
@@ -415,6 +419,9 @@ void validateScene(const SceneDesc& s)
         throw ValueError("camera: eye and look_at are the same point");
     if (long(s.camera.width) * long(s.camera.height) > 268435456L)
         throw ValueError("film: " + std::to_string(s.camera.width) + "x" + std::to_string(s.camera.height) + " is larger than 256 megapixels");
+    for (const std::string& a : s.film.aovs)
+        if (a != "depth" && a != "normal" && a != "position")
+            throw ValueError("film.aovs: expected depth, normal or position, got '" + a + "'");
     const glm::dvec4& b = s.film.background;
     if (!(b.x >= 0 && b.y >= 0 && b.z >= 0 && b.w >= 0 && b.w <= 1)) throw ValueError("film.background: colour must not be negative and alpha must be in [0, 1]");
 }

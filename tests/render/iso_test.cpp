@@ -1,6 +1,7 @@
 // Isosurfaces against closed forms and brute force: a linear field's plane, the Marschner-Lobb signal
 // against a fine search on the same trilinear field (with rays along cell faces and edges), an isovalue
 // exactly at a voxel, the nearest filter's faces, and node skipping.
+#include "brume/io/image.h"
 #include "brume/render/iso.h"
 #include "brume/render/integrator.h"
 #include "brume/render/renderer.h"
@@ -10,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <map>
 
 using namespace brume;
 using namespace brume::test;
@@ -270,4 +273,58 @@ TEST(Isosurface, LevelSetSphereHitsLieWithinItsInterpolationError)
     }
     EXPECT_LT(worst, h * h / (4 * (R - std::sqrt(3.0) * h)));
     EXPECT_GT(worst, 1e-5);  // the bound is about interpolation, which is not exact here
+}
+
+// The surface layers read back from the EXR with the names compositors expect: a plane z = 10 (the field
+// 0.1 + 0.04 z at 0.5) seen by an orthographic camera along +z from z = -20: depth.Z is 30, N faces the
+// camera (0, 0, -1), P lies on the plane under the pixel; and where no surface is, depth is infinite.
+TEST(Isosurface, DepthNormalAndPositionLayersReadBack)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
+    Volume vol = b.build();
+    MediumDesc m;
+    m.isosurfaces.push_back(IsoSurface{});
+    m.isosurfaces[0].value = 0.5;
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {4.3, 4.6, -20};
+    cam.lookAt = {4.3, 4.6, 0};
+    cam.orthoWidth = 16;  // wider than the grid: the outer pixels see nothing
+    cam.width = cam.height = 8;
+    cam.prepare();
+    FilmDesc film;
+    film.aovs = {"depth", "normal", "position"};
+    RenderStats st;
+    const Image img = renderFrame(cam, LoadedScene::single(&vol, m, {}, IntegratorDesc{}), film, {1, false}, st);
+    const std::string path = ::testing::TempDir() + "/brume_aov.exr";
+    writeImage(path, img);
+    const Image back = readExr(path);
+    std::map<std::string, const std::vector<float>*> ch;
+    for (const ImageChannel& c : back.channels) ch[c.name] = &c.values;
+    for (const char* n : {"depth.Z", "N.X", "N.Y", "N.Z", "P.X", "P.Y", "P.Z"}) ASSERT_TRUE(ch.count(n)) << n;
+    int seen = 0, empty = 0;
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            const size_t i = size_t(y) * 8 + size_t(x);
+            glm::dvec3 o, d;
+            cam.ray(x + 0.5, y + 0.5, o, d);
+            const bool inside = o.x > 0.5 && o.x < 8.5 && o.y > 0.5 && o.y < 8.5;  // away from the grid's sides
+            if (!std::isfinite((*ch["depth.Z"])[i])) {
+                ++empty;
+                EXPECT_EQ(back.pixel(x, y)[3], 0.f);
+                continue;
+            }
+            if (!inside) continue;
+            ++seen;
+            EXPECT_NEAR((*ch["depth.Z"])[i], 30.0, 1e-5);
+            EXPECT_NEAR((*ch["N.Z"])[i], -1.0, 1e-6);
+            EXPECT_NEAR((*ch["P.Z"])[i], 10.0, 1e-5);
+            EXPECT_NEAR((*ch["P.X"])[i], o.x, 1e-5);
+        }
+    EXPECT_GT(seen, 10);
+    EXPECT_GT(empty, 10);
+    std::remove(path.c_str());
 }

@@ -5,9 +5,17 @@
 
 namespace brume {
 
+// An extra channel written beside RGBA in an EXR (an AOV), named as compositors read them: "depth.Z",
+// "N.X", "P.Y", ...; one float a pixel, row-major from the top-left. PNG files have none.
+struct ImageChannel {
+    std::string name;
+    std::vector<float> values;
+};
+
 struct Image {
     int width = 0, height = 0;
     std::vector<float> rgba;  // row-major from the top-left pixel, 4 floats a pixel, premultiplied alpha
+    std::vector<ImageChannel> channels;  // written after R, G, B, A in an EXR
     Image() = default;
     Image(int w, int h) : width(w), height(h), rgba(size_t(w) * size_t(h) * 4, 0.f) {}
     float* pixel(int x, int y) { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
@@ -26,7 +34,7 @@ void writeExr(const std::string& path, const Image& img);  // to exactly this pa
 // exactly this path (writeExrChannel).
 void writeValueExr(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel);
 void writeExrChannel(const std::string& path, int width, int height, const std::vector<float>& values, const std::string& channel);
-Image readExr(const std::string& path);                    // R, G, B, A float or half channels
+Image readExr(const std::string& path);  // R, G, B, A float or half channels, and any others as channels
 
 // How far image b is from reference a: RMSE and largest absolute difference over RGBA and over alpha alone,
 // and the share of pixels differing by more than 1/255 in any channel. Sizes must match (ValueError).

@@ -39,8 +39,10 @@ bool firstIsoHit(const Volume& vol, Filter filter, double value, const glm::dvec
                  TraversalCounters& counters);
 
 // The surfaces shaded and composited front to back (an opaque one ends the ray; the ray stops below
-// `threshold` transmittance).
+// `threshold` transmittance). `first`, when given, gets the first hit with the normal it was shaded with
+// (t infinite where there is none).
 RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<IsoSurface>& surfaces, const DvrShading& shading,
-                           const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters);
+                           const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters,
+                           IsoHit* first = nullptr);
 
 } // namespace brume

@@ -109,6 +109,9 @@ struct IntegratorDesc {
 struct FilmDesc {
     std::string output;
     glm::dvec4 background{0.0};  // straight (not premultiplied) colour and alpha
+    // Extra EXR layers: "depth" (depth.Z), "normal" (N.X, N.Y, N.Z), "position" (P.X, P.Y, P.Z): for now
+    // from isosurface frames, at each pixel's first surface.
+    std::vector<std::string> aovs;
 };
 
 struct SceneDesc {
