@@ -1,6 +1,6 @@
 // exr_diff A.exr B.exr: RMSE and largest absolute difference of RGBA and of alpha alone, and the share of
 // pixels differing by more than 1/255 in any channel. exr_diff --finite A.exr: status 1 on a NaN or
-// infinite pixel (the bad-input tests use it). exr_diff --alpha-max A.exr, --rgb-max A.exr: the largest alpha, the largest colour. A benchmarking and test aid, not part of brume.
+// infinite pixel (the bad-input tests use it). exr_diff --alpha-max A.exr, --rgb-max A.exr: the largest alpha, the largest colour. exr_diff --channel=NAME A.exr: that channel's values. A benchmarking and test aid, not part of brume.
 #include "brume/core/error.h"
 #include "brume/io/image.h"
 
@@ -12,7 +12,8 @@
 int main(int argc, char** argv)
 {
     if (argc != 3) {
-        std::fprintf(stderr, "usage: exr_diff A.exr B.exr | exr_diff --finite A.exr | exr_diff --alpha-max|--rgb-max A.exr\n");
+        std::fprintf(stderr, "usage: exr_diff A.exr B.exr | exr_diff --finite A.exr | exr_diff --alpha-max|--rgb-max A.exr | "
+                             "exr_diff --channel=NAME A.exr\n");
         return 2;
     }
     try {
@@ -25,6 +26,17 @@ int main(int argc, char** argv)
                 if ((i % 4 == 3) == alpha) m = std::max(m, a.rgba[i]);
             std::printf("%g\n", double(m));
             return 0;
+        }
+        if (std::string(argv[1]).rfind("--channel=", 0) == 0) {  // one channel's values, one line a pixel, rows from the top
+            const std::string name = std::string(argv[1]).substr(10);
+            brume::Image a = brume::readExr(argv[2]);
+            for (const brume::ImageChannel& c : a.channels)
+                if (c.name == name) {
+                    for (float v : c.values) std::printf("%.9g\n", double(v));
+                    return 0;
+                }
+            std::fprintf(stderr, "exr_diff: %s has no channel %s\n", argv[2], name.c_str());
+            return 1;
         }
         if (std::string(argv[1]) == "--finite") {  // status 1 when any channel of any pixel is NaN or infinite
             brume::Image a = brume::readExr(argv[2]);
