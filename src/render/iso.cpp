@@ -187,6 +187,29 @@ RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<I
     values.clear();
     for (const IsoSurface& s : surfaces) values.push_back(s.value);
     RayResult res;
+    // Exact shadow rays: each scene light's radiance times what the surfaces between x and the light let
+    // through (the product of 1 - opacity over their crossings), from a point a thousandth of a voxel off
+    // the surface towards the light.
+    thread_local DvrShading lit;
+    const double offset = 1e-3 * std::min(vol.voxelSize.x, std::min(vol.voxelSize.y, vol.voxelSize.z));
+    auto visible = [&](const glm::dvec3& x, const glm::dvec3&) -> const DvrShading& {
+        if (shading.lights.empty()) return shading;  // the headlight lights what the camera sees
+        lit = shading;
+        for (Light& l : lit.lights) {
+            glm::dvec3 toLight, radiance;
+            double dist;
+            if (!lightGeometry(l, x, toLight, dist, radiance)) continue;
+            double through = 1.0;
+            isoCrossings(vol, filter, values, x + offset * toLight, toLight, [&](const IsoHit& s) {
+                if (s.t >= dist - offset) return false;
+                through *= 1.0 - surfaces[s.surface].opacity;
+                return through > 0.0;
+            }, counters);
+            ++counters.shadowRays;
+            l.radiance *= through;
+        }
+        return lit;
+    };
     isoCrossings(vol, filter, values, o, d, [&](const IsoHit& h) {
         const IsoSurface& s = surfaces[h.surface];
         const glm::dvec3 x = o + h.t * d;
@@ -201,7 +224,7 @@ RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<I
             *first = h;
             first->normal = n;
         }
-        res.L += res.T * s.opacity * shadeSurface(shading, s.color, n, x, d);
+        res.L += res.T * s.opacity * shadeSurface(visible(x, h.normal), s.color, n, x, d);
         res.T *= 1.0 - s.opacity;
         return std::max(res.T.x, std::max(res.T.y, res.T.z)) >= threshold && s.opacity < 1.0;
     }, counters);

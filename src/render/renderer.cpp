@@ -274,7 +274,7 @@ RenderPlan makePlan(const LoadedScene& scene)
                         (integ.filter == Filter::Nearest ? "crossed faces"
                          : sh.smoothNormals               ? "voxels' central differences, interpolated (smooth)"
                                                           : "interpolant's exact gradient") + "; shaded " + b +
-                        "; no shadows");
+                        (plan.lights.empty() ? std::string() : "; exact shadow rays through the surfaces to every light"));
         } else {
             plan.kernel = RayKernel::Background;
             x.push_back("isosurfaces: the grid is empty: the background");

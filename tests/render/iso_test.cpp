@@ -328,3 +328,54 @@ TEST(Isosurface, DepthNormalAndPositionLayersReadBack)
     EXPECT_GT(empty, 10);
     std::remove(path.c_str());
 }
+
+// Exact shadow rays: a floor (voxels z = 0..3) under a cube (z = 10..13), the nearest filter's faces, the
+// camera looking straight down, a directional light travelling along (0.6, 0, -0.8). The floor's top face
+// (z = 3.5, normal +z) is lit, C (ka + kd 0.8) + ks |N.H|^n, except where the cube stands between it and
+// the light: there only the ambient term, C ka, is left (closed forms, float pixels 1e-6). A light along
+// the view would put the shadow under the cube, where the camera cannot see it: the displaced light shows it.
+TEST(Isosurface, ExactShadowRaysDarkenWhatOtherSurfacesHide)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 48; ++x)
+        for (int y = 0; y < 24; ++y)
+            for (int z = 0; z <= 3; ++z) b.setVoxel({x, y, z}, 1.f);
+    for (int x = 10; x <= 17; ++x)
+        for (int y = 8; y <= 15; ++y)
+            for (int z = 10; z <= 13; ++z) b.setVoxel({x, y, z}, 1.f);
+    Volume vol = b.build();
+    MediumDesc m;
+    IsoSurface s;
+    s.value = 0.5;
+    s.color = {0.5, 0.6, 0.7};
+    m.isosurfaces.push_back(s);
+    LightDesc sun;
+    sun.direction = glm::normalize(glm::dvec3(0.6, 0, -0.8));
+    IntegratorDesc integ;
+    integ.filter = Filter::Nearest;
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {23.5, 11.5, 40};
+    cam.lookAt = {23.5, 11.5, 0};
+    cam.orthoWidth = 48;
+    cam.width = 48;
+    cam.height = 24;
+    cam.prepare();
+    RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {sun}, integ));
+    RenderStats st;
+    const Image img = renderFrame(cam, plan, FilmDesc{}, {1, false}, st);
+    EXPECT_GT(st.shadowRays, 0u);
+    const DvrShading& sh = plan.shading;
+    const glm::dvec3 n(0, 0, 1), toLight = -sun.direction, h = glm::normalize(toLight + glm::dvec3(0, 0, 1));
+    const glm::dvec3 litColour = s.color * (sh.ambient + sh.diffuse * glm::dot(n, toLight)) + glm::dvec3(sh.specular * std::pow(glm::dot(n, h), sh.shininess));
+    const glm::dvec3 shadowed = s.color * sh.ambient;
+    // Pixel x covers world x in [x - 0.5, x + 0.5) (pixel centres at x); image rows run from +y down.
+    // The floor's top at z = 3.5 is in the cube's shadow where the ray to the light passes the cube:
+    // from (x, y, 3.5) along (-0.6, 0, 0.8) the cube's slab z = 9.5..13.5 is reached at x - 4.5 .. x - 7.5.
+    auto at = [&](int x, int y) { return glm::dvec3(img.pixel(x, 23 - y)[0], img.pixel(x, 23 - y)[1], img.pixel(x, 23 - y)[2]); };
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(at(40, 3)[c], litColour[c], 1e-6) << c;    // open floor
+        EXPECT_NEAR(at(21, 11)[c], shadowed[c], 1e-6) << c;    // x - 4.5 .. x - 7.5 = 16.5 .. 13.5: under the cube's shadow
+        EXPECT_NEAR(at(30, 11)[c], litColour[c], 1e-6) << c;   // 25.5 .. 22.5: past the cube
+    }
+}
