@@ -153,7 +153,81 @@ struct IsoVisitor {
     double lastHit = -1.0;
 };
 
+// The stepped search a fixed-step ray caster makes: the field sampled at t = (k + jitter) h inside the cells
+// the walk visits (the same node skipping), a crossing placed between two samples on opposite sides of an
+// isovalue by the secant through them. It misses a surface crossed twice between two samples, and places
+// the others to second order in h.
+struct SteppedVisitor {
+    const Volume& vol;
+    const CellRay& r;
+    const glm::dvec3& d;
+    const std::vector<double>& values;
+    const std::function<bool(const IsoHit&)>& visit;
+    double h, jitter;
+    double prevT = -1.0, prevF = 0.0, lastEnd = -1.0;
+    bool havePrev = false, stopped = false;
+
+    bool skip(const Range& range) const
+    {
+        for (double v : values)
+            if (v >= range.lo && v <= range.hi) return false;
+        return true;
+    }
+    bool sample(double t, double f)
+    {
+        if (havePrev)
+            for (size_t s = 0; s < values.size(); ++s) {
+                const double k = values[s];
+                if ((prevF < k) == (f < k)) continue;
+                IsoHit hit;
+                hit.t = prevT + (t - prevT) * (k - prevF) / (f - prevF);
+                hit.surface = s;
+                const glm::dvec3 x = r.o + hit.t * r.d;  // cell space = index space (trilinear)
+                const glm::dvec3 g = glm::transpose(glm::dmat3(vol.indexFromWorld)) * gradientAtCell(vol.tree, Filter::Trilinear, x);
+                hit.gradient = g;
+                const double len = glm::length(g);
+                hit.normal = len > 0.0 ? (glm::dot(g, d) > 0.0 ? -g / len : g / len) : -d;
+                if (!visit(hit)) {
+                    stopped = true;
+                    return false;
+                }
+            }
+        prevT = t;
+        prevF = f;
+        havePrev = true;
+        return true;
+    }
+    // Samples of f on [t0, t1), the first at t0 where the walk comes from a stretch it passed over.
+    template <class F>
+    bool samples(double t0, double t1, const F& f)
+    {
+        if (t0 > lastEnd + 1e-9 * (1.0 + t0) && !sample(t0, f(t0))) return false;
+        lastEnd = t1;
+        for (double j = std::ceil(t0 / h - jitter); (j + jitter) * h < t1; ++j) {
+            const double t = (j + jitter) * h;
+            if (t > t0 && !sample(t, f(t))) return false;
+        }
+        return true;
+    }
+    bool constant(double t0, double t1, float v) { return samples(t0, t1, [&](double) { return double(v); }); }
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        const glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        return samples(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
+    }
+};
+
 } // namespace
+
+void isoCrossingsStepped(const Volume& vol, const std::vector<double>& values, const glm::dvec3& o, const glm::dvec3& d,
+                         double step, double jitter, const std::function<bool(const IsoHit&)>& visit, TraversalCounters& counters)
+{
+    if (values.empty()) return;
+    const CellRay r = toCellRay(vol, Filter::Trilinear, o, d);
+    SteppedVisitor vis{vol, r, d, values, visit, step, jitter};
+    TreeWalker<SteppedVisitor> walker(vol.tree, true, vis, counters);
+    walker.walk(r, 0.0, std::numeric_limits<double>::infinity());
+}
 
 void isoCrossings(const Volume& vol, Filter filter, const std::vector<double>& values, const glm::dvec3& o,
                   const glm::dvec3& d, const std::function<bool(const IsoHit&)>& visit, TraversalCounters& counters)
@@ -180,7 +254,8 @@ bool firstIsoHit(const Volume& vol, Filter filter, double value, const glm::dvec
 }
 
 RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<IsoSurface>& surfaces, const DvrShading& shading,
-                           const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters, IsoHit* first)
+                           const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters, IsoHit* first,
+                           double step, double jitter)
 {
     if (first) first->t = std::numeric_limits<double>::infinity();
     thread_local std::vector<double> values;
@@ -210,7 +285,11 @@ RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<I
         }
         return lit;
     };
-    isoCrossings(vol, filter, values, o, d, [&](const IsoHit& h) {
+    auto crossings = [&](const std::function<bool(const IsoHit&)>& visit) {
+        if (step > 0.0) isoCrossingsStepped(vol, values, o, d, step, jitter, visit, counters);
+        else isoCrossings(vol, filter, values, o, d, visit, counters);
+    };
+    crossings([&](const IsoHit& h) {
         const IsoSurface& s = surfaces[h.surface];
         const glm::dvec3 x = o + h.t * d;
         glm::dvec3 n = h.normal;
@@ -227,7 +306,7 @@ RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<I
         res.L += res.T * s.opacity * shadeSurface(visible(x, h.normal), s.color, n, x, d);
         res.T *= 1.0 - s.opacity;
         return std::max(res.T.x, std::max(res.T.y, res.T.z)) >= threshold && s.opacity < 1.0;
-    }, counters);
+    });
     return res;
 }
 

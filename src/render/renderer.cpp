@@ -241,7 +241,9 @@ RenderPlan makePlan(const LoadedScene& scene)
         if (nVolumes > 1) throw UsageError("--iso shows one volume's surfaces (the scene has " + std::to_string(nVolumes) + " volumes)");
         if (sv.medium.transfer) throw UsageError("--iso with --tf in one frame (surfaces inside direct volume rendering) is not built yet");
         if (integ.blend != Blend::Composite) throw UsageError("--iso takes no --blend");
-        if (march) throw UsageError("--iso is exact: it takes no --integrator march, preintegrated or slices");
+        if (march && integ.type != IntegratorType::March)
+            throw UsageError("--iso takes --integrator exact, or march for the stepped search: not preintegrated or slices");
+        if (march && integ.filter == Filter::Nearest) throw UsageError("--iso with --integrator march (the stepped search) needs --filter trilinear");
         plan.layers.clear();
         plan.emission = plan.scattering = plan.multipleScattering = plan.shadowCache = false;
         plan.isosurfaces = sv.medium.isosurfaces;
@@ -268,8 +270,10 @@ RenderPlan makePlan(const LoadedScene& scene)
                           sh.ambient, sh.diffuse, sh.specular, sh.shininess,
                           plan.lights.empty() ? "a headlight" : (std::to_string(plan.lights.size()) + " scene light(s)").c_str());
             x.push_back("isosurfaces: " + vals + ": each ray's crossings of the " +
-                        (integ.filter == Filter::Trilinear ? std::string("trilinear field, the cubic's exact roots per cell")
-                                                           : std::string("nearest field, at the voxel faces")) +
+                        (march ? "trilinear field by a stepped search (samples every " + std::to_string(integ.step) +
+                                     " voxels, jittered, the secant between two samples on opposite sides)"
+                         : integ.filter == Filter::Trilinear ? std::string("trilinear field, the cubic's exact roots per cell")
+                                                             : std::string("nearest field, at the voxel faces")) +
                         ", passing over every node whose value range holds no isovalue; normals from the " +
                         (integ.filter == Filter::Nearest ? "crossed faces"
                          : sh.smoothNormals               ? "voxels' central differences, interpolated (smooth)"
@@ -520,8 +524,12 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         camera.ray(x + 0.5, y + 0.5, o, d);
         if (plan.kernel == RayKernel::Isosurface) {
             IsoHit hit;
-            const RayResult r = traceIsosurfaces(*one->vol, integ.filter, plan.isosurfaces, plan.shading, o, d, integ.threshold,
-                                                 counters, &hit);
+            const Volume& v = *one->vol;
+            const double step = integ.type == IntegratorType::March
+                                    ? integ.step * std::min(v.voxelSize.x, std::min(v.voxelSize.y, v.voxelSize.z))
+                                    : 0.0;
+            const RayResult r = traceIsosurfaces(v, integ.filter, plan.isosurfaces, plan.shading, o, d, integ.threshold, counters,
+                                                 &hit, step, pixelJitter(integ.seed, x, y));
             const size_t i = size_t(y) * size_t(camera.width) + size_t(x);
             if (!aovs.empty() && std::isfinite(hit.t)) {
                 const glm::dvec3 p = o + hit.t * d;

@@ -379,3 +379,26 @@ TEST(Isosurface, ExactShadowRaysDarkenWhatOtherSurfacesHide)
         EXPECT_NEAR(at(30, 11)[c], litColour[c], 1e-6) << c;   // 25.5 .. 22.5: past the cube
     }
 }
+
+// The stepped search, for comparison: on a linear field the secant between two samples is the plane itself
+// (to the float voxels' rounding, 3e-8 of the value over a slope of 0.04 per voxel: 1e-6); across a bump thinner than a step, crossed twice between two samples, it sees nothing where the
+// exact search hits.
+TEST(Isosurface, SteppedSearchIsExactOnALineAndMissesWhatFallsBetweenSamples)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 6; ++x)
+        for (int y = 0; y < 6; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z + (z == 4 ? 0.5 : 0.0)));
+    Volume vol = b.build();
+    const glm::dvec3 o(2.3, 2.6, -3), d(0, 0, 1);
+    std::vector<double> hits;
+    TraversalCounters c;
+    isoCrossingsStepped(vol, {0.5}, o, d, 2.0, 0.25, [&](const IsoHit& h) { hits.push_back(h.t); return true; }, c);
+    // The bump at z = 4 (values 0.26, 0.76, 0.34 at z = 3, 4, 5) crosses 0.5 twice between z = 3.5 and 5.5
+    // (the samples at t = 0.5 + 2k, z = -2.5 + 2k), which both lie below 0.5: only the plane z = 10 is seen.
+    ASSERT_FALSE(hits.empty());
+    EXPECT_NEAR(-3 + hits[0], 10.0, 1e-6);
+    IsoHit exact;
+    ASSERT_TRUE(firstIsoHit(vol, Filter::Trilinear, 0.5, o, d, exact, c));
+    EXPECT_LT(-3 + exact.t, 4.0);  // the bump's near side
+}

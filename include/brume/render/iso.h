@@ -38,11 +38,17 @@ void isoCrossings(const Volume& vol, Filter filter, const std::vector<double>& v
 bool firstIsoHit(const Volume& vol, Filter filter, double value, const glm::dvec3& o, const glm::dvec3& d, IsoHit& hit,
                  TraversalCounters& counters);
 
+// The stepped search of a fixed-step ray caster, for comparison (trilinear): samples at t = (k + jitter)
+// step in the cells the walk visits, a crossing placed by the secant between two samples on opposite sides;
+// it misses surfaces crossed twice between samples.
+void isoCrossingsStepped(const Volume& vol, const std::vector<double>& values, const glm::dvec3& o, const glm::dvec3& d,
+                         double step, double jitter, const std::function<bool(const IsoHit&)>& visit, TraversalCounters& counters);
+
 // The surfaces shaded and composited front to back (an opaque one ends the ray; the ray stops below
 // `threshold` transmittance). `first`, when given, gets the first hit with the normal it was shaded with
-// (t infinite where there is none).
+// (t infinite where there is none). step > 0: the stepped search instead of the exact crossings.
 RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<IsoSurface>& surfaces, const DvrShading& shading,
                            const glm::dvec3& o, const glm::dvec3& d, double threshold, WalkCounters& counters,
-                           IsoHit* first = nullptr);
+                           IsoHit* first = nullptr, double step = 0.0, double jitter = 0.0);
 
 } // namespace brume
