@@ -60,6 +60,19 @@ struct CellCubic {
     }
 };
 
+// The exact gradient of the trilinear interpolant of corners c (index dx*4 + dy*2 + dz) at local u, in
+// index units: each partial derivative is the bilinear blend of the corner differences along it.
+template <class T>
+inline glm::dvec3 lerp3Gradient(const T* c, const glm::dvec3& u)
+{
+    auto bilerp = [](double a, double b, double cc, double d, double s, double t) {
+        return (1 - s) * ((1 - t) * a + t * b) + s * ((1 - t) * cc + t * d);
+    };
+    return {bilerp(double(c[4]) - c[0], double(c[5]) - c[1], double(c[6]) - c[2], double(c[7]) - c[3], u.y, u.z),
+            bilerp(double(c[2]) - c[0], double(c[3]) - c[1], double(c[6]) - c[4], double(c[7]) - c[5], u.x, u.z),
+            bilerp(double(c[1]) - c[0], double(c[3]) - c[2], double(c[5]) - c[4], double(c[7]) - c[6], u.x, u.y)};
+}
+
 // The u in [u0, u1] where the cubic, monotone there with values g0 at u0 and g1 at u1, equals k (k strictly
 // between g0 and g1): Newton kept inside the bracket, bisection where a step would leave it, to 1e-14 of
 // the cell's crossing.

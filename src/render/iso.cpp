@@ -10,17 +10,6 @@
 namespace brume {
 namespace {
 
-// The exact gradient of the trilinear interpolant of corners c at local u, in index units.
-glm::dvec3 cellGradient(const float* c, const glm::dvec3& u)
-{
-    auto bilerp = [](double a, double b, double cc, double d, double s, double t) {
-        return (1 - s) * ((1 - t) * a + t * b) + s * ((1 - t) * cc + t * d);
-    };
-    return {bilerp(double(c[4]) - c[0], double(c[5]) - c[1], double(c[6]) - c[2], double(c[7]) - c[3], u.y, u.z),
-            bilerp(double(c[2]) - c[0], double(c[3]) - c[1], double(c[6]) - c[4], double(c[7]) - c[5], u.x, u.z),
-            bilerp(double(c[1]) - c[0], double(c[3]) - c[2], double(c[5]) - c[4], double(c[7]) - c[6], u.x, u.y)};
-}
-
 struct IsoVisitor {
     const Volume& vol;
     const CellRay& r;
@@ -146,7 +135,7 @@ struct IsoVisitor {
             // The next cell reports a root at its own start where this one ended on it: keep the first.
             if (t <= lastHit) continue;
             lastHit = t;
-            if (!emit(t, found[i].s, cellGradient(c, base + t * r.d))) return false;
+            if (!emit(t, found[i].s, lerp3Gradient(c, base + t * r.d))) return false;
         }
         return true;
     }

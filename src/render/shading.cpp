@@ -1,6 +1,7 @@
 #include "brume/render/shading.h"
 #include "brume/render/integrator.h"
 #include "brume/volume/volume.h"
+#include "cell_math.h"
 
 #include <cmath>
 
@@ -19,14 +20,7 @@ glm::dvec3 gradientAtCell(const DensityTree& tree, Filter filter, const glm::dve
         const int dx = k >> 2, dy = (k >> 1) & 1, dz = k & 1;
         c[k] = leaf ? leaf->at((i.x & 7) + dx, (i.y & 7) + dy, (i.z & 7) + dz) : tree.valueAt({i.x + dx, i.y + dy, i.z + dz});
     }
-    const glm::dvec3 u = q - glm::dvec3(i.x, i.y, i.z);
-    // c[(x << 2) | (y << 1) | z]: each partial derivative is the bilinear blend of the differences along it.
-    auto bilerp = [](double a, double b, double cc, double d, double s, double t) {
-        return (1 - s) * ((1 - t) * a + t * b) + s * ((1 - t) * cc + t * d);
-    };
-    return {bilerp(c[4] - c[0], c[5] - c[1], c[6] - c[2], c[7] - c[3], u.y, u.z),
-            bilerp(c[2] - c[0], c[3] - c[1], c[6] - c[4], c[7] - c[5], u.x, u.z),
-            bilerp(c[1] - c[0], c[3] - c[2], c[5] - c[4], c[7] - c[6], u.x, u.y)};
+    return lerp3Gradient(c, q - glm::dvec3(i.x, i.y, i.z));
 }
 
 glm::dvec3 smoothGradientAtCell(const DensityTree& tree, const glm::dvec3& q)

@@ -19,22 +19,7 @@ using namespace brume::test;
 
 namespace {
 
-MediumDesc withTf(const std::string& spec)
-{
-    MediumDesc m;
-    m.transfer = parseTransferFunction(spec, "test");
-    return m;
-}
 
-struct Random {
-    uint64_t state;
-    explicit Random(uint64_t seed) : state(seed) {}
-    double operator()()
-    {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * 0x1.0p-53;
-    }
-};
 
 Volume randomGrid(int n, uint64_t seed)
 {

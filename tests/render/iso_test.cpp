@@ -19,15 +19,6 @@ using namespace brume::test;
 
 namespace {
 
-struct Random {
-    uint64_t state;
-    explicit Random(uint64_t seed) : state(seed) {}
-    double operator()()
-    {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * 0x1.0p-53;
-    }
-};
 
 // Brute force on the same field: the trilinear value at o + t d in steps of h, the first sign change of
 // f - V, then bisection to 1e-13.

@@ -2,9 +2,32 @@
 // cameras looking straight along an axis through them (so every pixel's ray has a closed form).
 #pragma once
 #include "brume/scene/camera.h"
+#include "brume/scene/scene.h"
 #include "brume/volume/builder.h"
 
+#include <cstdint>
+#include <string>
+
 namespace brume::test {
+
+// A small linear congruential generator: the same numbers on every machine.
+struct Random {
+    uint64_t state;
+    explicit Random(uint64_t seed) : state(seed) {}
+    double operator()()
+    {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    }
+};
+
+// A medium given by a transfer function in the inline form.
+inline MediumDesc withTf(const std::string& spec)
+{
+    MediumDesc m;
+    m.transfer = parseTransferFunction(spec, "test");
+    return m;
+}
 
 // A slab of constant density rho, thickness L voxels (z in [0, L)), voxel size 1, 400 voxels wide in x and y.
 inline Volume slab(float rho, int L)

@@ -17,12 +17,6 @@ using namespace brume::test;
 
 namespace {
 
-MediumDesc withTf(const std::string& spec)
-{
-    MediumDesc m;
-    m.transfer = parseTransferFunction(spec, "test");
-    return m;
-}
 
 IntegratorDesc exactNoCutoff(Filter f)
 {
@@ -32,16 +26,6 @@ IntegratorDesc exactNoCutoff(Filter f)
     return integ;
 }
 
-// A small linear congruential generator: the same numbers everywhere.
-struct Random {
-    uint64_t state;
-    explicit Random(uint64_t seed) : state(seed) {}
-    double operator()()
-    {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * 0x1.0p-53;
-    }
-};
 
 // Voxels x, y in [0, n), z in [0, 20) of value offset + a uniform number in [0, 1).
 void fillRandom(GridBuilder& b, Random& rnd, int n, double offset)
