@@ -354,6 +354,7 @@ RayContext layerContext(const Layer& layer, Filter filter, double threshold)
     ctx.knots = layer.medium->knots();
     ctx.shaded = layer.shaded;
     ctx.gradientOpacity = layer.gradientOpacity.get();
+    ctx.isosurfaces = layer.isosurfaces.get();
     if (!ctx.proportional) ctx.m = MediumCoeffs{glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0), 0.0};
     return ctx;
 }

@@ -86,9 +86,15 @@ struct LayerRay {  // one camera ray through one layer
 };
 
 // Every layer's profile along one ray, and where the ray cuts: per-thread scratch, reused by every ray.
+struct SurfaceHit {  // where a layer's value crosses one of its isosurfaces (RayContext::isosurfaces)
+    double t;
+    size_t layer, surface;
+};
+
 struct Walk {
     std::vector<LayerRay> rays;
     std::vector<double> ts;
+    std::vector<SurfaceHit> surfaces;  // in order along the ray; each t is also in ts
     double cellsPerT = 0.0;
     double tEnd = kInf;  // past it the ray is below the threshold
 
@@ -100,6 +106,7 @@ struct Walk {
         const size_t n = lc.layers.size();
         rays.resize(n);
         ts.clear();
+        surfaces.clear();
         cellsPerT = 0.0;
         tEnd = to;
         const bool whole = from == 0.0 && to == kInf;  // a window's integrals start at its own start
@@ -125,11 +132,22 @@ struct Walk {
                 tEnd = std::min(tEnd, recordProfile(*c.vol, c.filter, lr.r, stopAt, from, tEnd, lr.profile, counters));
                 lr.profile.boundaries(ts);
                 if (cutAtKnots && !c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
+                if (cutAtKnots && c.isosurfaces)
+                    for (size_t s = 0; s < c.isosurfaces->size(); ++s) {
+                        thread_local std::vector<double> at;
+                        at.clear();
+                        lr.profile.crossings({(*c.isosurfaces)[s].value}, lr.r, at);
+                        for (double t : at) {
+                            surfaces.push_back({t, v, s});
+                            ts.push_back(t);
+                        }
+                    }
                 cellsPerT = std::max(cellsPerT, glm::length(lr.r.d));
             }
         }
         std::sort(ts.begin(), ts.end());
         ts.erase(std::unique(ts.begin(), ts.end()), ts.end());
+        std::sort(surfaces.begin(), surfaces.end(), [](const SurfaceHit& a, const SurfaceHit& b) { return a.t < b.t; });
         while (!ts.empty() && ts.back() > tEnd) ts.pop_back();
     }
 
@@ -369,6 +387,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
         const double nudge = 1e-6 / std::max(w.cellsPerT, 1e-300);
         start.assign(n, 0.0);  // a window's integrals start at its start
         end.assign(n, 0.0);
+        size_t nextSurface = 0;
         for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
             const double a = w.ts[k], b = w.ts[k + 1];
             const int pieces = scatter || shaped ? int(std::min(1e6, std::max(1.0, std::ceil((b - a) * w.cellsPerT)))) : 1;
@@ -418,6 +437,21 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 if (positive(E))
                     for (int c = 0; c < 3; ++c) own[c] += E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
                 const glm::dvec3 Tp = expNeg(tau);
+                if (lc.backToFront) kept.push_back({own, Tp});
+                else res.L += res.T * own;
+                res.T *= Tp;
+            }
+            // Surfaces where this interval ends: composited over what lies behind, shaded at the crossing.
+            while (nextSurface < w.surfaces.size() && w.surfaces[nextSurface].t <= b) {
+                const SurfaceHit& hit = w.surfaces[nextSurface++];
+                if (hit.t < a) continue;
+                const RayContext& c = lc.layers[hit.layer];
+                const IsoSurface& iso = (*c.isosurfaces)[hit.surface];
+                const glm::dvec3 x = o + hit.t * d;
+                glm::dvec3 g = worldGradient(*c.vol, c.filter, x, lc.shading.smoothNormals);
+                const double len = glm::length(g);
+                const glm::dvec3 nrm = len > 0.0 ? (glm::dot(g, d) > 0.0 ? -g / len : g / len) : -d;
+                const glm::dvec3 own = iso.opacity * shadeSurface(lc.shading, iso.color, nrm, x, d), Tp(1.0 - iso.opacity);
                 if (lc.backToFront) kept.push_back({own, Tp});
                 else res.L += res.T * own;
                 res.T *= Tp;

@@ -155,11 +155,28 @@ RenderPlan makePlan(const LoadedScene& scene)
         if (density && md.transfer) {
             const TransferFunction placed = placedTransfer(*md.transfer, *sv.density);
             if (md.preClassify) {
-                if (md.shading.on || md.gradientOpacity)
-                    throw UsageError(tag + "--shade and --tf-gradient apply to post-classification (the value's gradient): drop --classify pre");
+                if (md.shading.on || md.gradientOpacity || !md.isosurfaces.empty())
+                    throw UsageError(tag + "--shade, --tf-gradient and --iso apply to post-classification (the value itself): drop --classify pre");
                 addPreClassified(plan, *sv.density, placed, tag, perVolume);
             } else {
                 plan.layers.push_back({sv.density, transferMedium(placed), tag + "grid '" + sv.density->gridName + "'", md.shading.on});
+                if (!md.isosurfaces.empty()) {
+                    if (integ.type != IntegratorType::Exact || integ.filter != Filter::Trilinear)
+                        throw UsageError(tag + "--iso inside --tf is composited by the exact integrator with the trilinear filter");
+                    plan.layers.back().isosurfaces = std::make_shared<std::vector<IsoSurface>>(md.isosurfaces);
+                    std::string vals;
+                    for (const IsoSurface& s : md.isosurfaces) vals += (vals.empty() ? "" : ", ") + std::to_string(s.value);
+                    perVolume.push_back(tag + "isosurfaces inside the transfer function: " + vals +
+                                        ": the ray is cut where the value crosses them (the cubic's roots) and each is composited there, "
+                                        "Blinn-Phong with the scene's lights or a headlight, no shadows");
+                    DvrShading& sh = plan.shading;
+                    sh.ambient = md.shading.ambient;
+                    sh.diffuse = md.shading.diffuse;
+                    sh.specular = md.shading.specular;
+                    sh.shininess = md.shading.shininess;
+                    sh.smoothNormals = md.shading.smoothNormals;
+                    sh.lights = plan.lights;
+                }
                 if (md.gradientOpacity) {
                     if (integ.type != IntegratorType::March && integ.type != IntegratorType::Slices)
                         throw UsageError(tag + "--tf-gradient makes extinction depend on the gradient, which no closed form or table "
@@ -237,9 +254,8 @@ RenderPlan makePlan(const LoadedScene& scene)
     const bool march = integ.type != IntegratorType::Exact;  // every fixed-step method
     for (size_t i = 0; i < nVolumes; ++i) {
         const SceneVolume& sv = scene.volumes[i];
-        if (sv.medium.isosurfaces.empty()) continue;
+        if (sv.medium.isosurfaces.empty() || sv.medium.transfer) continue;  // with a transfer function: its layer's surfaces
         if (nVolumes > 1) throw UsageError("--iso shows one volume's surfaces (the scene has " + std::to_string(nVolumes) + " volumes)");
-        if (sv.medium.transfer) throw UsageError("--iso with --tf in one frame (surfaces inside direct volume rendering) is not built yet");
         if (integ.blend != Blend::Composite) throw UsageError("--iso takes no --blend");
         if (march && integ.type != IntegratorType::March)
             throw UsageError("--iso takes --integrator exact, or march for the stepped search: not preintegrated or slices");

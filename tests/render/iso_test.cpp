@@ -393,3 +393,59 @@ TEST(Isosurface, SteppedSearchIsExactOnALineAndMissesWhatFallsBetweenSamples)
     ASSERT_TRUE(firstIsoHit(vol, Filter::Trilinear, 0.5, o, d, exact, c));
     EXPECT_LT(-3 + exact.t, 4.0);  // the bump's near side
 }
+
+// A semi-opaque isosurface inside a transfer function's volume: along +z through f = 0.1 + 0.04 z (exact
+// under trilinear interpolation inside, falling to 0 over the cells past either end), the ray is cut at
+// f = 0.51, at z1 = 10.25 on the way in and again at z2 = 20 - 0.51 / 0.86 where the field falls to 0 past
+// the last voxel, and each crossing composited there:
+//   L = C (1 - T1) + T1 (a Cs + (1 - a) (C (1 - T2) + T2 (a Cs + (1 - a) C (1 - T3)))),
+// T1, T2, T3 the transmittances between the crossings (each the integral of kappa(f(z)) by a 2e5-step
+// midpoint rule on the analytic f: error ~1e-10), Cs the shaded colour facing the headlight (both
+// crossings' gradients point along z), C (ka + kd) + ks. Float pixels: 1e-6.
+TEST(Isosurface, SemiOpaqueSurfaceInsideATransferFunctionComposites)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
+    Volume vol = b.build();
+    const char* spec = "0:0.2,0.5,0.9,0;0.2:0.2,0.5,0.9,0;0.25:0.2,0.5,0.9,0.08;1:0.2,0.5,0.9,0.08";
+    MediumDesc m = withTf(spec);
+    IsoSurface s;
+    s.value = 0.51;
+    s.color = {0.9, 0.7, 0.3};
+    s.opacity = 0.4;
+    m.isosurfaces.push_back(s);
+    IntegratorDesc integ;
+    integ.threshold = 0.0;
+    RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, integ));
+    ASSERT_EQ(plan.kernel, RayKernel::Layered);
+    RenderStats st;
+    const Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, st);
+    const TransferFunction tf = parseTransferFunction(spec, "test");
+    // The field along the ray (x = 4.3, y = 4.6 are inside the cells, where it does not depend on them).
+    auto f = [](double z) {
+        if (z <= -1.0 || z >= 20.0) return 0.0;
+        if (z < 0.0) return 0.1 * (z + 1.0);            // from 0 at z = -1 to the first voxel
+        if (z > 19.0) return 0.86 * (20.0 - z);          // from the last voxel to 0 at z = 20
+        return 0.1 + 0.04 * z;
+    };
+    auto depth = [&](double z0, double z1) {
+        const int n = 200000;
+        double sum = 0;
+        for (int i = 0; i < n; ++i) sum += tf.extinction(f(z0 + (i + 0.5) * (z1 - z0) / n));
+        return sum * (z1 - z0) / n;
+    };
+    const double z1 = 10.25, z2 = 20.0 - 0.51 / 0.86;
+    const double T1 = std::exp(-depth(-1.0, z1)), T2 = std::exp(-depth(z1, z2)), T3 = std::exp(-depth(z2, 20.0)), a = s.opacity;
+    const DvrShading& sh = plan.shading;
+    const glm::dvec3 C(0.2, 0.5, 0.9), Cs = s.color * (sh.ambient + sh.diffuse) + glm::dvec3(sh.specular);
+    const glm::dvec3 want = C * (1 - T1) + T1 * (a * Cs + (1 - a) * (C * (1 - T2) + T2 * (a * Cs + (1 - a) * C * (1 - T3))));
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], want[c], 1e-6) << c;
+    EXPECT_NEAR(img.pixel(0, 0)[3], 1 - T1 * (1 - a) * T2 * (1 - a) * T3, 1e-6);
+    EXPECT_GT(T1, 0.3);  // light from behind the surface counts
+    EXPECT_LT(T2, 0.8);
+    integ.backToFront = true;  // the other order: the surfaces are pieces like any other
+    const Image back = renderFrame(orthoAlongZ(), LoadedScene::single(&vol, m, {}, integ), FilmDesc{}, {1, false}, st);
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(back.pixel(0, 0)[c], img.pixel(0, 0)[c], 1e-6) << c;
+}

@@ -6,6 +6,7 @@
 // then picks the closed-form kernels (integrator.h).
 #pragma once
 #include "brume/core/filter.h"
+#include "brume/scene/scene.h"
 #include "brume/scene/transfer.h"
 
 #include <glm/glm.hpp>
@@ -82,6 +83,7 @@ struct Layer {
     std::string name;  // for --explain: "density 'density'", "temperature grid 'temperature'"
     bool shaded = false;  // its emission is shaded by the plan's DVR shading (render/shading.h)
     std::shared_ptr<const GradientOpacity> gradientOpacity = nullptr;  // multiplies extinction and emission per sample
+    std::shared_ptr<const std::vector<IsoSurface>> isosurfaces = nullptr;  // surfaces inside the layer (exact kernel)
 };
 
 } // namespace brume
