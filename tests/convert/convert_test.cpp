@@ -3,6 +3,8 @@
 // specification puts it; round trips through .vdb, .nvdb and raw arrays; meshes to level sets and fog.
 #include "brume/convert/convert.h"
 #include "brume/core/error.h"
+#include "brume/render/reslice.h"
+#include "brume/volume/volume.h"
 #include "test_files.h"
 
 #include <gtest/gtest.h>
@@ -97,6 +99,37 @@ TEST(Convert, NiftiSformPlacesEveryVoxel)
     for (int r = 0; r < 3; ++r)
         for (int col = 0; col < 4; ++col) m[col][r] = double(rows[r][col]);
     expectPlaced(d / "a.vdb", m);
+}
+
+// brume slice's resampling of a NIfTI read as render reads it: the sform places voxel (i, j, k) at
+// (10 + 0.7 i, -20 + 0.7 j, 5.5 + 2.1 k); the slice at the world z of k = 3 with the nearest filter and the
+// default pixel (0.7, the smallest voxel side) has a pixel on every voxel of that plane, in the header's
+// placement: pixel (i, j) at world (10 + 0.7 i, -20 + 0.7 (NY - 1 - j)), holding the file's value there.
+TEST(Convert, NiftiSliceIsTheVoxelsItPassesThrough)
+{
+    TempDir d;
+    nifti_1_header h = niftiHeader(DT_FLOAT32, 32);
+    h.pixdim[2] = 0.7f;
+    const float rows[3][4] = {{0.7f, 0.f, 0.f, 10.f}, {0.f, 0.7f, 0.f, -20.f}, {0.f, 0.f, 2.1f, 5.5f}};
+    std::memcpy(h.srow_x, rows[0], sizeof rows[0]);
+    std::memcpy(h.srow_y, rows[1], sizeof rows[1]);
+    std::memcpy(h.srow_z, rows[2], sizeof rows[2]);
+    h.sform_code = 1;
+    std::vector<float> data = patternData();
+    writeNifti(d / "s.nii", h, data.data(), data.size() * 4);
+    const Volume vol = readVolume(d / "s.nii", "", InputOptions{});
+    const int k = 3;
+    const SliceView s = axisView(vol, 2, 5.5 + 2.1 * k, 0.0);
+    ASSERT_EQ(s.width, NX);
+    ASSERT_EQ(s.height, NY);
+    const std::vector<float> v = resample(vol, Filter::Nearest, s);
+    for (int j = 0; j < NY; ++j)
+        for (int i = 0; i < NX; ++i) {
+            const glm::dvec3 x = s.centre + ((i + 0.5) - 0.5 * s.width) * s.pixel * s.u + (0.5 * s.height - (j + 0.5)) * s.pixel * s.v;
+            EXPECT_NEAR(x.x, 10 + 0.7 * i, 1e-5);
+            EXPECT_NEAR(x.y, -20 + 0.7 * (NY - 1 - j), 1e-5);
+            EXPECT_EQ(v[size_t(j) * NX + size_t(i)], pattern(i, NY - 1 - j, k)) << i << " " << j;
+        }
 }
 
 TEST(Convert, NiftiQformAndScaling)
