@@ -1,4 +1,5 @@
 #include "brume/render/layered.h"
+#include "brume/render/iso.h"
 #include "describe.h"
 #include "brume/render/phase.h"
 #include "brume/render/preintegrate.h"
@@ -451,7 +452,28 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 glm::dvec3 g = worldGradient(*c.vol, c.filter, x, lc.shading.smoothNormals);
                 const double len = glm::length(g);
                 const glm::dvec3 nrm = len > 0.0 ? (glm::dot(g, d) > 0.0 ? -g / len : g / len) : -d;
-                const glm::dvec3 own = iso.opacity * shadeSurface(lc.shading, iso.color, nrm, x, d), Tp(1.0 - iso.opacity);
+                // Lit through every absorbing layer (exact shadow rays) and every layer's surfaces on the way.
+                thread_local DvrShading lit;
+                lit = lc.shading;
+                for (size_t l = 0; l < lit.lights.size(); ++l) {
+                    glm::dvec3 toLight, radiance;
+                    double dist;
+                    if (!lightGeometry(lit.lights[l], x, toLight, dist, radiance)) continue;
+                    glm::dvec3 T = transmittanceToLight(lc, l, x, toLight, dist, counters);
+                    const double off = 1e-3 / std::max(w.cellsPerT, 1e-300);
+                    for (const RayContext& sc : lc.layers) {
+                        if (!sc.isosurfaces) continue;
+                        std::vector<double> vals;
+                        for (const IsoSurface& q : *sc.isosurfaces) vals.push_back(q.value);
+                        isoCrossings(*sc.vol, sc.filter, vals, x + off * toLight, toLight, [&](const IsoHit& sh) {
+                            if (sh.t >= dist - off) return false;
+                            T *= 1.0 - (*sc.isosurfaces)[sh.surface].opacity;
+                            return std::max(T.x, std::max(T.y, T.z)) > 0.0;
+                        }, counters);
+                    }
+                    lit.lights[l].radiance *= T;
+                }
+                const glm::dvec3 own = iso.opacity * shadeSurface(lit, iso.color, nrm, x, d), Tp(1.0 - iso.opacity);
                 if (lc.backToFront) kept.push_back({own, Tp});
                 else res.L += res.T * own;
                 res.T *= Tp;

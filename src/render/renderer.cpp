@@ -168,7 +168,8 @@ RenderPlan makePlan(const LoadedScene& scene)
                     for (const IsoSurface& s : md.isosurfaces) vals += (vals.empty() ? "" : ", ") + std::to_string(s.value);
                     perVolume.push_back(tag + "isosurfaces inside the transfer function: " + vals +
                                         ": the ray is cut where the value crosses them (the cubic's roots) and each is composited there, "
-                                        "Blinn-Phong with the scene's lights or a headlight, no shadows");
+                                        "Blinn-Phong with the scene's lights (exact shadow rays through the volumes and the surfaces) "
+                                        "or a headlight");
                     DvrShading& sh = plan.shading;
                     sh.ambient = md.shading.ambient;
                     sh.diffuse = md.shading.diffuse;

@@ -449,3 +449,62 @@ TEST(Isosurface, SemiOpaqueSurfaceInsideATransferFunctionComposites)
     const Image back = renderFrame(orthoAlongZ(), LoadedScene::single(&vol, m, {}, integ), FilmDesc{}, {1, false}, st);
     for (int c = 0; c < 4; ++c) EXPECT_NEAR(back.pixel(0, 0)[c], img.pixel(0, 0)[c], 1e-6) << c;
 }
+
+// The same surface lit by a directional light from behind and aside, (0.3, 0, -1) normalised: the light
+// reaching the first crossing has passed the volume from z = 20 down to z1 (the depth along z over the
+// cosine) and the second surface (times 1 - a): exact shadow rays through the volume and the surfaces.
+// The light shades the first crossing C (ka + kd |N.L| Tl) + ks |N.H|^n Tl; what lies behind it is the
+// unlit volume, as above (1e-6).
+TEST(Isosurface, SurfaceInsideAVolumeIsShadowedByTheVolumeAndTheOtherSurfaces)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
+    Volume vol = b.build();
+    const char* spec = "0:0.2,0.5,0.9,0;0.2:0.2,0.5,0.9,0;0.25:0.2,0.5,0.9,0.08;1:0.2,0.5,0.9,0.08";
+    MediumDesc m = withTf(spec);
+    IsoSurface s;
+    s.value = 0.51;
+    s.color = {0.9, 0.7, 0.3};
+    s.opacity = 0.4;
+    m.isosurfaces.push_back(s);
+    LightDesc sun;
+    sun.direction = glm::normalize(glm::dvec3(0.3, 0, -1));
+    IntegratorDesc integ;
+    integ.threshold = 0.0;
+    RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {sun}, integ));
+    RenderStats st;
+    const Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, st);
+    const TransferFunction tf = parseTransferFunction(spec, "test");
+    auto f = [](double z) {
+        if (z <= -1.0 || z >= 20.0) return 0.0;
+        if (z < 0.0) return 0.1 * (z + 1.0);
+        if (z > 19.0) return 0.86 * (20.0 - z);
+        return 0.1 + 0.04 * z;
+    };
+    auto depth = [&](double z0, double z1) {
+        const int n = 200000;
+        double sum = 0;
+        for (int i = 0; i < n; ++i) sum += tf.extinction(f(z0 + (i + 0.5) * (z1 - z0) / n));
+        return sum * (z1 - z0) / n;
+    };
+    const double z1 = 10.25, z2 = 20.0 - 0.51 / 0.86, a = s.opacity;
+    const double T1 = std::exp(-depth(-1.0, z1)), T2 = std::exp(-depth(z1, z2)), T3 = std::exp(-depth(z2, 20.0));
+    const glm::dvec3 toLight = -sun.direction, d(0, 0, 1), n(0, 0, -1);
+    const double cosine = toLight.z;
+    // To the light from the first crossing: the rest of the volume along the slanted path, and the second
+    // surface; from the second crossing: what lies past it.
+    const double light1 = std::exp(-depth(z1, 20.0) / cosine) * (1 - a), light2 = std::exp(-depth(z2, 20.0) / cosine);
+    const DvrShading& sh = plan.shading;
+    const glm::dvec3 h = glm::normalize(toLight - d);
+    auto shaded = [&](double light) {
+        return s.color * (sh.ambient + sh.diffuse * std::abs(glm::dot(n, toLight)) * light) +
+               glm::dvec3(sh.specular * std::pow(std::abs(glm::dot(n, h)), sh.shininess) * light);
+    };
+    const glm::dvec3 C(0.2, 0.5, 0.9);
+    const glm::dvec3 want = C * (1 - T1) + T1 * (a * shaded(light1) + (1 - a) * (C * (1 - T2) + T2 * (a * shaded(light2) + (1 - a) * C * (1 - T3))));
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], want[c], 1e-6) << c;
+    EXPECT_GT(st.shadowRays, 0u);
+    EXPECT_LT(light1, 0.5);  // the shadow matters
+}
