@@ -190,7 +190,7 @@ check slice-missing-file 1 "$brume" slice "$dir/none.vdb" -o "$dir/b.png"
 # brume render --iso: a frame, and the refusals.
 check iso-render 0 "$brume" render "$dir/cloud.vdb" -o "$dir/iso.png" --res 64x36 --iso 0.3 --quiet
 check iso-bad-value 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0
-check iso-with-march 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --integrator march
+check iso-with-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --integrator slices
 
 echo "$pass passed, $fails failed"
 [ "$fails" = 0 ]

@@ -12,6 +12,7 @@
 #include "cli.h"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 
@@ -42,7 +43,7 @@ float displayToLinear(double d)
 
 int sliceCommand(const std::vector<std::string>& args)
 {
-    std::string file, output, grid, axis, plane, up, point, res, filter = "trilinear", colormap = "gray";
+    std::string file, output, grid, axis, plane, up, point, res, filter = "trilinear", colormap = "gray", tfSpec;
     double at = std::nan(""), pixel = 0.0, window = 0.0, level = std::nan("");
     bool ortho3 = false, quiet = false;
     InputOptions how;
@@ -67,6 +68,8 @@ int sliceCommand(const std::vector<std::string>& args)
     app.add_option("--level", level, "PNG: the value at the window's centre (default: the data range's middle)")->type_name("L");
     app.add_option("--colormap", colormap, "PNG: gray, viridis, magma, inferno, plasma or cividis across the window "
                                            "(default gray)")->type_name("NAME");
+    app.add_option("--tf", tfSpec, "PNG: a transfer function (as render's --tf) instead of the window and colormap: each "
+                                   "pixel its colour C(v) at its opacity a(v) (clamped to 1) over black")->type_name("SPEC");
     app.add_flag("-q,--quiet", quiet, "no summary line");
     addInputOptions(app, how);
     if (!parseCommand(app, "slice", args)) return 0;
@@ -88,6 +91,15 @@ int sliceCommand(const std::vector<std::string>& args)
         std::string names;
         for (const std::string& n : transferColormapNames()) names += (names.empty() ? "" : ", ") + n;
         throw UsageError("slice: --colormap: unknown colormap '" + colormap + "' (" + names + ")");
+    }
+    std::optional<TransferFunction> tf;
+    if (!tfSpec.empty()) {
+        try {
+            const bool file = tfSpec.size() > 5 && tfSpec.compare(tfSpec.size() - 5, 5, ".json") == 0;
+            tf = file ? readTransferFunctionFile(tfSpec) : parseTransferFunction(tfSpec, "slice: --tf");
+        } catch (const ValueError& e) {
+            throw UsageError(e.what());
+        }
     }
     const std::string ext = output.size() > 4 ? output.substr(output.size() - 4) : "";
     if (ext != ".png" && ext != ".exr") throw UsageError("slice: the output must be .png or .exr, got '" + output + "'");
@@ -139,9 +151,13 @@ int sliceCommand(const std::vector<std::string>& args)
         writeValueExr(output, width, height, values, "Y");
     } else {
         Image img(width, height);
+        // A colormap's relative values placed across the data, as render places it.
+        const std::optional<TransferFunction> placed =
+            tf ? std::optional<TransferFunction>(tf->relative ? tf->mapped(std::max(0.0, double(r.lo)), std::max(1e-30, double(r.hi))) : *tf)
+               : std::nullopt;
         for (size_t i = 0; i < values.size(); ++i) {
             const double u = std::clamp((values[i] - (l - 0.5 * w)) / w, 0.0, 1.0);
-            const glm::dvec3 c = cmap.color(u);
+            const glm::dvec3 c = placed ? placed->color(values[i]) * std::clamp(placed->opacity(values[i]), 0.0, 1.0) : cmap.color(u);
             for (int k = 0; k < 3; ++k) img.rgba[4 * i + size_t(k)] = displayToLinear(c[k]);
             img.rgba[4 * i + 3] = 1.f;
         }
@@ -151,7 +167,7 @@ int sliceCommand(const std::vector<std::string>& args)
         const SliceView& s = views.front();
         std::printf("brume: wrote %s: %dx%d, pixel %g, %s, %s filter%s\n", output.c_str(), width, height, s.pixel,
                     ortho3 ? "three orthogonal planes" : !plane.empty() ? "oblique plane" : ("axis " + (axis.empty() ? std::string("z") : axis)).c_str(),
-                    filter.c_str(), ext == ".png" ? (", window " + std::to_string(w) + " level " + std::to_string(l)).c_str() : ", raw values in channel Y");
+                    filter.c_str(), ext == ".exr" ? ", raw values in channel Y" : tf ? ", through the transfer function" : (", window " + std::to_string(w) + " level " + std::to_string(l)).c_str());
     }
     return 0;
 }
