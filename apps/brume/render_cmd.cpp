@@ -685,6 +685,10 @@ int renderWith(const RenderArgs& ra)
         return v;
     };
     auto load = [&](size_t i, const std::string& grid) {
+        // Values read as values (not densities) keep a scan's part below 0, stored shifted (volume.h).
+        const MediumDesc& md = scene.volumes[i].medium;
+        if (md.transfer || !md.isosurfaces.empty() || scene.integrator.blend != Blend::Composite)
+            scene.volumes[i].read.keepNegative = true;
         try {
             return screen(readVolume(scene.volumes[i].file, grid, scene.volumes[i].read));
         } catch (const IoError& e) {

@@ -105,6 +105,7 @@ int sliceCommand(const std::vector<std::string>& args)
     if (ext != ".png" && ext != ".exr") throw UsageError("slice: the output must be .png or .exr, got '" + output + "'");
     checkWritable(output);
 
+    how.keepNegative = true;  // a slice shows true values (a scan's part below 0 is stored shifted)
     const Volume vol = readVolume(file, grid, how);
     const Filter f = filter == "nearest" ? Filter::Nearest : Filter::Trilinear;
     glm::dvec3 lo, hi;
@@ -144,16 +145,18 @@ int sliceCommand(const std::vector<std::string>& args)
                       values.begin() + size_t(j) * size_t(width) + size_t(x0));
         x0 += s.width;
     }
+    for (float& v : values) v = float(v + vol.valueOffset);  // true values (outside the data: its minimum, or 0)
     const Range r = vol.tree.valueRange();
-    const double w = window > 0.0 ? window : std::max(1e-30, double(r.hi) - double(std::min(0.f, r.lo)));
-    const double l = std::isnan(level) ? double(std::min(0.f, r.lo)) + 0.5 * w : level;
+    const double vlo = std::min(0.0, double(r.lo)) + vol.valueOffset, vhi = double(r.hi) + vol.valueOffset;
+    const double w = window > 0.0 ? window : std::max(1e-30, vhi - vlo);
+    const double l = std::isnan(level) ? vlo + 0.5 * w : level;
     if (ext == ".exr") {
         writeValueExr(output, width, height, values, "Y");
     } else {
         Image img(width, height);
         // A colormap's relative values placed across the data, as render places it.
         const std::optional<TransferFunction> placed =
-            tf ? std::optional<TransferFunction>(tf->relative ? tf->mapped(std::max(0.0, double(r.lo)), std::max(1e-30, double(r.hi))) : *tf)
+            tf ? std::optional<TransferFunction>(tf->relative ? (tf->rangeGiven ? tf->mapped(tf->rangeLo, tf->rangeHi) : tf->mapped(vlo, vhi)) : *tf)
                : std::nullopt;
         for (size_t i = 0; i < values.size(); ++i) {
             const double u = std::clamp((values[i] - (l - 0.5 * w)) / w, 0.0, 1.0);

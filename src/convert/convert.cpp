@@ -62,19 +62,27 @@ openvdb::math::Transform::Ptr transformFrom(const glm::dmat4& m, const std::stri
     }
 }
 
-// Every voxel that is not the background 0 becomes an active voxel (NaN kept only with --keep-nan).
-FloatGrid::Ptr gridFromDense(const DenseGrid& d, const std::string& path)
+// Every voxel that is not the background 0 becomes an active voxel (NaN kept only with --keep-nan). With
+// `shift` and values below 0, every value is stored less the minimum (which becomes the empty background),
+// the minimum kept in the grid's metadata kValueOffset.
+const char* kValueOffset = "brume_value_offset";
+FloatGrid::Ptr gridFromDense(const DenseGrid& d, const std::string& path, bool shift)
 {
     auto grid = FloatGrid::create(0.f);
     grid->setTransform(transformFrom(d.worldFromIndex, path));
     grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    float lowest = 0.f;
+    if (shift)
+        for (float v : d.values)
+            if (std::isfinite(v)) lowest = std::min(lowest, v);
     auto acc = grid->getAccessor();
     for (int64_t k = 0; k < d.n[2]; ++k)
         for (int64_t j = 0; j < d.n[1]; ++j)
             for (int64_t i = 0; i < d.n[0]; ++i) {
-                float v = d.at(i, j, k);
+                const float v = d.at(i, j, k) - lowest;
                 if (v != 0.f) acc.setValue(openvdb::Coord(int(i), int(j), int(k)), v);
             }
+    if (lowest < 0.f) grid->insertMeta(kValueOffset, openvdb::FloatMetadata(lowest));
     return grid;
 }
 
@@ -279,7 +287,7 @@ FloatGrid::Ptr readInput(const std::string& in, const std::string& gridName, con
         if ((d.nan || d.infinite) && !o.keepNaN)
             throw IoError(in + ": " + std::to_string(d.nan) + " NaN and " + std::to_string(d.infinite) +
                           " infinite values (--keep-nan keeps them)");
-        grid = gridFromDense(d, in);
+        grid = gridFromDense(d, in, o.keepNegative);
         grid->setName("density");
         return grid;
     } catch (const openvdb::Exception& e) {
@@ -547,6 +555,12 @@ Volume readVolume(const std::string& path, const std::string& gridName, const In
     FloatGrid::Ptr grid = readInput(path, gridName, how, rep);
     const auto read = std::chrono::steady_clock::now();
     Volume vol = volumeFromGrid(*grid, path);
+    if (auto offset = grid->getMetadata<openvdb::FloatMetadata>(kValueOffset)) {
+        vol.valueOffset = offset->value();
+        vol.notes.push_back("note: " + path + ": values below 0 (down to " + std::to_string(vol.valueOffset) +
+                            "): stored less that minimum, which is empty space; transfer functions, isovalues and slices read "
+                            "the true values");
+    }
     vol.notes.insert(vol.notes.begin(), rep.notes.begin(), rep.notes.end());
     vol.loadTimes.read = std::chrono::duration<double>(read - start).count();
     vol.loadTimes.build = std::chrono::duration<double>(std::chrono::steady_clock::now() - read).count();

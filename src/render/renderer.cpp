@@ -56,14 +56,19 @@ LightDesc defaultKeyLight(const Camera& cam)
 }
 
 namespace {
-// A colormap placed across its range: the one given, else the grid's values.
+// A transfer function in the grid's stored values: a colormap placed across its range (the one given, else
+// the grid's values), and every value less the grid's valueOffset (volume.h), so that the function reads
+// the true values of a scan stored shifted.
 TransferFunction placedTransfer(const TransferFunction& tf, const Volume& vol)
 {
-    if (!tf.relative) return tf;
-    if (tf.rangeGiven) return tf.mapped(tf.rangeLo, tf.rangeHi);
-    const Range r = vol.tree.valueRange();
-    const double lo = std::max(0.0, double(r.lo)), hi = std::max(lo + 1e-30, double(r.hi));
-    return tf.mapped(lo, hi);
+    if (tf.relative && !tf.rangeGiven) {
+        const Range r = vol.tree.valueRange();
+        const double lo = std::max(0.0, double(r.lo)), hi = std::max(lo + 1e-30, double(r.hi));
+        return tf.mapped(lo, hi);  // already in stored values
+    }
+    TransferFunction t = tf.relative ? tf.mapped(tf.rangeLo, tf.rangeHi) : tf;
+    for (TransferPoint& p : t.points) p.value -= vol.valueOffset;
+    return t;
 }
 
 // Pre-classification: the transfer function applied at every voxel, giving an extinction grid (a density
@@ -163,7 +168,12 @@ RenderPlan makePlan(const LoadedScene& scene)
                 if (!md.isosurfaces.empty()) {
                     if (integ.type != IntegratorType::Exact || integ.filter != Filter::Trilinear)
                         throw UsageError(tag + "--iso inside --tf is composited by the exact integrator with the trilinear filter");
-                    plan.layers.back().isosurfaces = std::make_shared<std::vector<IsoSurface>>(md.isosurfaces);
+                    auto stored = std::make_shared<std::vector<IsoSurface>>(md.isosurfaces);
+                    for (IsoSurface& s : *stored) {
+                        s.value -= sv.density->valueOffset;
+                        if (!(s.value > 0.0)) throw UsageError(tag + "--iso: a value is at or below the data's smallest value, which is empty space");
+                    }
+                    plan.layers.back().isosurfaces = stored;
                     std::string vals;
                     for (const IsoSurface& s : md.isosurfaces) vals += (vals.empty() ? "" : ", ") + std::to_string(s.value);
                     perVolume.push_back(tag + "isosurfaces inside the transfer function: " + vals +
@@ -213,7 +223,8 @@ RenderPlan makePlan(const LoadedScene& scene)
             }
             if (md.transfer->relative) {
                 char buf[200];
-                std::snprintf(buf, sizeof buf, "colormap range: %g to %g (%s)", placed.points.front().value, placed.points.back().value,
+                std::snprintf(buf, sizeof buf, "colormap range: %g to %g (%s)", placed.points.front().value + sv.density->valueOffset,
+                              placed.points.back().value + sv.density->valueOffset,
                               md.transfer->rangeGiven ? "--tf-range" : "the data's value range");
                 perVolume.push_back(tag + buf);
             }
@@ -264,6 +275,12 @@ RenderPlan makePlan(const LoadedScene& scene)
         plan.layers.clear();
         plan.emission = plan.scattering = plan.multipleScattering = plan.shadowCache = false;
         plan.isosurfaces = sv.medium.isosurfaces;
+        for (IsoSurface& s : plan.isosurfaces) {
+            s.value -= sv.density ? sv.density->valueOffset : 0.0;  // in stored values
+            if (!(s.value > 0.0))
+                throw UsageError("--iso: " + std::to_string(s.value + (sv.density ? sv.density->valueOffset : 0.0)) +
+                                 " is at or below the data's smallest value, which is empty space");
+        }
         DvrShading& sh = plan.shading;
         sh.on = true;
         sh.ambient = sv.medium.shading.ambient;

@@ -393,8 +393,7 @@ void validateScene(const SceneDesc& s)
         for (size_t k = 0; k < m.isosurfaces.size(); ++k) {
             const IsoSurface& iso = m.isosurfaces[k];
             const std::string q = p + "isosurfaces[" + std::to_string(k) + "]";
-            if (!(iso.value > 0.0) || !std::isfinite(iso.value))
-                throw ValueError(q + ": the value must be positive and finite (0 is empty space: the tree holds no values below 0)");
+            if (!std::isfinite(iso.value)) throw ValueError(q + ": the value must be finite");
             if (k > 0 && !(iso.value > m.isosurfaces[k - 1].value)) throw ValueError(q + ": values must increase strictly");
             if (!(iso.opacity > 0.0 && iso.opacity <= 1.0)) throw ValueError(q + ": the opacity must be in (0, 1]");
             if (!nonNegative(iso.color)) throw ValueError(q + ": the colour must not be negative");

@@ -3,7 +3,9 @@
 // specification puts it; round trips through .vdb, .nvdb and raw arrays; meshes to level sets and fog.
 #include "brume/convert/convert.h"
 #include "brume/core/error.h"
+#include "brume/render/renderer.h"
 #include "brume/render/reslice.h"
+#include "brume/volume/builder.h"
 #include "brume/volume/volume.h"
 #include "test_files.h"
 
@@ -130,6 +132,67 @@ TEST(Convert, NiftiSliceIsTheVoxelsItPassesThrough)
             EXPECT_NEAR(x.y, -20 + 0.7 * (NY - 1 - j), 1e-5);
             EXPECT_EQ(v[size_t(j) * NX + size_t(i)], pattern(i, NY - 1 - j, k)) << i << " " << j;
         }
+}
+
+// A scan with values below 0 (CT-like, -1000 up), read as render reads it for a transfer function: stored
+// as value + 1000 (its minimum is empty space), the offset kept; a slice shows the true values (nearest,
+// every voxel, the minimum's voxels included); and a frame through a transfer function in true values
+// equals the frame of a grid built with the shifted values through the shifted function (1e-6).
+TEST(Convert, ValuesBelowZeroAreStoredShiftedAndReadAsThemselves)
+{
+    TempDir d;
+    nifti_1_header h = niftiHeader(DT_FLOAT32, 32);
+    h.pixdim[1] = h.pixdim[2] = h.pixdim[3] = 1.f;
+    std::vector<float> data;
+    for (int k = 0; k < NZ; ++k)
+        for (int j = 0; j < NY; ++j)
+            for (int i = 0; i < NX; ++i) data.push_back(float(-1000 + 60 * (i + NX * j + NX * NY * k)));
+    writeNifti(d / "ct.nii", h, data.data(), data.size() * 4);
+    InputOptions how;
+    how.keepNegative = true;
+    const Volume vol = readVolume(d / "ct.nii", "", how);
+    EXPECT_EQ(vol.valueOffset, -1000.0);
+    EXPECT_EQ(vol.tree.valueAt({0, 0, 0}), 0.f);  // the minimum: empty
+    EXPECT_EQ(vol.tree.valueAt({1, 0, 0}), 60.f);
+    EXPECT_EQ(vol.sanitized.negative, 0u);
+    const Volume clipped = readVolume(d / "ct.nii", "", InputOptions{});  // density rendering: as before
+    EXPECT_EQ(clipped.valueOffset, 0.0);
+    EXPECT_GT(clipped.sanitized.negative, 0u);
+    for (int k = 0; k < NZ; ++k) {
+        const SliceView s = axisView(vol, 2, double(k), 0.0);
+        std::vector<float> v = resample(vol, Filter::Nearest, s);
+        ASSERT_EQ(s.width, NX);
+        for (int j = 0; j < NY; ++j)
+            for (int i = 0; i < NX; ++i)
+                EXPECT_EQ(float(v[size_t(j) * NX + size_t(i)] + vol.valueOffset), data[size_t(i + NX * (NY - 1 - j) + NX * NY * k)]);
+    }
+    GridBuilder b(1.0);
+    for (int k = 0; k < NZ; ++k)
+        for (int j = 0; j < NY; ++j)
+            for (int i = 0; i < NX; ++i)
+                if (data[size_t(i + NX * j + NX * NY * k)] > -1000.f) b.setVoxel({i, j, k}, data[size_t(i + NX * j + NX * NY * k)] + 1000.f);
+    const Volume byHand = b.build();
+    MediumDesc real, shifted;
+    real.transfer = parseTransferFunction("-900:0.2,0.3,1,0;-200:0.9,0.5,0.2,0.05;800:1,1,1,0.3", "test");
+    shifted.transfer = parseTransferFunction("100:0.2,0.3,1,0;800:0.9,0.5,0.2,0.05;1800:1,1,1,0.3", "test");
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {1.5, 1.0, -10};
+    cam.lookAt = {1.5, 1.0, 0};
+    cam.orthoWidth = 5;
+    cam.width = 10;
+    cam.height = 8;
+    cam.prepare();
+    IntegratorDesc integ;
+    RenderStats st;
+    const Image a = renderFrame(cam, LoadedScene::single(&vol, real, {}, integ), FilmDesc{}, {1, false}, st);
+    const Image e = renderFrame(cam, LoadedScene::single(&byHand, shifted, {}, integ), FilmDesc{}, {1, false}, st);
+    double most = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) {
+        EXPECT_NEAR(a.rgba[i], e.rgba[i], 1e-6) << i;
+        most = std::max(most, double(a.rgba[i]));
+    }
+    EXPECT_GT(most, 0.1);
 }
 
 TEST(Convert, NiftiQformAndScaling)

@@ -26,6 +26,10 @@ struct InputOptions {
     double pointDensity = 1;  // each point's density
     // dense volumes
     bool keepNaN = false;  // keep NaN and infinite values (default: refuse the file)
+    // Dense volumes with values below 0 (CT in Hounsfield units): store value - minimum, so that the minimum
+    // is empty space and the rest keeps its differences (Volume::valueOffset). Set by the commands that read
+    // values as values (transfer functions, isosurfaces, slices), not by density rendering or convert.
+    bool keepNegative = false;
 };
 
 } // namespace brume

@@ -28,6 +28,9 @@ struct Volume {
     // interpolation commutes with, so that the value levelSetZero (the background, in world units) is
     // exactly its zero surface. 0: not a level set.
     double levelSetZero = 0.0;
+    // A dense scan with values below 0 read with InputOptions::keepNegative: its true value is the stored
+    // value plus this (the scan's minimum, stored as 0: empty space). 0: values are stored as they are.
+    double valueOffset = 0.0;
     SanitizeReport sanitized;
     std::vector<std::string> notes;  // what reading did that a user should know: "note: FILE: ..." lines
     // Where the load's time went: reading the file (and converting its grid to float density), then
