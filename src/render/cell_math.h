@@ -116,23 +116,5 @@ inline double cellIntegral(const CellRay& r, double t0, double t1, const Coord& 
     return (t1 - t0) * (f0 + 4.0 * fm + f1) / 6.0;
 }
 
-// Cuts [t0, t1] into the fewest equal pieces of at most one cell (cellsPerT cells per unit of t) and, for
-// each piece [a, b], calls node(a, b, t, w) at its two Gauss-Legendre nodes (weight w = (b - a) / 2) and
-// then piece(a, b), which returns false to stop. 2-point Gauss-Legendre is exact for cubics.
-template <class Node, class Piece>
-inline bool gaussPieces(double t0, double t1, double cellsPerT, Node&& node, Piece&& piece)
-{
-    const double kNode = 0.5 / 1.7320508075688772;  // half of 1 / sqrt(3)
-    int n = int(std::min(1e6, std::max(1.0, std::ceil((t1 - t0) * cellsPerT))));
-    double h = (t1 - t0) / n;
-    for (int i = 0; i < n; ++i) {
-        double a = t0 + i * h, b = i + 1 == n ? t1 : t0 + (i + 1) * h;
-        double mid = 0.5 * (a + b), off = kNode * (b - a);
-        node(a, b, mid - off, 0.5 * (b - a));
-        node(a, b, mid + off, 0.5 * (b - a));
-        if (!piece(a, b)) return false;
-    }
-    return true;
-}
 
 } // namespace brume

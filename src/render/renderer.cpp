@@ -230,7 +230,7 @@ RenderPlan makePlan(const LoadedScene& scene)
             }
             perVolume.push_back(tag + "transfer function: colour and opacity from the value (sigma_a, sigma_s, emission and "
                                 "density_scale unused); optical depth exact per cubic piece between control values, emission "
-                                "by adaptive Gauss-Legendre to 1e-6");
+                                "by 3-point Gauss-Legendre per piece, halved while its depth exceeds 0.6 (below 2.3e-8 relative)");
         } else if (density) {
             plan.layers.push_back({sv.density, densityMedium(c, color), tag + "density '" + sv.density->gridName + "'"});
         }
@@ -247,7 +247,7 @@ RenderPlan makePlan(const LoadedScene& scene)
             };
             add(md.emissionGrid, sv.emission, false);
             add(md.temperatureGrid, sv.temperature, true);
-            perVolume.push_back(tag + "emission: from the grids (emission proportional to density is off), 2-point Gauss-Legendre per cell against the exact transmittance");
+            perVolume.push_back(tag + "emission: from the grids (emission proportional to density is off), 3-point Gauss-Legendre per piece against the exact transmittance");
         } else {
             perVolume.push_back(tag + (density && positive(c.emission) ? "emission: on (emission " + rgb(md.emission) + ", proportional to density)"
                                                                : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms"));
@@ -374,7 +374,7 @@ RenderPlan makePlan(const LoadedScene& scene)
         break;
     case RayKernel::Layered:
         x.push_back("volume: on, exact integrator, " + filter + " filter: layered (" + std::to_string(plan.layers.size()) +
-                    " layers cut where any layer's segments end or a transfer function's control value is crossed; optical depth exact, emission from grids and transfer functions by 2-point Gauss-Legendre per piece)");
+                    " layers cut where any layer's segments end or a transfer function's control value is crossed; optical depth exact, emission from grids and transfer functions by 3-point Gauss-Legendre per piece)");
         break;
     case RayKernel::March:
         x.push_back("volume: on, march integrator, " + filter + " filter, step " + std::to_string(integ.step) + " voxels (one layer)");

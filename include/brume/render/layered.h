@@ -7,8 +7,8 @@
 // scatters or a grid emits, the optical depth sum_v sigma_t,v I_v is exact (absorbing providers are
 // proportional to their value). Emission proportional to density adds E (1 - exp(-tau)) / tau with
 // E = sum_v e_v I_v: exact where one volume is present or the volumes' e / sigma_t agree. Emission from a
-// grid is integrated by 2-point Gauss-Legendre per piece against the exact transmittance: fourth order in
-// the piece length. Single scattering per piece as in the one-volume kernel (inscatter.h), with the
+// grid is integrated by 3-point Gauss-Legendre per piece against the exact transmittance, pieces halved
+// while their depth exceeds 0.6: below 2.3e-8 relative. Single scattering per piece as in the one-volume kernel (inscatter.h), with the
 // mixture's albedo at each point and the light's transmittance through every absorbing layer (from that
 // layer's transmittance cache, or a shadow ray: exact or marched).
 //
