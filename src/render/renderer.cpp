@@ -248,6 +248,8 @@ RenderPlan makePlan(const LoadedScene& scene)
             add(md.emissionGrid, sv.emission, false);
             add(md.temperatureGrid, sv.temperature, true);
             perVolume.push_back(tag + "emission: from the grids (emission proportional to density is off), 3-point Gauss-Legendre per piece against the exact transmittance");
+        } else if (density && md.transfer) {
+            perVolume.push_back(tag + "emission: the transfer function's associated colour C(v) kappa(v)");
         } else {
             perVolume.push_back(tag + (density && positive(c.emission) ? "emission: on (emission " + rgb(md.emission) + ", proportional to density)"
                                                                : std::string("emission: off (") + (density ? "emission is 0" : "no density") + "): no emission terms"));
