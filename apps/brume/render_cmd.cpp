@@ -711,6 +711,8 @@ int renderWith(const RenderArgs& ra)
             first.coefficientsGiven = true;
         }
         medium = first;
+        if (!scene.film.aovs.empty() && first.isosurfaces.empty())
+            throw UsageError("--aov: depth, normal and position layers come from isosurface frames (--iso) for now");
         if (!ra.quiet) {
             for (const std::string& n : vol->notes) std::fprintf(stderr, "brume: %s\n", n.c_str());
             if (!vol->tree.hasDensity())
