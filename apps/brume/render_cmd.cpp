@@ -271,6 +271,23 @@ const SceneOption kSceneOptions[] = {
              for (size_t k = 0; k < d.medium.isosurfaces.size(); ++k) d.medium.isosurfaces[k].opacity = a[a.size() == 1 ? 0 : k];
          }
      }},
+    {"--slice-plane", "PX,PY,PZ,NX,NY,NZ", kTransfer,
+     "a slice plane drawn inside the render (as ParaView's slice): the first volume's value on the plane through P "
+     "with normal N, coloured by --tf's colour or a grey ramp over the values, composited where each ray crosses it "
+     "(exact integrator)", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const auto p = parseList(v.back(), "--slice-plane");
+         if (p.size() != 6) throw UsageError("--slice-plane: expected PX,PY,PZ,NX,NY,NZ, got '" + v.back() + "'");
+         SlicePlaneDesc sp = s.slicePlane.value_or(SlicePlaneDesc{});
+         sp.point = {p[0], p[1], p[2]};
+         sp.normal = {p[3], p[4], p[5]};
+         s.slicePlane = sp;
+     }},
+    {"--slice-opacity", "A", kTransfer, "the slice plane's opacity in (0, 1]", "1", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         if (!s.slicePlane) throw UsageError("--slice-opacity: give --slice-plane first");
+         s.slicePlane->opacity = parseNumber(v.back(), "--slice-opacity");
+     }},
     {"--tf-gradient", "G:A;G:A;...", kTransfer,
      "VTK's gradient opacity: a factor A in [0, 1] over the gradient magnitude G (value per world unit), piecewise "
      "linear, multiplying --tf's extinction at each sample (march or slices)", "", false,
@@ -796,6 +813,7 @@ int renderWith(const RenderArgs& ra)
     LoadedScene loaded;
     loaded.lights = scene.lights;
     loaded.integrator = scene.integrator;
+    loaded.slicePlane = scene.slicePlane;
     std::deque<Volume> grids;
     std::deque<ColorGrid> colors;
     for (size_t i = 0; i < scene.volumes.size(); ++i) {

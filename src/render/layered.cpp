@@ -89,8 +89,9 @@ struct LayerRay {  // one camera ray through one layer
 // Every layer's profile along one ray, and where the ray cuts: per-thread scratch, reused by every ray.
 struct SurfaceHit {  // where a layer's value crosses one of its isosurfaces (RayContext::isosurfaces)
     double t;
-    size_t layer, surface;
+    size_t layer, surface;  // layer kSlicePlane: the frame's slice plane
 };
+constexpr size_t kSlicePlane = ~size_t(0);
 
 struct Walk {
     std::vector<LayerRay> rays;
@@ -144,6 +145,17 @@ struct Walk {
                         }
                     }
                 cellsPerT = std::max(cellsPerT, glm::length(lr.r.d));
+            }
+        }
+        if (cutAtKnots && lc.slice) {
+            // The slice plane, where the ray crosses it inside the volume's box.
+            const double dn = glm::dot(d, lc.slice->normal);
+            const double t = dn != 0.0 ? glm::dot(lc.slice->point - o, lc.slice->normal) / dn : -1.0;
+            const glm::dvec3 x = o + t * d, &lo = lc.slice->lo, &hi = lc.slice->hi;
+            if (t > 0.0 && t >= from && t < std::min(to, tEnd) && x.x >= lo.x && x.y >= lo.y && x.z >= lo.z && x.x <= hi.x &&
+                x.y <= hi.y && x.z <= hi.z) {
+                surfaces.push_back({t, kSlicePlane, 0});
+                ts.push_back(t);
             }
         }
         std::sort(ts.begin(), ts.end());
@@ -379,6 +391,51 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
     thread_local std::vector<SourceSample> last;
     thread_local std::vector<double> start, end;  // each proportional layer's integral up to the piece's ends
     if (scatter) last.assign(lc.lights.size(), SourceSample{std::numeric_limits<double>::quiet_NaN(), glm::dvec3(0.0)});
+    // An isosurface crossing (shaded, lit through exact shadow rays) or the slice plane (unlit), composited
+    // over what lies behind it.
+    auto compositeSurface = [&](const SurfaceHit& hit) {
+        const glm::dvec3 x = o + hit.t * d;
+        glm::dvec3 own, Tp;
+        if (hit.layer == kSlicePlane) {
+            const SlicePaint& p = *lc.slice;
+            glm::dvec3 q(p.vol->indexFromWorld * glm::dvec4(x, 1.0));
+            if (lc.filter == Filter::Nearest) q += 0.5;
+            own = p.opacity * p.colorAt(densityAtCell(p.vol->tree, lc.filter, q));
+            Tp = glm::dvec3(1.0 - p.opacity);
+        } else {
+            const RayContext& c = lc.layers[hit.layer];
+            const IsoSurface& iso = (*c.isosurfaces)[hit.surface];
+            glm::dvec3 g = worldGradient(*c.vol, c.filter, x, lc.shading.smoothNormals);
+            const double len = glm::length(g);
+            const glm::dvec3 nrm = len > 0.0 ? (glm::dot(g, d) > 0.0 ? -g / len : g / len) : -d;
+            // Lit through every absorbing layer (exact shadow rays) and every layer's surfaces on the way.
+            thread_local DvrShading lit;
+            lit = lc.shading;
+            for (size_t l = 0; l < lit.lights.size(); ++l) {
+                glm::dvec3 toLight, radiance;
+                double dist;
+                if (!lightGeometry(lit.lights[l], x, toLight, dist, radiance)) continue;
+                glm::dvec3 T = transmittanceToLight(lc, l, x, toLight, dist, counters);
+                const double off = 1e-3 / std::max(w.cellsPerT, 1e-300);
+                for (const RayContext& sc : lc.layers) {
+                    if (!sc.isosurfaces) continue;
+                    std::vector<double> vals;
+                    for (const IsoSurface& v : *sc.isosurfaces) vals.push_back(v.value);
+                    isoCrossings(*sc.vol, sc.filter, vals, x + off * toLight, toLight, [&](const IsoHit& sh) {
+                        if (sh.t >= dist - off) return false;
+                        T *= 1.0 - (*sc.isosurfaces)[sh.surface].opacity;
+                        return std::max(T.x, std::max(T.y, T.z)) > 0.0;
+                    }, counters);
+                }
+                lit.lights[l].radiance *= T;
+            }
+            own = iso.opacity * shadeSurface(lit, iso.color, nrm, x, d);
+            Tp = glm::dvec3(1.0 - iso.opacity);
+        }
+        if (lc.backToFront) kept.push_back({own, Tp});
+        else res.L += res.T * own;
+        res.T *= Tp;
+    };
     bool opaque = false;
     for (double from = 0.0; !opaque; from += win.length) {
         const double to = win.on ? from + win.length : kInf;
@@ -442,47 +499,15 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 else res.L += res.T * own;
                 res.T *= Tp;
             }
-            // Surfaces where this interval ends: composited over what lies behind, shaded at the crossing.
-            while (nextSurface < w.surfaces.size() && w.surfaces[nextSurface].t <= b) {
-                const SurfaceHit& hit = w.surfaces[nextSurface++];
-                if (hit.t < a) continue;
-                const RayContext& c = lc.layers[hit.layer];
-                const IsoSurface& iso = (*c.isosurfaces)[hit.surface];
-                const glm::dvec3 x = o + hit.t * d;
-                glm::dvec3 g = worldGradient(*c.vol, c.filter, x, lc.shading.smoothNormals);
-                const double len = glm::length(g);
-                const glm::dvec3 nrm = len > 0.0 ? (glm::dot(g, d) > 0.0 ? -g / len : g / len) : -d;
-                // Lit through every absorbing layer (exact shadow rays) and every layer's surfaces on the way.
-                thread_local DvrShading lit;
-                lit = lc.shading;
-                for (size_t l = 0; l < lit.lights.size(); ++l) {
-                    glm::dvec3 toLight, radiance;
-                    double dist;
-                    if (!lightGeometry(lit.lights[l], x, toLight, dist, radiance)) continue;
-                    glm::dvec3 T = transmittanceToLight(lc, l, x, toLight, dist, counters);
-                    const double off = 1e-3 / std::max(w.cellsPerT, 1e-300);
-                    for (const RayContext& sc : lc.layers) {
-                        if (!sc.isosurfaces) continue;
-                        std::vector<double> vals;
-                        for (const IsoSurface& q : *sc.isosurfaces) vals.push_back(q.value);
-                        isoCrossings(*sc.vol, sc.filter, vals, x + off * toLight, toLight, [&](const IsoHit& sh) {
-                            if (sh.t >= dist - off) return false;
-                            T *= 1.0 - (*sc.isosurfaces)[sh.surface].opacity;
-                            return std::max(T.x, std::max(T.y, T.z)) > 0.0;
-                        }, counters);
-                    }
-                    lit.lights[l].radiance *= T;
-                }
-                const glm::dvec3 own = iso.opacity * shadeSurface(lit, iso.color, nrm, x, d), Tp(1.0 - iso.opacity);
-                if (lc.backToFront) kept.push_back({own, Tp});
-                else res.L += res.T * own;
-                res.T *= Tp;
-            }
+            // Surfaces up to where this interval ends, in front of what lies behind it.
+            while (nextSurface < w.surfaces.size() && w.surfaces[nextSurface].t <= b) compositeSurface(w.surfaces[nextSurface++]);
             if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) {
                 opaque = true;
                 break;
             }
         }
+        // Surfaces past the window's last interval (a slice plane in empty space behind the data).
+        while (!opaque && nextSurface < w.surfaces.size()) compositeSurface(w.surfaces[nextSurface++]);
         if (!win.on || to >= win.end) break;
     }
     return lc.backToFront ? compositeBackToFront(res.T) : res;

@@ -264,7 +264,27 @@ RenderPlan makePlan(const LoadedScene& scene)
     plan.shadowCache = integ.shadowCache && plan.scattering;
     MediumCoeffs unusedCoeffs;
     // Back to front is the layered integrators' (they keep each piece).
-    const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs) && !integ.backToFront;
+    const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs) && !integ.backToFront &&
+                                 !scene.slicePlane;  // the plane is a piece of the layered integrator
+    if (scene.slicePlane) {
+        if (integ.type != IntegratorType::Exact || integ.blend != Blend::Composite)
+            throw UsageError("--slice-plane is drawn by the exact integrator's composite (no --integrator march, preintegrated, slices or --blend)");
+        const SceneVolume& sv = scene.volumes.at(0);
+        if (sv.density) {
+            SlicePaint p;
+            p.point = scene.slicePlane->point;
+            p.normal = glm::normalize(scene.slicePlane->normal);
+            p.opacity = scene.slicePlane->opacity;
+            p.vol = sv.density;
+            if (sv.medium.transfer) p.transfer = placedTransfer(*sv.medium.transfer, *sv.density);
+            p.greyScale = 1.0 / std::max(1e-300, double(sv.density->tree.valueRange().hi));
+            sv.density->densityBoundsWorld(integ.filter == Filter::Trilinear, p.lo, p.hi);
+            plan.slice = p;
+            x.push_back(std::string("slice plane: the first volume's value on it, ") +
+                        (p.transfer ? "through the transfer function's colour" : "grey from 0 to its largest value") +
+                        ", unlit, at opacity " + std::to_string(p.opacity) + ", inside the volume's box");
+        }
+    }
     const bool march = integ.type != IntegratorType::Exact;  // every fixed-step method
     for (size_t i = 0; i < nVolumes; ++i) {
         const SceneVolume& sv = scene.volumes[i];
@@ -451,6 +471,7 @@ LayeredContext frameContext(const RenderPlan& plan)
     lc.threshold = integ.threshold;
     lc.backToFront = integ.backToFront;
     lc.shading = plan.shading;
+    lc.slice = plan.slice ? &*plan.slice : nullptr;
     for (const Layer& layer : plan.layers) {
         RayContext c = layerContext(layer, integ.filter, integ.threshold);
         c.shadowStep = integ.shadowStep;

@@ -159,7 +159,16 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     Reader rd(file);
     SceneDesc s;
-    rd.checkKeys(root, "", {"camera", "film", "volumes", "lights", "integrator"});
+    rd.checkKeys(root, "", {"camera", "film", "volumes", "lights", "integrator", "slice_plane"});
+    if (root.contains("slice_plane")) {
+        const json& p = root["slice_plane"];
+        rd.checkKeys(p, "slice_plane", {"point", "normal", "opacity"});
+        SlicePlaneDesc sp;
+        if (p.contains("point")) sp.point = rd.vec3(p["point"], "slice_plane.point");
+        if (p.contains("normal")) sp.normal = rd.vec3(p["normal"], "slice_plane.normal");
+        if (p.contains("opacity")) sp.opacity = rd.number(p["opacity"], "slice_plane.opacity");
+        s.slicePlane = sp;
+    }
 
     if (root.contains("camera")) {
         const json& c = root["camera"];
@@ -421,6 +430,10 @@ void validateScene(const SceneDesc& s)
     for (const std::string& a : s.film.aovs)
         if (a != "depth" && a != "normal" && a != "position")
             throw ValueError("film.aovs: expected depth, normal or position, got '" + a + "'");
+    if (s.slicePlane) {
+        if (!(glm::length(s.slicePlane->normal) > 0.0)) throw ValueError("slice_plane.normal must be a non-zero vector");
+        if (!(s.slicePlane->opacity > 0.0 && s.slicePlane->opacity <= 1.0)) throw ValueError("slice_plane.opacity must be in (0, 1]");
+    }
     const glm::dvec4& b = s.film.background;
     if (!(b.x >= 0 && b.y >= 0 && b.z >= 0 && b.w >= 0 && b.w <= 1)) throw ValueError("film.background: colour must not be negative and alpha must be in [0, 1]");
 }

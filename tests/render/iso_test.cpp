@@ -508,3 +508,33 @@ TEST(Isosurface, SurfaceInsideAVolumeIsShadowedByTheVolumeAndTheOtherSurfaces)
     EXPECT_GT(st.shadowRays, 0u);
     EXPECT_LT(light1, 0.5);  // the shadow matters
 }
+
+// A slice plane inside a render: the box of density 0.5 over z = 0..19 (sigma_a 0.1), the plane z = 10
+// grey (0.5 over the largest value 0.5: white), seen along +z. Opaque: the pixel is T1 white with T1 the
+// transmittance to the plane, exp(-0.1 (0.25 + 5)) (the entry ramp cell holds a quarter, 10 voxels at 0.5
+// five), alpha 1. At opacity 0.5: half of that, and alpha 1 - T1 0.5 T2, T2 = exp(-0.1 (4.5 + 0.25)) for
+// the rest of the box. Closed forms, float pixels 1e-6.
+TEST(SlicePlane, DrawnInsideARenderComposites)
+{
+    Volume box = zBox(0, 19, 0.5f);
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.1);
+    m.coefficientsGiven = true;
+    IntegratorDesc integ;
+    integ.threshold = 0.0;
+    for (double opacity : {1.0, 0.5}) {
+        LoadedScene scene = LoadedScene::single(&box, m, {}, integ);
+        SlicePlaneDesc p;
+        p.point = {0, 0, 10};
+        p.normal = {0, 0, 2};
+        p.opacity = opacity;
+        scene.slicePlane = p;
+        RenderPlan plan = makePlan(scene);
+        ASSERT_EQ(plan.kernel, RayKernel::Layered);
+        RenderStats st;
+        const Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, st);
+        const double T1 = std::exp(-0.1 * (0.25 + 5.0)), T2 = std::exp(-0.1 * (4.5 + 0.25));
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], opacity * T1, 1e-6) << opacity;
+        EXPECT_NEAR(img.pixel(0, 0)[3], 1.0 - T1 * (1.0 - opacity) * T2, 1e-6) << opacity;
+    }
+}

@@ -19,9 +19,23 @@
 #include "brume/render/integrator.h"
 #include "brume/render/shading.h"
 
+#include <algorithm>
+#include <optional>
 #include <vector>
 
 namespace brume {
+
+// A slice plane inside a frame (scene.h's SlicePlaneDesc) and how its values become colour: through a
+// transfer function's colour, or grey from 0 to the largest value; values are those of `vol`.
+struct SlicePaint {
+    glm::dvec3 point{0.0}, normal{0, 0, 1};  // normal unit
+    double opacity = 1.0;
+    const Volume* vol = nullptr;
+    std::optional<TransferFunction> transfer;  // in stored values
+    double greyScale = 1.0;                    // 1 / the largest value
+    glm::dvec3 lo{0.0}, hi{0.0};               // the plane is drawn inside the volume's box only
+    glm::dvec3 colorAt(double v) const { return transfer ? transfer->color(v) : glm::dvec3(std::clamp(v * greyScale, 0.0, 1.0)); }
+};
 
 struct LayeredContext {
     std::vector<RayContext> layers;  // one per layer; each holds the frame's lights with its own caches
@@ -31,6 +45,7 @@ struct LayeredContext {
     InscatterSettings inscatter;
     bool backToFront = false;  // composite the pieces from the far end (no early termination)
     DvrShading shading;        // for the layers marked shaded
+    const SlicePaint* slice = nullptr;  // a slice plane drawn inside the frame
 };
 
 // The exact composite of every layer along o + t d, t >= 0; in-scattering only when `scatter`.

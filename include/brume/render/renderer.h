@@ -40,6 +40,7 @@ struct LoadedScene {
     std::vector<SceneVolume> volumes;
     std::vector<LightDesc> lights;
     IntegratorDesc integrator;
+    std::optional<SlicePlaneDesc> slicePlane;
     // One density volume, its medium and lights: what tests and tools build most.
     static LoadedScene single(const Volume* vol, const MediumDesc& medium, const std::vector<LightDesc>& lights,
                               const IntegratorDesc& integ);
@@ -75,6 +76,7 @@ struct RenderPlan {
     ProjectionMapping projection;      // RayKernel::Projection: which value, and how it becomes a pixel
     DvrShading shading;  // for the layers marked shaded, and the isosurfaces
     std::vector<IsoSurface> isosurfaces;  // RayKernel::Isosurface
+    std::optional<SlicePaint> slice;      // a slice plane inside the frame (the layered kernel)
     std::vector<std::shared_ptr<const Volume>> owned;  // grids the plan derived (pre-classification)
 };
 

@@ -114,12 +114,20 @@ struct FilmDesc {
     std::vector<std::string> aovs;
 };
 
+// A slice plane drawn inside a render (as ParaView's slice): the first volume's value on the plane, through
+// its transfer function's colour or a grey ramp over its values, composited where each ray crosses it.
+struct SlicePlaneDesc {
+    glm::dvec3 point{0.0}, normal{0, 0, 1};
+    double opacity = 1.0;
+};
+
 struct SceneDesc {
     CameraDesc camera;
     FilmDesc film;
     std::vector<VolumeDesc> volumes;
     std::vector<LightDesc> lights;
     IntegratorDesc integrator;
+    std::optional<SlicePlaneDesc> slicePlane;
 };
 
 // Parses a JSON scene file. Unknown keys, wrong types and out-of-range values throw IoError naming the file
