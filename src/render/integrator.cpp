@@ -355,6 +355,8 @@ RayContext layerContext(const Layer& layer, Filter filter, double threshold)
     ctx.shaded = layer.shaded;
     ctx.gradientOpacity = layer.gradientOpacity.get();
     ctx.isosurfaces = layer.isosurfaces.get();
+    if (ctx.isosurfaces)
+        for (const IsoSurface& s : *ctx.isosurfaces) ctx.isoValues.push_back(s.value);
     if (!ctx.proportional) ctx.m = MediumCoeffs{glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0), 0.0};
     return ctx;
 }

@@ -47,7 +47,6 @@ struct IsoVisitor {
         h.t = t;
         h.surface = s;
         h.normal = worldNormal(gIndex);
-        h.gradient = glm::transpose(glm::dmat3(vol.indexFromWorld)) * gIndex;
         if (!visit(h)) stopped = true;
         return !stopped;
     }
@@ -173,7 +172,6 @@ struct SteppedVisitor {
                 hit.surface = s;
                 const glm::dvec3 x = r.o + hit.t * r.d;  // cell space = index space (trilinear)
                 const glm::dvec3 g = glm::transpose(glm::dmat3(vol.indexFromWorld)) * gradientAtCell(vol.tree, Filter::Trilinear, x);
-                hit.gradient = g;
                 const double len = glm::length(g);
                 hit.normal = len > 0.0 ? (glm::dot(g, d) > 0.0 ? -g / len : g / len) : -d;
                 if (!visit(hit)) {

@@ -135,10 +135,11 @@ struct Walk {
                 lr.profile.boundaries(ts);
                 if (cutAtKnots && !c.knots.empty()) lr.profile.crossings(c.knots, lr.r, ts);
                 if (cutAtKnots && c.isosurfaces)
-                    for (size_t s = 0; s < c.isosurfaces->size(); ++s) {
-                        thread_local std::vector<double> at;
+                    for (size_t s = 0; s < c.isoValues.size(); ++s) {
+                        thread_local std::vector<double> at, one(1);
                         at.clear();
-                        lr.profile.crossings({(*c.isosurfaces)[s].value}, lr.r, at);
+                        one[0] = c.isoValues[s];
+                        lr.profile.crossings(one, lr.r, at);
                         for (double t : at) {
                             surfaces.push_back({t, v, s});
                             ts.push_back(t);
@@ -419,9 +420,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 const double off = 1e-3 / std::max(w.cellsPerT, 1e-300);
                 for (const RayContext& sc : lc.layers) {
                     if (!sc.isosurfaces) continue;
-                    std::vector<double> vals;
-                    for (const IsoSurface& v : *sc.isosurfaces) vals.push_back(v.value);
-                    isoCrossings(*sc.vol, sc.filter, vals, x + off * toLight, toLight, [&](const IsoHit& sh) {
+                    isoCrossings(*sc.vol, sc.filter, sc.isoValues, x + off * toLight, toLight, [&](const IsoHit& sh) {
                         if (sh.t >= dist - off) return false;
                         T *= 1.0 - (*sc.isosurfaces)[sh.surface].opacity;
                         return std::max(T.x, std::max(T.y, T.z)) > 0.0;

@@ -71,6 +71,17 @@ TransferFunction placedTransfer(const TransferFunction& tf, const Volume& vol)
     return t;
 }
 
+// The Blinn-Phong factors and normals a medium asks for, and the frame's lights.
+void setShading(DvrShading& sh, const ShadingDesc& d, const std::vector<Light>& lights)
+{
+    sh.ambient = d.ambient;
+    sh.diffuse = d.diffuse;
+    sh.specular = d.specular;
+    sh.shininess = d.shininess;
+    sh.smoothNormals = d.smoothNormals;
+    sh.lights = lights;
+}
+
 // Pre-classification: the transfer function applied at every voxel, giving an extinction grid (a density
 // layer with sigma_t 1) and associated-colour grids C kappa (emission layers, one per channel, or one where
 // the colours are grey), which the layered integrator interpolates and composites.
@@ -180,13 +191,7 @@ RenderPlan makePlan(const LoadedScene& scene)
                                         ": the ray is cut where the value crosses them (the cubic's roots) and each is composited there, "
                                         "Blinn-Phong with the scene's lights (exact shadow rays through the volumes and the surfaces) "
                                         "or a headlight");
-                    DvrShading& sh = plan.shading;
-                    sh.ambient = md.shading.ambient;
-                    sh.diffuse = md.shading.diffuse;
-                    sh.specular = md.shading.specular;
-                    sh.shininess = md.shading.shininess;
-                    sh.smoothNormals = md.shading.smoothNormals;
-                    sh.lights = plan.lights;
+                    setShading(plan.shading, md.shading, plan.lights);
                 }
                 if (md.gradientOpacity) {
                     if (integ.type != IntegratorType::March && integ.type != IntegratorType::Slices)
@@ -200,15 +205,10 @@ RenderPlan makePlan(const LoadedScene& scene)
                 const Volume& v = *sv.density;
                 const double voxel = std::min(v.voxelSize.x, std::min(v.voxelSize.y, v.voxelSize.z));
                 DvrShading& sh = plan.shading;
+                setShading(sh, md.shading, plan.lights);
                 sh.on = true;
-                sh.ambient = md.shading.ambient;
-                sh.diffuse = md.shading.diffuse;
-                sh.specular = md.shading.specular;
-                sh.shininess = md.shading.shininess;
-                sh.smoothNormals = md.shading.smoothNormals;
                 sh.gradientScale = md.shading.gradientScale > 0 ? md.shading.gradientScale
                                                                 : std::max(1e-300, 0.1 * double(v.tree.valueRange().hi) / voxel);
-                sh.lights = plan.lights;
                 char b[300];
                 std::snprintf(b, sizeof b,
                               "shading: Blinn-Phong (ambient %g, diffuse %g, specular %g, shininess %g) with %s, normal from the %s "
@@ -304,13 +304,8 @@ RenderPlan makePlan(const LoadedScene& scene)
                                  " is at or below the data's smallest value, which is empty space");
         }
         DvrShading& sh = plan.shading;
+        setShading(sh, sv.medium.shading, plan.lights);
         sh.on = true;
-        sh.ambient = sv.medium.shading.ambient;
-        sh.diffuse = sv.medium.shading.diffuse;
-        sh.specular = sv.medium.shading.specular;
-        sh.shininess = sv.medium.shading.shininess;
-        sh.smoothNormals = sv.medium.shading.smoothNormals;
-        sh.lights = plan.lights;
         x.clear();
         if (sv.density && sv.density->tree.hasDensity()) {
             plan.kernel = RayKernel::Isosurface;

@@ -56,6 +56,35 @@ double marschnerLobb(double x, double y, double z)
     return (1.0 - std::sin(pi * z / 2.0) + alpha * (1.0 + rho)) / (2.0 * (1.0 + alpha));
 }
 
+// f = 0.1 + 0.04 z over voxels x, y in [0, 10), z in [0, 20): trilinear interpolation reproduces it inside,
+// and it falls linearly to 0 over the cells past either end.
+Volume rampAlongZ()
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 10; ++x)
+        for (int y = 0; y < 10; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
+    return b.build();
+}
+
+// rampAlongZ's field along a ray parallel to z away from the grid's sides, and the optical depth of a
+// transfer function over [z0, z1] of it by a 2e5-step midpoint rule (error ~1e-10: kappa is piecewise
+// linear in z with a few kinks).
+double rampValue(double z)
+{
+    if (z <= -1.0 || z >= 20.0) return 0.0;
+    if (z < 0.0) return 0.1 * (z + 1.0);    // from 0 at z = -1 to the first voxel
+    if (z > 19.0) return 0.86 * (20.0 - z);  // from the last voxel to 0 at z = 20
+    return 0.1 + 0.04 * z;
+}
+double depthAlongZ(const TransferFunction& tf, double z0, double z1)
+{
+    const int n = 200000;
+    double sum = 0;
+    for (int i = 0; i < n; ++i) sum += tf.extinction(rampValue(z0 + (i + 0.5) * (z1 - z0) / n));
+    return sum * (z1 - z0) / n;
+}
+
 } // namespace
 
 // f = 0.3 + 0.02 x + 0.01 y + 0.015 z is reproduced exactly by trilinear interpolation, so the surface
@@ -220,11 +249,7 @@ TEST(Isosurface, NodesWhoseRangeHoldsNoIsovalueArePassedOver)
 // C (ka + kd) + ks where the field's gradient points at the camera (closed form of shadeSurface).
 TEST(Isosurface, FrameShadesAPlaneFacingTheHeadlight)
 {
-    GridBuilder b(1.0);
-    for (int x = 0; x < 10; ++x)
-        for (int y = 0; y < 10; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
-    Volume vol = b.build();
+    Volume vol = rampAlongZ();
     MediumDesc m;
     IsoSurface s;
     s.value = 0.5;
@@ -271,11 +296,7 @@ TEST(Isosurface, LevelSetSphereHitsLieWithinItsInterpolationError)
 // camera (0, 0, -1), P lies on the plane under the pixel; and where no surface is, depth is infinite.
 TEST(Isosurface, DepthNormalAndPositionLayersReadBack)
 {
-    GridBuilder b(1.0);
-    for (int x = 0; x < 10; ++x)
-        for (int y = 0; y < 10; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
-    Volume vol = b.build();
+    Volume vol = rampAlongZ();
     MediumDesc m;
     m.isosurfaces.push_back(IsoSurface{});
     m.isosurfaces[0].value = 0.5;
@@ -404,11 +425,7 @@ TEST(Isosurface, SteppedSearchIsExactOnALineAndMissesWhatFallsBetweenSamples)
 // crossings' gradients point along z), C (ka + kd) + ks. Float pixels: 1e-6.
 TEST(Isosurface, SemiOpaqueSurfaceInsideATransferFunctionComposites)
 {
-    GridBuilder b(1.0);
-    for (int x = 0; x < 10; ++x)
-        for (int y = 0; y < 10; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
-    Volume vol = b.build();
+    Volume vol = rampAlongZ();
     const char* spec = "0:0.2,0.5,0.9,0;0.2:0.2,0.5,0.9,0;0.25:0.2,0.5,0.9,0.08;1:0.2,0.5,0.9,0.08";
     MediumDesc m = withTf(spec);
     IsoSurface s;
@@ -423,19 +440,7 @@ TEST(Isosurface, SemiOpaqueSurfaceInsideATransferFunctionComposites)
     RenderStats st;
     const Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, st);
     const TransferFunction tf = parseTransferFunction(spec, "test");
-    // The field along the ray (x = 4.3, y = 4.6 are inside the cells, where it does not depend on them).
-    auto f = [](double z) {
-        if (z <= -1.0 || z >= 20.0) return 0.0;
-        if (z < 0.0) return 0.1 * (z + 1.0);            // from 0 at z = -1 to the first voxel
-        if (z > 19.0) return 0.86 * (20.0 - z);          // from the last voxel to 0 at z = 20
-        return 0.1 + 0.04 * z;
-    };
-    auto depth = [&](double z0, double z1) {
-        const int n = 200000;
-        double sum = 0;
-        for (int i = 0; i < n; ++i) sum += tf.extinction(f(z0 + (i + 0.5) * (z1 - z0) / n));
-        return sum * (z1 - z0) / n;
-    };
+    auto depth = [&](double z0, double z1) { return depthAlongZ(tf, z0, z1); };
     const double z1 = 10.25, z2 = 20.0 - 0.51 / 0.86;
     const double T1 = std::exp(-depth(-1.0, z1)), T2 = std::exp(-depth(z1, z2)), T3 = std::exp(-depth(z2, 20.0)), a = s.opacity;
     const DvrShading& sh = plan.shading;
@@ -457,11 +462,7 @@ TEST(Isosurface, SemiOpaqueSurfaceInsideATransferFunctionComposites)
 // unlit volume, as above (1e-6).
 TEST(Isosurface, SurfaceInsideAVolumeIsShadowedByTheVolumeAndTheOtherSurfaces)
 {
-    GridBuilder b(1.0);
-    for (int x = 0; x < 10; ++x)
-        for (int y = 0; y < 10; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(0.1 + 0.04 * z));
-    Volume vol = b.build();
+    Volume vol = rampAlongZ();
     const char* spec = "0:0.2,0.5,0.9,0;0.2:0.2,0.5,0.9,0;0.25:0.2,0.5,0.9,0.08;1:0.2,0.5,0.9,0.08";
     MediumDesc m = withTf(spec);
     IsoSurface s;
@@ -477,18 +478,7 @@ TEST(Isosurface, SurfaceInsideAVolumeIsShadowedByTheVolumeAndTheOtherSurfaces)
     RenderStats st;
     const Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, st);
     const TransferFunction tf = parseTransferFunction(spec, "test");
-    auto f = [](double z) {
-        if (z <= -1.0 || z >= 20.0) return 0.0;
-        if (z < 0.0) return 0.1 * (z + 1.0);
-        if (z > 19.0) return 0.86 * (20.0 - z);
-        return 0.1 + 0.04 * z;
-    };
-    auto depth = [&](double z0, double z1) {
-        const int n = 200000;
-        double sum = 0;
-        for (int i = 0; i < n; ++i) sum += tf.extinction(f(z0 + (i + 0.5) * (z1 - z0) / n));
-        return sum * (z1 - z0) / n;
-    };
+    auto depth = [&](double z0, double z1) { return depthAlongZ(tf, z0, z1); };
     const double z1 = 10.25, z2 = 20.0 - 0.51 / 0.86, a = s.opacity;
     const double T1 = std::exp(-depth(-1.0, z1)), T2 = std::exp(-depth(z1, z2)), T3 = std::exp(-depth(z2, 20.0));
     const glm::dvec3 toLight = -sun.direction, d(0, 0, 1), n(0, 0, -1);

@@ -70,6 +70,7 @@ struct RayContext {
     bool shaded = false;  // the layer's emission is shaded (LayeredContext::shading)
     const GradientOpacity* gradientOpacity = nullptr;  // the layer's, if any (sample-based integrators only)
     const std::vector<IsoSurface>* isosurfaces = nullptr;  // surfaces composited where the value crosses them
+    std::vector<double> isoValues;  // their values, for the crossing searches
     std::vector<double> knots;  // the provider's knots (medium.h), asked once
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;

@@ -26,7 +26,6 @@ struct IsoHit {
     double t = 0.0;        // along o + t d
     size_t surface = 0;    // which isovalue
     glm::dvec3 normal{0};  // world space, unit, facing the ray (against d)
-    glm::dvec3 gradient{0};  // of the field at the hit, world units (0 for the nearest filter's faces)
 };
 
 // Every crossing of the isovalues (positive, increasing) along o + t d, t >= 0, in order; visit returns
