@@ -113,9 +113,37 @@ add_library(brume_render STATIC
   src/render/reslice.cpp)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
 
+# The GPU path (src/gpu): EGL and OpenGL through libepoxy; the shaders are built into the binary. Without
+# libepoxy-dev brume builds without it and `--device gpu` says so (CI must have it).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY IMPORTED_TARGET epoxy)
+if(EPOXY_FOUND)
+  set(embedded)
+  foreach(pair "src/gpu/raycast.comp=raycast_comp.inc" "include/brume/volume/flat_layout.h=flat_layout_h.inc")
+    string(REPLACE "=" ";" parts ${pair})
+    list(GET parts 0 in)
+    list(GET parts 1 out)
+    add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/gpu/${out}
+      COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/${in} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/gpu/${out}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed.cmake
+      DEPENDS ${in} cmake/embed.cmake)
+    list(APPEND embedded ${CMAKE_CURRENT_BINARY_DIR}/gpu/${out})
+  endforeach()
+  add_library(brume_gpu STATIC src/gpu/context.cpp src/gpu/raycaster.cpp ${embedded})
+  target_include_directories(brume_gpu PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gpu)
+  target_link_libraries(brume_gpu PUBLIC brume_render PRIVATE PkgConfig::EPOXY)
+else()
+  if(DEFINED ENV{CI})
+    message(FATAL_ERROR "libepoxy-dev is missing: CI tests the GPU path (scripts/install-deps installs it)")
+  endif()
+  message(WARNING "libepoxy-dev not found: building without the GPU path")
+  add_library(brume_gpu STATIC src/gpu/none.cpp)
+  target_link_libraries(brume_gpu PUBLIC brume_render)
+endif()
+
 add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
   apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/slice_cmd.cpp apps/brume/render_json.cpp apps/brume/cli.cpp)
-target_link_libraries(brume PRIVATE brume_render brume_convert nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(brume PRIVATE brume_render brume_gpu brume_convert nlohmann_json::nlohmann_json CLI11::CLI11)
 
 add_executable(brume_samples samples/make_samples.cpp)
 target_link_libraries(brume_samples PRIVATE brume_volume TBB::tbb)

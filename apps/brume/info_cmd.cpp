@@ -1,3 +1,4 @@
+#include "brume/gpu/gpu.h"
 #include "brume/convert/convert.h"
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
@@ -17,6 +18,27 @@ const char* kInfoAbout =
     "Any other input of brume convert (.nvdb, NIfTI, NRRD, MRC/CCP4, meshes): what the converter reads from\n"
     "it, with the voxel-to-world placement. The options below say how to read it.\n";
 
+void printGpuDevices()
+{
+    if (!gpuBuilt()) {
+        std::printf("gpu: this brume was built without the GPU path (install libepoxy-dev and rebuild)\n");
+        return;
+    }
+    std::vector<GpuDevice> all = listGpuDevices();
+    if (all.empty()) std::printf("gpu: EGL finds no device (Mesa's software driver: apt-get install libegl-mesa0 libgl1-mesa-dri)\n");
+    for (size_t i = 0; i < all.size(); ++i) {
+        const GpuDevice& d = all[i];
+        if (!d.usable) {
+            std::printf("gpu:%zu  EGL %s  not usable: %s\n", i, d.platform.c_str(), d.problem.c_str());
+            continue;
+        }
+        std::printf("gpu:%zu  %s | OpenGL %s | %s | EGL %s%s | max 3D texture %d", i, d.renderer.c_str(), d.version.c_str(),
+                    d.vendor.c_str(), d.platform.c_str(), d.software ? " | software" : "", d.max3DTexture);
+        if (d.memoryBytes > 0) std::printf(" | %.1f GiB free", d.memoryBytes / (1024.0 * 1024.0 * 1024.0));
+        std::printf("\n");
+    }
+}
+
 } // namespace
 
 int infoCommand(const std::vector<std::string>& args)
@@ -25,9 +47,16 @@ int infoCommand(const std::vector<std::string>& args)
     ConvertOptions o;
     CLI::App app(kInfoAbout, "brume info");
     setUpCommand(app);
-    app.add_option("FILE", file, "a .vdb file, a DICOM folder or any input of brume convert")->required()->type_name("");
+    bool devices = false;
+    app.add_option("FILE", file, "a .vdb file, a DICOM folder or any input of brume convert (optional with --device)")->type_name("");
+    app.add_flag("--device", devices, "list the OpenGL devices the GPU path (brume render --device gpu[:N]) finds, N first");
     addInputOptions(app, o.input);
     if (!parseCommand(app, "info", args)) return 0;
+    if (devices) {
+        printGpuDevices();
+        if (file.empty()) return 0;
+    }
+    if (file.empty()) throw UsageError("info: FILE is required (or --device)");
     std::string format = "vdb";
     try {
         format = inputFormat(file, o.input.from);

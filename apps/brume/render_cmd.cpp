@@ -1,3 +1,4 @@
+#include "brume/gpu/gpu.h"
 #include "brume/core/error.h"
 #include "brume/core/parse.h"
 #include "brume/io/image.h"
@@ -19,6 +20,7 @@
 #include <optional>
 #include <sstream>
 #include <thread>
+#include <unistd.h>
 
 namespace brume {
 
@@ -413,6 +415,8 @@ struct RenderArgs {
     bool readGiven = false;
     std::vector<std::pair<const SceneOption*, std::vector<std::string>>> values;  // as given, in declaration order
     std::string quality, error, statsJson;
+    std::string device = "cpu", gpuFormat = "r32f", gpuFilter = "exact";
+    int turntable = 0;
     int threads = 0;
     bool quiet = false, explain = false, shadowCache = false, noShadowCache = false, strict = false, dryRun = false, json = false;
 
@@ -475,6 +479,82 @@ void declareRenderOptions(CLI::App& app, RenderArgs& ra)
         ->type_name("FILE")
         ->group(running);
     app.add_flag("-q,--quiet", ra.quiet, "no progress bar, warnings or summary line")->group(running);
+    app.add_option("--turntable", ra.turntable,
+                   "render N frames around the volume (the camera turned about its up axis through the look-at point, "
+                   "360/N degrees apart) to OUT with the frame number before the extension, or in place of a run of #")
+        ->type_name("N")
+        ->check(CLI::Range(1, 100000))
+        ->group(running);
+    const char* gpu = "GPU";
+    app.add_option("--device", ra.device,
+                   "cpu | gpu | gpu:N: the GLSL raycaster on the first usable OpenGL 4.3 device EGL finds, or device N of "
+                   "brume info --device (docs/gpu.md)")
+        ->type_name("D")
+        ->default_str("cpu")
+        ->group(gpu);
+    app.add_option("--gpu-format", ra.gpuFormat, "r32f | r16f: the atlas's texel format (r16f halves its memory; error in docs/gpu.md)")
+        ->type_name("F")
+        ->default_str("r32f")
+        ->check(CLI::IsMember({"r32f", "r16f"}))
+        ->group(gpu);
+    app.add_option("--gpu-filter", ra.gpuFilter,
+                   "exact | hardware: trilinear values from eight texel reads interpolated in the shader, or from the texture "
+                   "unit's filter (faster; 8-bit weights on NVIDIA)")
+        ->type_name("F")
+        ->default_str("exact")
+        ->check(CLI::IsMember({"exact", "hardware"}))
+        ->group(gpu);
+}
+
+// The GPU options from --device and --gpu-*; nullopt for the CPU.
+std::optional<GpuOptions> gpuOptions(const RenderArgs& ra)
+{
+    if (ra.device == "cpu") {
+        if (ra.gpuFormat != "r32f" || ra.gpuFilter != "exact") throw UsageError("--gpu-format and --gpu-filter go with --device gpu");
+        return std::nullopt;
+    }
+    GpuOptions g;
+    if (ra.device.rfind("gpu:", 0) == 0) {
+        const std::string n = ra.device.substr(4);
+        if (n.empty() || n.find_first_not_of("0123456789") != std::string::npos || n.size() > 3)
+            throw UsageError("--device: expected cpu, gpu or gpu:N, got '" + ra.device + "'");
+        g.device = std::stoi(n);
+    } else if (ra.device != "gpu") {
+        throw UsageError("--device: expected cpu, gpu or gpu:N, got '" + ra.device + "'");
+    }
+    g.format = ra.gpuFormat == "r16f" ? GpuFormat::R16F : GpuFormat::R32F;
+    g.fetch = ra.gpuFilter == "hardware" ? GpuFetch::Hardware : GpuFetch::Exact;
+    return g;
+}
+
+// Frame k of a turntable: `path` with the frame number in place of its last run of '#', or before its
+// extension (4 digits at least).
+std::string framePath(const std::string& path, int k)
+{
+    char num[16];
+    const size_t hash = path.rfind('#');
+    if (hash != std::string::npos) {
+        size_t first = hash;
+        while (first > 0 && path[first - 1] == '#') --first;
+        std::snprintf(num, sizeof num, "%0*d", int(hash - first + 1), k);
+        return path.substr(0, first) + num + path.substr(hash + 1);
+    }
+    std::snprintf(num, sizeof num, ".%04d", k);
+    const size_t dot = path.rfind('.');
+    return path.substr(0, dot) + num + path.substr(dot);
+}
+
+// The camera turned by `turn` (a share of a full turn) about its up axis through its look-at point.
+Camera turned(const Camera& cam, double turn)
+{
+    Camera c = cam;
+    const glm::dvec3 axis = glm::normalize(cam.up), v = cam.eye - cam.lookAt;
+    const double a = 2.0 * M_PI * turn, ca = std::cos(a), sa = std::sin(a);
+    // Rodrigues' rotation of the eye's offset.
+    const glm::dvec3 r = v * ca + glm::cross(axis, v) * sa + axis * glm::dot(axis, v) * (1.0 - ca);
+    c.eye = cam.lookAt + r;
+    c.prepare();
+    return c;
 }
 
 bool endsWith(const std::string& s, const std::string& tail)
@@ -660,6 +740,7 @@ int renderCommand(const std::vector<std::string>& args)
     if (ra.dryRun) ra.explain = true;
     setLibraryWarnings(!ra.quiet);
     if (ra.json && !ra.explain) throw UsageError("--json goes with --explain or --dry-run");
+    if (!ra.error.empty() && ra.device != "cpu") throw UsageError("--error chooses among the CPU's methods: it does not go with --device gpu");
     if (!ra.error.empty()) return renderToErrorTarget(args, ra);
     return renderWith(ra);
 }
@@ -867,14 +948,52 @@ int renderWith(const RenderArgs& ra)
                         a.z, medium.densityScale, e.x, e.y, e.z, medium.g);
         }
     }
+    const std::optional<GpuOptions> gpu = gpuOptions(ra);
+    if (gpu) {
+        const std::vector<std::string> lines = gpuExplain(plan, *gpu);
+        if (ra.explain && !ra.json)
+            for (const std::string& line : lines) std::printf("plan: %s\n", line.c_str());
+    }
     if (ra.dryRun) return 0;
     RenderStats stats;
-    Image img = renderFrame(cam, plan, scene.film, opts, stats);
+    std::unique_ptr<GpuRenderer> gpuRenderer;
+    if (gpu) {
+        gpuRenderer = std::make_unique<GpuRenderer>(plan, *gpu);
+        const GpuRenderer::Facts& f = gpuRenderer->facts();
+        if (!ra.quiet)
+            std::fprintf(stderr, "brume: gpu: %s; upload %.3f s (atlas %dx%dx%d bricks, %.1f MiB; tree %.1f MiB), compile %.3f s\n",
+                         f.device.c_str(), f.uploadSeconds, f.bricks[0], f.bricks[1], f.bricks[2], f.atlasBytes / 1048576.0,
+                         f.treeBytes / 1048576.0, f.compileSeconds);
+    }
+    auto frame = [&](const Camera& c, RenderStats& st) {
+        return gpuRenderer ? gpuRenderer->render(c, scene.film, st) : renderFrame(c, plan, scene.film, opts, st);
+    };
+    if (ra.turntable > 0) {
+        for (int k = 0; k < ra.turntable; ++k) {
+            RenderStats st;
+            const std::string out = framePath(scene.film.output, k);
+            writeImage(out, frame(turned(cam, double(k) / ra.turntable), st));
+            stats.rays += st.rays;
+            stats.seconds += st.seconds;
+            if (!ra.quiet && isatty(2))
+                std::fprintf(stderr, "brume: turntable frame %d/%d in %.3f s -> %s\n", k + 1, ra.turntable, st.seconds, out.c_str());
+        }
+        if (!ra.quiet)
+            std::fprintf(stderr, "brume: turntable of %d frames %dx%d in %.3f s (%.2f ms a frame, %.1f frames/s) -> %s\n", ra.turntable,
+                         cam.width, cam.height, stats.seconds, 1e3 * stats.seconds / ra.turntable, ra.turntable / std::max(stats.seconds, 1e-9),
+                         framePath(scene.film.output, 0).c_str());
+        return 0;
+    }
+    Image img = frame(cam, stats);
     writeImage(scene.film.output, img);
     const int nThreads = threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()));
     if (!ra.statsJson.empty())
         writeStatsJson(ra.statsJson, facts, stats, img.width, img.height, nThreads, scene.film.output);
-    if (!ra.quiet) {
+    if (!ra.quiet && gpuRenderer) {
+        const GpuRenderer::Facts& f = gpuRenderer->facts();
+        std::fprintf(stderr, "brume: %dx%d in %.3f s on the gpu (frame %.2f ms, readback %.2f ms) -> %s\n", img.width, img.height,
+                     stats.seconds, 1e3 * f.lastFrameSeconds, 1e3 * f.lastReadbackSeconds, scene.film.output.c_str());
+    } else if (!ra.quiet) {
         std::string samples = scene.integrator.type == IntegratorType::March
                                   ? ", " + human(double(stats.samples)) + " samples"
                                   : std::string();

@@ -98,6 +98,7 @@ public:
         }
     }
     glm::dvec3 extinction(double v) const override { return glm::dvec3(mTf.extinction(v)); }
+    const TransferFunction* transfer() const override { return &mTf; }
     glm::dvec3 emission(double v) const override { return mTf.color(v) * mTf.extinction(v); }
     glm::dvec3 scattering(double, const glm::dvec3&, Filter, WalkCounters&) const override { return glm::dvec3(0.0); }
     glm::dvec3 maxExtinction(double lo, double hi) const override { return glm::dvec3(mTf.maxExtinction(lo, hi)); }

@@ -54,6 +54,9 @@ public:
     virtual bool scatters() const = 0;
     // The colour grid that multiplies scattering, if any.
     virtual const ColorGrid* color() const { return nullptr; }
+    // The transfer function behind a transferMedium (in the grid's stored values), else nullptr: what the
+    // GPU raycaster uploads.
+    virtual const TransferFunction* transfer() const { return nullptr; }
     // Values where extinction or emission have kinks (a transfer function's control values): the layered
     // integrator cuts the ray where the grid's value crosses one, so that each piece is smooth.
     virtual std::vector<double> knots() const { return {}; }

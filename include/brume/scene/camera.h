@@ -19,6 +19,10 @@ struct Camera {
     void ray(double px, double py, glm::dvec3& o, glm::dvec3& d) const;
     // The unit view direction (after prepare()).
     const glm::dvec3& forward() const { return mForward; }
+    // The film's basis and half width (tan(fov/2), or half the orthographic width), for the GPU's own rays.
+    const glm::dvec3& right() const { return mRight; }
+    const glm::dvec3& upVector() const { return mUp; }
+    double halfWidth() const { return mHalfWidth; }
 
 private:
     glm::dvec3 mForward{0, 0, -1}, mRight{1, 0, 0}, mUp{0, 1, 0};

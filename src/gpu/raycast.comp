@@ -1,0 +1,569 @@
+#version 430
+// The GPU raycaster: one invocation per pixel walks the flat tree (flat_layout.h, the CPU's own layout) by a
+// hierarchical DDA that skips what the CPU walk skips (ranges with the trilinear halo), reads leaf values
+// from a 3D texture atlas of 9^3 bricks (a leaf and its +1 apron, brick i at the i-th place of the atlas) and
+// integrates emission-absorption front to back, stopping on the CPU's threshold (docs/gpu.md).
+// Specialised by defines set by the host (src/gpu/raycaster.cpp), so a frame runs only what it uses:
+//   TRILINEAR          dual cells and halo ranges (else voxel cells and plain ranges)
+//   HARDWARE_FETCH     the texture unit's trilinear filter (else eight texelFetch and the lerp in the shader)
+//   MARCH              a jittered fixed-step march (else the closed form per cell: exact)
+//   EMISSION           the medium emits (else only transmittance is computed)
+//   TRANSFER           the optics come from a transfer function (MARCH only), read from a buffer
+// glslangValidator compiles this file as it is (tests/gpu/shaders_test.sh); the host replaces the two lines
+// below with flat_layout.h's text and adds the defines after #version.
+#extension GL_GOOGLE_include_directive : require
+#include "brume/volume/flat_layout.h"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(std430, binding = 0) readonly buffer Header { FlatHeader header; };
+layout(std430, binding = 1) readonly buffer Roots { RootEntry roots[]; };
+layout(std430, binding = 2) readonly buffer Uppers { FlatUpper uppers[]; };
+layout(std430, binding = 3) readonly buffer Lowers { FlatLower lowers[]; };
+layout(binding = 0) uniform sampler3D atlas;
+layout(rgba32f, binding = 0) writeonly uniform image2D outImage;
+
+uniform ivec2 resolution;
+uniform int bricksX, bricksY;   // bricks per row and per layer of the atlas
+uniform vec3 atlasTexels;       // the atlas's size in texels
+uniform bool perspective;
+uniform vec3 eye, forward, right, up;
+uniform float halfWidth, aspect;  // tan(fov/2) or the orthographic half width; height / width
+uniform mat4 indexFromWorld;
+uniform float cellShift;        // 0.5 for nearest (cell i is voxel i), 0 for trilinear
+uniform vec3 boxLo, boxHi;      // cell space: every cell that holds density
+uniform float threshold;
+uniform vec3 sigmaT, emissionRGB;  // per unit value per world unit
+uniform vec4 background;        // straight colour and alpha
+uniform vec3 environment;
+uniform float stepVoxels;       // MARCH: the step in cells
+uniform uvec2 seed;             // MARCH: the jitter's seed (low, high 32 bits)
+#ifdef TRANSFER
+// Control points as (value, r, g, b, opacity), values increasing.
+layout(std430, binding = 4) readonly buffer Transfer { float tfData[]; };
+uniform int tfCount;
+uniform float tfUnitDistance;   // 0: opacity is extinction
+#endif
+float kInf = uintBitsToFloat(0x7f800000u);  // (not const: GLSL 4.3 folds no bit casts)
+
+// ---------------------------------------------------------------------------------------------------------
+// The jitter: splitmix64 of (seed, x, y) as src/render/renderer.cpp's pixelJitter, in 32-bit halves.
+uvec2 add64(uvec2 a, uvec2 b)
+{
+    uint carry;
+    uint lo = uaddCarry(a.x, b.x, carry);
+    return uvec2(lo, a.y + b.y + carry);
+}
+uvec2 mul64(uvec2 a, uvec2 b)
+{
+    uint hi, lo;
+    umulExtended(a.x, b.x, hi, lo);
+    return uvec2(lo, hi + a.x * b.y + a.y * b.x);
+}
+uvec2 xorShift64(uvec2 z, int s)  // z ^ (z >> s), 0 < s < 32
+{
+    return z ^ uvec2((z.x >> s) | (z.y << (32 - s)), z.y >> s);
+}
+float pixelJitter(uvec2 px)
+{
+    uvec2 z = add64(add64(mul64(seed, uvec2(0x7F4A7C15u, 0x9E3779B9u)), uvec2(px.x, px.y)), uvec2(0xD9B4E019u, 0x632BE59Bu));
+    z = mul64(xorShift64(z, 30), uvec2(0x1CE4E5B9u, 0xBF58476Du));
+    z = mul64(xorShift64(z, 27), uvec2(0x133111EBu, 0x94D049BBu));
+    z = xorShift64(z, 31);
+    return float(z.y >> 8) * (1.0 / 16777216.0);  // the top 24 of the 53 bits the CPU keeps
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Values: the atlas and the tree's tiles.
+ivec3 brickBase(uint leaf)
+{
+    int i = int(leaf);
+    return ivec3(i % bricksX, (i / bricksX) % bricksY, i / (bricksX * bricksY)) * 9;
+}
+
+// Index of the root entry holding cell c, or -1.
+int rootAt(ivec3 c)
+{
+    for (uint i = 0u; i < header.rootCount; ++i) {
+        ivec3 o = ivec3(roots[i].origin.x, roots[i].origin.y, roots[i].origin.z);
+        if (all(greaterThanEqual(c, o)) && all(lessThan(c, o + 4096))) return int(i);
+    }
+    return -1;
+}
+
+int upperSlot(ivec3 c) { ivec3 s = (c >> 7) & 31; return (s.x << 10) | (s.y << 5) | s.z; }
+int lowerSlot(ivec3 c) { ivec3 s = (c >> 3) & 15; return (s.x << 8) | (s.y << 4) | s.z; }
+
+// The value of voxel c (0 outside every node), as DensityTree::valueAt.
+float valueAt(ivec3 c)
+{
+    int r = rootAt(c);
+    if (r < 0) return 0.0;
+    uint u = roots[r].child;
+    if (u == BRUME_NO_CHILD) return roots[r].tile;
+    int s = upperSlot(c);
+    uint l = uppers[u].child[s];
+    if (l == BRUME_NO_CHILD) return uppers[u].tile[s];
+    int s2 = lowerSlot(c);
+    uint f = lowers[l].child[s2];
+    if (f == BRUME_NO_CHILD) return lowers[l].tile[s2];
+    return texelFetch(atlas, brickBase(f) + (c & 7), 0).r;
+}
+
+// The plain range of the slot at `level` (3 upper-sized, 2 lower-sized, 1 leaf-sized) holding c, or the
+// range of the tile covering it, or 0 outside the tree, as DensityTree::plainRange.
+Range plainAt(int level, ivec3 c)
+{
+    int r = rootAt(c);
+    if (r < 0) return Range(0.0, 0.0);
+    uint u = roots[r].child;
+    if (level == 3 || u == BRUME_NO_CHILD) return roots[r].plain;
+    int s = upperSlot(c);
+    uint l = uppers[u].child[s];
+    if (level == 2 || l == BRUME_NO_CHILD) return uppers[u].plain[s];
+    return lowers[l].plain[lowerSlot(c)];
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The integrator: the running result and what a segment adds to it.
+vec3 resL = vec3(0.0), resT = vec3(1.0);
+vec3 ro, rd;     // the ray in cell space, from its entry into the density box
+float tBase;     // world t of ro from the eye
+float jitter;
+float stepT;     // MARCH: the step in world units along this ray
+
+// exp(x) - 1 to a few ulps for any x (Kahan's way: float has no expm1, and exp(x) - 1 loses the digits of
+// a thin segment's emission).
+float expm1f(float x)
+{
+    float u = exp(x);
+    if (u == 1.0) return x;
+    float um1 = u - 1.0;
+    if (um1 == -1.0) return -1.0;
+    return um1 * x / log(u);
+}
+
+// One segment of extinction tau and source s (radiance per unit extinction times extinction, per world
+// unit), as the CPU's composite and closeStep: emission s / sigma (1 - exp(-tau)) behind T.
+void compositeOptics(vec3 sigma, vec3 source, float len)
+{
+    for (int c = 0; c < 3; ++c) {
+        float tau = sigma[c] * len;
+#ifdef EMISSION
+        float own = sigma[c] > 0.0 ? source[c] / sigma[c] * -expm1f(-tau) : source[c] * len;
+        resL[c] += resT[c] * own;
+#endif
+        resT[c] *= exp(-tau);
+    }
+}
+
+bool opaque() { return max(resT.x, max(resT.y, resT.z)) < threshold; }
+
+#ifdef TRANSFER
+float tfValue(int i) { return tfData[5 * i]; }
+vec4 tfColorOpacity(int i) { return vec4(tfData[5 * i + 1], tfData[5 * i + 2], tfData[5 * i + 3], tfData[5 * i + 4]); }
+// The control points' colour and opacity at v: linear between points, constant beyond the ends.
+vec4 tfAt(float v)
+{
+    if (tfCount == 1 || v <= tfValue(0)) return tfColorOpacity(0);
+    if (v >= tfValue(tfCount - 1)) return tfColorOpacity(tfCount - 1);
+    int lo = 0, hi = tfCount - 1;  // tfValue(lo) <= v < tfValue(hi)
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (v >= tfValue(mid)) lo = mid;
+        else hi = mid;
+    }
+    float f = (v - tfValue(lo)) / (tfValue(hi) - tfValue(lo));
+    return mix(tfColorOpacity(lo), tfColorOpacity(hi), f);
+}
+// -ln(1 - a) without losing a small a's digits.
+float minusLog1m(float a) { return a < 1e-2 ? a * (1.0 + a * (0.5 + a * (1.0 / 3.0 + a * 0.25))) : -log(1.0 - a); }
+#endif
+
+// The optics of a sample of value v: extinction and source (emission) per world unit.
+void optics(float v, out vec3 sigma, out vec3 source)
+{
+#ifdef TRANSFER
+    vec4 co = tfAt(v);
+    float kappa = tfUnitDistance > 0.0 ? minusLog1m(co.a) / tfUnitDistance : co.a;
+    sigma = vec3(kappa);
+    source = co.rgb * kappa;
+#else
+    sigma = sigmaT * v;
+    source = emissionRGB * v;
+#endif
+}
+
+#ifdef MARCH
+// The samples of the march inside [t0, t1): t = (k + jitter) h from the eye, each standing for a step h.
+// `at(t)` is the value there; the three callers differ only in it, so the loop is a macro.
+#define MARCH_SAMPLES(t0, t1, VALUE)                                                     \
+    {                                                                                    \
+        float k = ceil((tBase + (t0)) / stepT - jitter);                                \
+        float t = (k + jitter) * stepT - tBase;                                          \
+        if (t < (t0)) { k += 1.0; t = (k + jitter) * stepT - tBase; }                   \
+        for (int guard = 0; t < (t1) && guard < 1000000; ++guard) {                     \
+            float v = VALUE;                                                             \
+            if (v > 0.0) {                                                               \
+                vec3 sg, sc;                                                             \
+                optics(v, sg, sc);                                                       \
+                compositeOptics(sg, sc, stepT);                                          \
+                if (opaque()) return false;                                              \
+            }                                                                            \
+            k += 1.0;                                                                    \
+            t = (k + jitter) * stepT - tBase;                                            \
+        }                                                                                \
+        return true;                                                                     \
+    }
+#endif
+
+float lerp3(float c[8], vec3 f)
+{
+    float x00 = mix(c[0], c[4], f.x), x01 = mix(c[1], c[5], f.x), x10 = mix(c[2], c[6], f.x), x11 = mix(c[3], c[7], f.x);
+    return mix(mix(x00, x01, f.z), mix(x10, x11, f.z), f.y);
+}
+
+bool segConstant(float t0, float t1, float v)
+{
+#ifdef MARCH
+    MARCH_SAMPLES(t0, t1, v)
+#else
+    compositeOptics(sigmaT, emissionRGB, v * (t1 - t0));
+    return !opaque();
+#endif
+}
+
+// A dual cell with corner values c (index dx*4 + dy*2 + dz) and its lowest corner ijk.
+bool segCorners(float t0, float t1, ivec3 ijk, float c[8])
+{
+    float lo = c[0], hi = c[0];
+    for (int k = 1; k < 8; ++k) { lo = min(lo, c[k]); hi = max(hi, c[k]); }
+    if (hi <= 0.0) return true;
+    if (lo == hi) return segConstant(t0, t1, lo);
+    vec3 base = ro - vec3(ijk);
+#ifdef MARCH
+    MARCH_SAMPLES(t0, t1, lerp3(c, base + t * rd))
+#else
+    // The value along the ray is a cubic: Simpson's rule integrates it exactly (the CPU's cellIntegral).
+    float tm = 0.5 * (t0 + t1);
+    float I = (t1 - t0) * (lerp3(c, base + t0 * rd) + 4.0 * lerp3(c, base + tm * rd) + lerp3(c, base + t1 * rd)) / 6.0;
+    compositeOptics(sigmaT, emissionRGB, I);
+    return !opaque();
+#endif
+}
+
+#if defined(TRILINEAR) && defined(HARDWARE_FETCH)
+// The filtered value at cell-space point p of the leaf whose brick starts at texel b and whose origin is o.
+float filtered(ivec3 b, ivec3 o, vec3 p) { return texture(atlas, (vec3(b) + (p - vec3(o)) + 0.5) / atlasTexels).r; }
+#endif
+#if defined(TRILINEAR)
+// The same from the brick's eight texels around p, interpolated here in float.
+float lerp3From(ivec3 b, ivec3 o, vec3 p)
+{
+    vec3 q = p - vec3(o);
+    ivec3 i = clamp(ivec3(floor(q)), 0, 7);
+    float c[8];
+    for (int k = 0; k < 8; ++k) c[k] = texelFetch(atlas, b + i + ivec3(k >> 2, (k >> 1) & 1, k & 1), 0).r;
+    return lerp3(c, q - vec3(i));
+}
+#endif
+
+// One leaf over [t0, t1): its cells, or for the march (and the hardware filter) its samples directly.
+bool segLeaf(float t0, float t1, uint leaf, ivec3 origin);
+
+// ---------------------------------------------------------------------------------------------------------
+// The walk: a uniform DDA per level on a small stack, as include/brume/traverse/hdda.h.
+const int kUpper = 0, kLower = 1, kLeaf = 2, kVirtual = 3;
+struct Frame {
+    vec3 origin;  // of the grid walked
+    float size;   // of its children, in cells
+    int n;        // children per axis
+    int kind;
+    uint node;    // the upper or lower node, or the leaf
+    float tile;   // kVirtual: the tile's value, and its high corner
+    vec3 tileHi;
+    ivec3 idx, stp;
+    vec3 tNext;
+    float t, tb;
+    bool done;    // its last child has been handed out
+};
+Frame stack[4];
+int sp = -1;
+
+bool clipBox(vec3 lo, vec3 hi, inout float ta, inout float tb)
+{
+    for (int a = 0; a < 3; ++a) {
+        if (rd[a] == 0.0) {
+            if (!(ro[a] >= lo[a] && ro[a] < hi[a])) return false;
+            continue;
+        }
+        float t0 = (lo[a] - ro[a]) / rd[a], t1 = (hi[a] - ro[a]) / rd[a];
+        ta = max(ta, min(t0, t1));
+        tb = min(tb, max(t0, t1));
+    }
+    return ta < tb;
+}
+
+void push(int kind, vec3 origin, float size, int n, uint node, float tile, vec3 tileHi, float ta, float tb)
+{
+    ++sp;
+    stack[sp].origin = origin;
+    stack[sp].size = size;
+    stack[sp].n = n;
+    stack[sp].kind = kind;
+    stack[sp].node = node;
+    stack[sp].tile = tile;
+    stack[sp].tileHi = tileHi;
+    stack[sp].t = ta;
+    stack[sp].tb = tb;
+    stack[sp].done = false;
+    for (int a = 0; a < 3; ++a) {
+        float rel = (ro[a] + ta * rd[a] - origin[a]) / size;
+        float i = rd[a] < 0.0 ? ceil(rel) - 1.0 : floor(rel);
+        if (!(i >= 0.0)) i = 0.0;  // also catches NaN
+        i = min(i, float(n - 1));
+        stack[sp].idx[a] = int(i);
+        if (rd[a] > 0.0) {
+            stack[sp].stp[a] = 1;
+            stack[sp].tNext[a] = (origin[a] + (i + 1.0) * size - ro[a]) / rd[a];
+        } else if (rd[a] < 0.0) {
+            stack[sp].stp[a] = -1;
+            stack[sp].tNext[a] = (origin[a] + i * size - ro[a]) / rd[a];
+        } else {
+            stack[sp].stp[a] = 0;
+            stack[sp].tNext[a] = kInf;
+        }
+    }
+}
+
+// An internal node's content box (cells with density, with the halo when trilinear), as the CPU clips to.
+#ifdef TRILINEAR
+const int kHalo = 1;
+#else
+const int kHalo = 0;
+#endif
+
+// A slot at `level` (3, 2, 1: its span 4096, 128, 8) over [t0, t1]; descends by pushing a frame.
+bool slot(int level, uint child, float tile, Range range, vec3 so, float t0, float t1)
+{
+    if (range.hi <= 0.0) return true;
+    if (range.lo == range.hi) return segConstant(t0, t1, range.lo);
+    float span = level == 3 ? 4096.0 : level == 2 ? 128.0 : 8.0;
+    if (child == BRUME_NO_CHILD) {
+        push(kVirtual, so, level == 3 ? 128.0 : level == 2 ? 8.0 : 1.0, level == 3 ? 32 : level == 2 ? 16 : 8, 0u, tile,
+             so + span, t0, t1);
+        return true;
+    }
+    if (level == 1) return segLeaf(t0, t1, child, ivec3(so));
+    float ta = t0, tb = t1;
+    if (level == 3) {
+        Coord lo = uppers[child].contentLo[kHalo], hi = uppers[child].contentHi[kHalo];
+        if (clipBox(vec3(lo.x, lo.y, lo.z), vec3(hi.x, hi.y, hi.z), ta, tb)) push(kUpper, so, 128.0, 32, child, 0.0, vec3(0.0), ta, tb);
+    } else {
+        Coord lo = lowers[child].contentLo[kHalo], hi = lowers[child].contentHi[kHalo];
+        if (clipBox(vec3(lo.x, lo.y, lo.z), vec3(hi.x, hi.y, hi.z), ta, tb)) push(kLower, so, 8.0, 16, child, 0.0, vec3(0.0), ta, tb);
+    }
+    return true;
+}
+
+// Child i of the frame on top of the stack over [t0, t1].
+bool child(ivec3 i, float t0, float t1)
+{
+    int kind = stack[sp].kind;
+    uint node = stack[sp].node;
+    vec3 so = stack[sp].origin + vec3(i) * stack[sp].size;
+    if (kind == kUpper) {
+        int s = (i.x << 10) | (i.y << 5) | i.z;
+#ifdef TRILINEAR
+        Range r = uppers[node].halo[s];
+#else
+        Range r = uppers[node].plain[s];
+#endif
+        return slot(2, uppers[node].child[s], uppers[node].tile[s], r, so, t0, t1);
+    }
+    if (kind == kLower) {
+        int s = (i.x << 8) | (i.y << 4) | i.z;
+#ifdef TRILINEAR
+        Range r = lowers[node].halo[s];
+#else
+        Range r = lowers[node].plain[s];
+#endif
+        return slot(1, lowers[node].child[s], lowers[node].tile[s], r, so, t0, t1);
+    }
+    // kVirtual: a tile whose halo reaches into its +side neighbours (trilinear only). Children inside it,
+    // away from its +faces, hold its value; those on a +face are bounded by the neighbours' ranges and
+    // descended to cells, whose corners outside the tile are read from the tree.
+    float value = stack[sp].tile, size = stack[sp].size;
+    vec3 hiCorner = stack[sp].tileHi;
+    bvec3 onFace = equal(so + size, hiCorner);
+    if (!any(onFace)) return value > 0.0 ? segConstant(t0, t1, value) : true;
+    if (size > 1.0) {
+        int level = size == 128.0 ? 2 : 1;
+        Range h = Range(value, value);
+        for (int d = 1; d < 8; ++d) {
+            ivec3 dd = ivec3((d >> 2) & 1, (d >> 1) & 1, d & 1);
+            if ((dd.x == 1 && !onFace.x) || (dd.y == 1 && !onFace.y) || (dd.z == 1 && !onFace.z)) continue;
+            Range nr = plainAt(level, ivec3(so) + dd * int(size));
+            h.lo = min(h.lo, nr.lo);
+            h.hi = max(h.hi, nr.hi);
+        }
+        if (h.hi <= 0.0) return true;
+        if (h.lo == h.hi) return segConstant(t0, t1, h.lo);
+        push(kVirtual, so, size == 128.0 ? 8.0 : 1.0, size == 128.0 ? 16 : 8, 0u, value, hiCorner, t0, t1);
+        return true;
+    }
+    float c[8];
+    ivec3 ijk = ivec3(so);
+    for (int k = 0; k < 8; ++k) {
+        ivec3 q = ijk + ivec3(k >> 2, (k >> 1) & 1, k & 1);
+        c[k] = all(lessThan(vec3(q), hiCorner)) ? value : valueAt(q);
+    }
+    return segCorners(t0, t1, ijk, c);
+}
+
+// Walks every frame on the stack to its end (or until the ray is opaque). A frame whose last child has
+// been handed out stays until that child's frames above it are done.
+bool walkStack()
+{
+    for (int guard = 0; sp >= 0 && guard < 1000000; ++guard) {
+        if (stack[sp].done) {
+            --sp;
+            continue;
+        }
+        vec3 tn = stack[sp].tNext;
+        int a = tn.x <= tn.y ? (tn.x <= tn.z ? 0 : 2) : (tn.y <= tn.z ? 1 : 2);
+        float tb = stack[sp].tb;
+        float t0 = stack[sp].t, t1 = min(tn[a], tb);
+        ivec3 i = stack[sp].idx;
+        if (!(tn[a] < tb)) stack[sp].done = true;
+        else {
+            int ni = i[a] + stack[sp].stp[a];
+            if (ni < 0 || ni >= stack[sp].n) stack[sp].done = true;
+            else {
+                stack[sp].idx[a] = ni;
+                stack[sp].tNext[a] = (stack[sp].origin[a] + float(ni + (stack[sp].stp[a] > 0 ? 1 : 0)) * stack[sp].size - ro[a]) / rd[a];
+            }
+        }
+        stack[sp].t = t1;
+        if (t1 > t0 && !child(i, t0, t1)) return false;
+    }
+    return true;
+}
+
+bool segLeaf(float t0, float t1, uint leaf, ivec3 origin)
+{
+    ivec3 b = brickBase(leaf);
+#if defined(MARCH) && defined(TRILINEAR) && defined(HARDWARE_FETCH)
+    MARCH_SAMPLES(t0, t1, filtered(b, origin, ro + t * rd))
+#elif defined(MARCH) && defined(TRILINEAR)
+    MARCH_SAMPLES(t0, t1, lerp3From(b, origin, ro + t * rd))
+#elif defined(MARCH)
+    MARCH_SAMPLES(t0, t1, texelFetch(atlas, b + clamp(ivec3(floor(ro + t * rd)) - origin, 0, 7), 0).r)
+#else
+    // The leaf's cells by a DDA of its own (the frame below this one is not disturbed).
+    push(kLeaf, vec3(origin), 1.0, 8, leaf, 0.0, vec3(0.0), t0, t1);
+    int mine = sp;
+    for (int guard = 0; sp >= mine && guard < 64; ++guard) {
+        vec3 tn = stack[sp].tNext;
+        int a = tn.x <= tn.y ? (tn.x <= tn.z ? 0 : 2) : (tn.y <= tn.z ? 1 : 2);
+        float c0 = stack[sp].t, c1 = min(tn[a], stack[sp].tb);
+        ivec3 i = stack[sp].idx;
+        bool done = !(tn[a] < stack[sp].tb);
+        if (!done) {
+            int ni = i[a] + stack[sp].stp[a];
+            if (ni < 0 || ni >= 8) done = true;
+            else {
+                stack[sp].idx[a] = ni;
+                stack[sp].tNext[a] = (float(origin[a]) + float(ni + (stack[sp].stp[a] > 0 ? 1 : 0)) - ro[a]) / rd[a];
+            }
+        }
+        stack[sp].t = c1;
+        if (done) --sp;  // a leaf's cells push nothing
+        if (!(c1 > c0)) continue;
+#ifdef TRILINEAR
+#ifdef HARDWARE_FETCH
+        // Simpson's rule on the texture unit's filtered values (three taps per cell).
+        float f0 = filtered(b, origin, ro + c0 * rd), fm = filtered(b, origin, ro + (0.5 * (c0 + c1)) * rd),
+              f1 = filtered(b, origin, ro + c1 * rd);
+        float I = (c1 - c0) * (f0 + 4.0 * fm + f1) / 6.0;
+        if (I > 0.0) {
+            compositeOptics(sigmaT, emissionRGB, I);
+            if (opaque()) { sp = mine - 1; return false; }
+        }
+#else
+        float c[8];
+        for (int k = 0; k < 8; ++k) c[k] = texelFetch(atlas, b + i + ivec3(k >> 2, (k >> 1) & 1, k & 1), 0).r;
+        if (!segCorners(c0, c1, origin + i, c)) { sp = mine - 1; return false; }
+#endif
+#else
+        float v = texelFetch(atlas, b + i, 0).r;
+        if (v > 0.0 && !segConstant(c0, c1, v)) { sp = mine - 1; return false; }
+#endif
+    }
+    return true;
+#endif
+}
+
+void main()
+{
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (px.x >= resolution.x || px.y >= resolution.y) return;
+    // The camera ray through the pixel's centre, as Camera::ray.
+    float sx = (2.0 * (float(px.x) + 0.5) / float(resolution.x) - 1.0) * halfWidth;
+    float sy = (1.0 - 2.0 * (float(px.y) + 0.5) / float(resolution.y)) * halfWidth * aspect;
+    vec3 o, d;
+    if (perspective) {
+        o = eye;
+        d = normalize(forward + sx * right + sy * up);
+    } else {
+        o = eye + sx * right + sy * up;
+        d = forward;
+    }
+    ro = (indexFromWorld * vec4(o, 1.0)).xyz + cellShift;
+    rd = (indexFromWorld * vec4(d, 0.0)).xyz;
+#ifdef MARCH
+    jitter = pixelJitter(uvec2(px));
+    stepT = stepVoxels / length(rd);
+#endif
+    // From the ray's entry into the density's box: coordinates there stay small, and so do float errors.
+    float ta = 0.0, tb = kInf;
+    if (header.hasDensity != 0u && clipBox(boxLo, boxHi, ta, tb)) {
+        tBase = ta;
+        ro += ta * rd;
+        tb -= ta;
+        // Root entries do not overlap: visit those the ray crosses in the order it enters them.
+        float lastTa = -1.0;
+        int lastIdx = -1;
+        for (uint visited = 0u; visited < header.rootCount; ++visited) {
+            int best = -1;
+            float bestTa = kInf, bestTb = 0.0;
+            for (uint e = 0u; e < header.rootCount; ++e) {
+#ifdef TRILINEAR
+                Range r = roots[e].halo;
+#else
+                Range r = roots[e].plain;
+#endif
+                if (r.hi <= 0.0) continue;
+                vec3 lo = vec3(roots[e].origin.x, roots[e].origin.y, roots[e].origin.z);
+                float a0 = 0.0, b0 = tb;
+                if (!clipBox(lo, lo + 4096.0, a0, b0)) continue;
+                bool after = a0 > lastTa || (a0 == lastTa && int(e) > lastIdx);
+                if (after && (a0 < bestTa || (a0 == bestTa && int(e) < best))) { best = int(e); bestTa = a0; bestTb = b0; }
+            }
+            if (best < 0) break;
+            lastTa = bestTa;
+            lastIdx = best;
+#ifdef TRILINEAR
+            Range r = roots[best].halo;
+#else
+            Range r = roots[best].plain;
+#endif
+            Coord og = roots[best].origin;
+            if (!slot(3, roots[best].child, roots[best].tile, r, vec3(og.x, og.y, og.z), bestTa, bestTb)) break;
+            if (!walkStack()) break;
+        }
+    }
+    vec3 rgb = resL + resT * (environment + background.rgb * background.a);
+    float tAvg = (resT.x + resT.y + resT.z) / 3.0;
+    imageStore(outImage, px, vec4(rgb, 1.0 - tAvg + tAvg * background.a));
+}
