@@ -154,3 +154,16 @@ set_tests_properties(convert_real PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # docs/cli.md lists exactly the options each command's generated --help lists.
 add_test(NAME cli_docs_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_docs_test.sh $<TARGET_FILE:brume> ${CMAKE_SOURCE_DIR}/docs/cli.md)
+
+# The GPU path against the CPU on whatever device EGL finds (llvmpipe in CI; fails there without a context),
+# and every shader variant the host builds compiled by glslangValidator.
+add_executable(gpu_tests gpu/gpu_test.cpp)
+target_link_libraries(gpu_tests PRIVATE brume_gpu brume_convert GTest::gtest_main ${LOG4CPLUS_LIBRARY})
+target_compile_definitions(gpu_tests PRIVATE
+  BRUME_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data/vdb"
+  BRUME_SAMPLES_EXE="$<TARGET_FILE:brume_samples>")
+add_dependencies(gpu_tests brume_samples)
+gtest_discover_tests(gpu_tests PROPERTIES TIMEOUT 600)
+add_test(NAME gpu_shaders_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gpu/shaders_test.sh ${CMAKE_SOURCE_DIR}/src/gpu/raycast.comp
+                                        ${CMAKE_SOURCE_DIR}/include)
+set_tests_properties(gpu_shaders_test PROPERTIES SKIP_RETURN_CODE 77)

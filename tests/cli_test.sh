@@ -192,6 +192,16 @@ check iso-render 0 "$brume" render "$dir/cloud.vdb" -o "$dir/iso.png" --res 64x3
 check iso-bad-value 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0
 check aov-without-iso 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth
 check iso-with-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --integrator slices
+# The GPU path's flags, and what it refuses (the refusal is found before any context is made).
+check device-bad 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --device gpx
+check device-index-bad 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --device gpu:x
+check gpu-format-on-cpu 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --gpu-format r16f
+check gpu-refuses-iso 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --device gpu
+check gpu-refuses-error 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --error 1e-3 --device gpu
+check turntable-zero 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --turntable 0
+# A turntable writes its frames, numbered in place of the #s.
+check turntable 0 "$brume" render "$dir/cloud.vdb" -o "$dir/spin.##.png" --res 16x16 --turntable 3 --quiet
+for k in 00 01 02; do [ -s "$dir/spin.$k.png" ] || { echo "FAIL turntable: no frame $k"; fails=$((fails + 1)); }; done
 
 echo "$pass passed, $fails failed"
 [ "$fails" = 0 ]

@@ -758,6 +758,7 @@ int renderWith(const RenderArgs& ra)
         scene.volumes.push_back(v);
     }
     const int threads = ra.threads;
+    const std::optional<GpuOptions> gpu = gpuOptions(ra);
     applyOverrides(ra, scene);
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
     checkWritable(scene.film.output);
@@ -921,6 +922,8 @@ int renderWith(const RenderArgs& ra)
     } catch (const ValueError& e) {
         throw UsageError(e.what());
     }
+    // What the GPU does with the plan, or its refusal, before any note.
+    const std::vector<std::string> gpuLines = gpu ? gpuExplain(plan, *gpu) : std::vector<std::string>{};
     if (!ra.quiet && !ra.explain)
         for (const std::string& line : chosenLines) std::fprintf(stderr, "brume: note: %s\n", line.c_str());
     if (bad.total() && !ra.quiet)
@@ -948,12 +951,8 @@ int renderWith(const RenderArgs& ra)
                         a.z, medium.densityScale, e.x, e.y, e.z, medium.g);
         }
     }
-    const std::optional<GpuOptions> gpu = gpuOptions(ra);
-    if (gpu) {
-        const std::vector<std::string> lines = gpuExplain(plan, *gpu);
-        if (ra.explain && !ra.json)
-            for (const std::string& line : lines) std::printf("plan: %s\n", line.c_str());
-    }
+    if (gpu && ra.explain && !ra.json)
+        for (const std::string& line : gpuLines) std::printf("plan: %s\n", line.c_str());
     if (ra.dryRun) return 0;
     RenderStats stats;
     std::unique_ptr<GpuRenderer> gpuRenderer;
@@ -961,27 +960,38 @@ int renderWith(const RenderArgs& ra)
         gpuRenderer = std::make_unique<GpuRenderer>(plan, *gpu);
         const GpuRenderer::Facts& f = gpuRenderer->facts();
         if (!ra.quiet)
+        {
             std::fprintf(stderr, "brume: gpu: %s; upload %.3f s (atlas %dx%dx%d bricks, %.1f MiB; tree %.1f MiB), compile %.3f s\n",
                          f.device.c_str(), f.uploadSeconds, f.bricks[0], f.bricks[1], f.bricks[2], f.atlasBytes / 1048576.0,
                          f.treeBytes / 1048576.0, f.compileSeconds);
+            if (f.latticeRays > 0)
+                std::fprintf(stderr, "brume: gpu: light lattices at every %d%s voxel: %s walks in %.3f s\n", f.latticeStride,
+                             f.latticeStride == 1 ? "" : "th", human(f.latticeRays).c_str(), f.latticeSeconds);
+        }
     }
     auto frame = [&](const Camera& c, RenderStats& st) {
         return gpuRenderer ? gpuRenderer->render(c, scene.film, st) : renderFrame(c, plan, scene.film, opts, st);
     };
     if (ra.turntable > 0) {
+        double device = 0.0;  // the GPU's own time, dispatch to finished, without the readback
         for (int k = 0; k < ra.turntable; ++k) {
             RenderStats st;
             const std::string out = framePath(scene.film.output, k);
             writeImage(out, frame(turned(cam, double(k) / ra.turntable), st));
             stats.rays += st.rays;
             stats.seconds += st.seconds;
+            if (gpuRenderer) device += gpuRenderer->facts().lastFrameSeconds;
             if (!ra.quiet && isatty(2))
                 std::fprintf(stderr, "brume: turntable frame %d/%d in %.3f s -> %s\n", k + 1, ra.turntable, st.seconds, out.c_str());
         }
-        if (!ra.quiet)
+        if (!ra.quiet) {
             std::fprintf(stderr, "brume: turntable of %d frames %dx%d in %.3f s (%.2f ms a frame, %.1f frames/s) -> %s\n", ra.turntable,
                          cam.width, cam.height, stats.seconds, 1e3 * stats.seconds / ra.turntable, ra.turntable / std::max(stats.seconds, 1e-9),
                          framePath(scene.film.output, 0).c_str());
+            if (gpuRenderer)
+                std::fprintf(stderr, "brume: on the device: %.2f ms a frame (%.1f frames/s) without the readback\n", 1e3 * device / ra.turntable,
+                             ra.turntable / std::max(device, 1e-9));
+        }
         return 0;
     }
     Image img = frame(cam, stats);

@@ -14,4 +14,5 @@ GpuRenderer::GpuRenderer(const RenderPlan&, const GpuOptions&) { notBuilt(); }
 GpuRenderer::~GpuRenderer() = default;
 Image GpuRenderer::render(const Camera&, const FilmDesc&, RenderStats&) { notBuilt(); }
 const GpuRenderer::Facts& GpuRenderer::facts() const { notBuilt(); }
+std::vector<float> GpuRenderer::probe(const std::vector<Coord>&) { notBuilt(); }
 } // namespace brume

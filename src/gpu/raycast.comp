@@ -9,6 +9,11 @@
 //   MARCH              a jittered fixed-step march (else the closed form per cell: exact)
 //   EMISSION           the medium emits (else only transmittance is computed)
 //   TRANSFER           the optics come from a transfer function (MARCH only), read from a buffer
+//   LIGHTS             single scattering from directional lights through their transmittance lattices
+//                      (MARCH only)
+//   SHADOW_BUILD       the other entry: one invocation per lattice point writes the density integral from
+//                      it to the light (the same walk, accumulating instead of compositing)
+//   PROBE              a test's entry: the tree's values and ranges at given voxels, as the walk reads them
 // glslangValidator compiles this file as it is (tests/gpu/shaders_test.sh); the host replaces the two lines
 // below with flat_layout.h's text and adds the defines after #version.
 #extension GL_GOOGLE_include_directive : require
@@ -16,10 +21,9 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = 0) readonly buffer Header { FlatHeader header; };
-layout(std430, binding = 1) readonly buffer Roots { RootEntry roots[]; };
-layout(std430, binding = 2) readonly buffer Uppers { FlatUpper uppers[]; };
-layout(std430, binding = 3) readonly buffer Lowers { FlatLower lowers[]; };
+// The flat tree's header, root entries, upper and lower nodes (not the leaves), read as words at the
+// layout's word offsets (flat_layout.h).
+layout(std430, binding = 0) readonly buffer Tree { uint tw[]; };
 layout(binding = 0) uniform sampler3D atlas;
 layout(rgba32f, binding = 0) writeonly uniform image2D outImage;
 
@@ -44,7 +48,59 @@ layout(std430, binding = 4) readonly buffer Transfer { float tfData[]; };
 uniform int tfCount;
 uniform float tfUnitDistance;   // 0: opacity is extinction
 #endif
+#ifdef LIGHTS
+// Per directional light: the unit direction to it, its radiance, and its lattice of density integrals (every
+// `latticeStride`-th voxel from latticeLo, index space), read with the frame's filter.
+uniform int lightCount;
+uniform vec3 lightToLight[4], lightRadiance[4];
+uniform vec3 sigmaS;
+uniform float phaseG;
+// Four samplers, not an array: Mesa 22's llvmpipe reads the atlas as zeros when a sampler array follows it.
+layout(binding = 1) uniform sampler3D shadowLattice0;
+layout(binding = 2) uniform sampler3D shadowLattice1;
+layout(binding = 3) uniform sampler3D shadowLattice2;
+layout(binding = 4) uniform sampler3D shadowLattice3;
+uniform vec3 latticeLo, latticeDims;
+uniform float latticeStride;
+uniform vec3 lightGradient[4];  // nearest, stride 1: minus d(path length to the light) / d(index point)
+#endif
+#ifdef SHADOW_BUILD
+layout(r32f, binding = 1) writeonly uniform image3D latticeOut;
+uniform vec3 latticeLo, toLight;
+uniform ivec3 latticeSize;
+uniform float latticeStride, stopAt;
+uniform mat4 worldFromIndex;
+float sumD = 0.0;
+#endif
 float kInf = uintBitsToFloat(0x7f800000u);  // (not const: GLSL 4.3 folds no bit casts)
+
+
+// ---------------------------------------------------------------------------------------------------------
+// The tree's fields.
+const uint kUnitWords = BRUME_SECTION_BYTES / 4u;
+uint rootCount() { return tw[BRUME_HEADER_ROOT_COUNT]; }
+uint rootWord(uint e) { return tw[BRUME_HEADER_ROOT_OFFSET] * kUnitWords + e * BRUME_ROOT_WORDS; }
+ivec3 wordsCoord(uint w) { return ivec3(int(tw[w]), int(tw[w + 1u]), int(tw[w + 2u])); }
+Range wordsRange(uint w) { return Range(uintBitsToFloat(tw[w]), uintBitsToFloat(tw[w + 1u])); }
+ivec3 rootOrigin(uint e) { return wordsCoord(rootWord(e)); }
+uint rootChild(uint e) { return tw[rootWord(e) + 3u]; }
+float rootTile(uint e) { return uintBitsToFloat(tw[rootWord(e) + 4u]); }
+Range rootRange(uint e, bool halo) { return wordsRange(rootWord(e) + (halo ? 7u : 5u)); }
+// Node n of the upper (slots 32768) or lower (4096) section: its first word.
+uint upperWord(uint n)
+{
+    return tw[BRUME_HEADER_UPPER_OFFSET] * kUnitWords + n * (BRUME_NODE_HEAD_WORDS + 6u * uint(BRUME_UPPER_SLOTS));
+}
+uint lowerWord(uint n)
+{
+    return tw[BRUME_HEADER_LOWER_OFFSET] * kUnitWords + n * (BRUME_NODE_HEAD_WORDS + 6u * uint(BRUME_LOWER_SLOTS));
+}
+uint nodeChild(uint w, uint slots, int s) { return tw[w + BRUME_NODE_HEAD_WORDS + uint(s)]; }
+float nodeTile(uint w, uint slots, int s) { return uintBitsToFloat(tw[w + BRUME_NODE_HEAD_WORDS + slots + uint(s)]); }
+Range nodeRange(uint w, uint slots, int s, bool halo)
+{
+    return wordsRange(w + BRUME_NODE_HEAD_WORDS + (halo ? 4u : 2u) * slots + 2u * uint(s));
+}
 
 // ---------------------------------------------------------------------------------------------------------
 // The jitter: splitmix64 of (seed, x, y) as src/render/renderer.cpp's pixelJitter, in 32-bit halves.
@@ -84,11 +140,13 @@ ivec3 brickBase(uint leaf)
 // Index of the root entry holding cell c, or -1.
 int rootAt(ivec3 c)
 {
-    for (uint i = 0u; i < header.rootCount; ++i) {
-        ivec3 o = ivec3(roots[i].origin.x, roots[i].origin.y, roots[i].origin.z);
-        if (all(greaterThanEqual(c, o)) && all(lessThan(c, o + 4096))) return int(i);
+    // No return inside the loop: Mesa 22's llvmpipe got every call after an invocation's first wrong so.
+    int found = -1;
+    for (uint i = 0u; i < rootCount(); ++i) {
+        ivec3 o = rootOrigin(i);
+        if (found < 0 && all(greaterThanEqual(c, o)) && all(lessThan(c, o + 4096))) found = int(i);
     }
-    return -1;
+    return found;
 }
 
 int upperSlot(ivec3 c) { ivec3 s = (c >> 7) & 31; return (s.x << 10) | (s.y << 5) | s.z; }
@@ -99,14 +157,14 @@ float valueAt(ivec3 c)
 {
     int r = rootAt(c);
     if (r < 0) return 0.0;
-    uint u = roots[r].child;
-    if (u == BRUME_NO_CHILD) return roots[r].tile;
+    uint u = rootChild(uint(r));
+    if (u == BRUME_NO_CHILD) return rootTile(uint(r));
     int s = upperSlot(c);
-    uint l = uppers[u].child[s];
-    if (l == BRUME_NO_CHILD) return uppers[u].tile[s];
+    uint uw = upperWord(u), l = nodeChild(uw, BRUME_UPPER_SLOTS, s);
+    if (l == BRUME_NO_CHILD) return nodeTile(uw, BRUME_UPPER_SLOTS, s);
     int s2 = lowerSlot(c);
-    uint f = lowers[l].child[s2];
-    if (f == BRUME_NO_CHILD) return lowers[l].tile[s2];
+    uint lw = lowerWord(l), f = nodeChild(lw, BRUME_LOWER_SLOTS, s2);
+    if (f == BRUME_NO_CHILD) return nodeTile(lw, BRUME_LOWER_SLOTS, s2);
     return texelFetch(atlas, brickBase(f) + (c & 7), 0).r;
 }
 
@@ -116,12 +174,12 @@ Range plainAt(int level, ivec3 c)
 {
     int r = rootAt(c);
     if (r < 0) return Range(0.0, 0.0);
-    uint u = roots[r].child;
-    if (level == 3 || u == BRUME_NO_CHILD) return roots[r].plain;
+    uint u = rootChild(uint(r));
+    if (level == 3 || u == BRUME_NO_CHILD) return rootRange(uint(r), false);
     int s = upperSlot(c);
-    uint l = uppers[u].child[s];
-    if (level == 2 || l == BRUME_NO_CHILD) return uppers[u].plain[s];
-    return lowers[l].plain[lowerSlot(c)];
+    uint uw = upperWord(u), l = nodeChild(uw, BRUME_UPPER_SLOTS, s);
+    if (level == 2 || l == BRUME_NO_CHILD) return nodeRange(uw, BRUME_UPPER_SLOTS, s, false);
+    return nodeRange(lowerWord(l), BRUME_LOWER_SLOTS, lowerSlot(c), false);
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -131,6 +189,12 @@ vec3 ro, rd;     // the ray in cell space, from its entry into the density box
 float tBase;     // world t of ro from the eye
 float jitter;
 float stepT;     // MARCH: the step in world units along this ray
+
+float lerp3(float c[8], vec3 f)
+{
+    float x00 = mix(c[0], c[4], f.x), x01 = mix(c[1], c[5], f.x), x10 = mix(c[2], c[6], f.x), x11 = mix(c[3], c[7], f.x);
+    return mix(mix(x00, x01, f.z), mix(x10, x11, f.z), f.y);
+}
 
 // exp(x) - 1 to a few ulps for any x (Kahan's way: float has no expm1, and exp(x) - 1 loses the digits of
 // a thin segment's emission).
@@ -149,7 +213,7 @@ void compositeOptics(vec3 sigma, vec3 source, float len)
 {
     for (int c = 0; c < 3; ++c) {
         float tau = sigma[c] * len;
-#ifdef EMISSION
+#if defined(EMISSION) || defined(LIGHTS)
         float own = sigma[c] > 0.0 ? source[c] / sigma[c] * -expm1f(-tau) : source[c] * len;
         resL[c] += resT[c] * own;
 #endif
@@ -158,6 +222,18 @@ void compositeOptics(vec3 sigma, vec3 source, float len)
 }
 
 bool opaque() { return max(resT.x, max(resT.y, resT.z)) < threshold; }
+
+// A piece of value integral I (exact segments): composited, or added to the shadow ray's integral.
+bool addIntegral(float I)
+{
+#ifdef SHADOW_BUILD
+    sumD += I;
+    return sumD < stopAt;
+#else
+    compositeOptics(sigmaT, emissionRGB, I);
+    return !opaque();
+#endif
+}
 
 #ifdef TRANSFER
 float tfValue(int i) { return tfData[5 * i]; }
@@ -180,8 +256,50 @@ vec4 tfAt(float v)
 float minusLog1m(float a) { return a < 1e-2 ? a * (1.0 + a * (0.5 + a * (1.0 / 3.0 + a * 0.25))) : -log(1.0 - a); }
 #endif
 
-// The optics of a sample of value v: extinction and source (emission) per world unit.
-void optics(float v, out vec3 sigma, out vec3 source)
+#ifdef LIGHTS
+vec3 lightPhase[4];  // per light along this ray: Henyey-Greenstein phase (directional lights: constant)
+
+// The density integral to light l from cell-space point p (value v there), as ShadowCache::densityIntegral:
+// trilinear between lattice points; nearest at stride 1, the point's own voxel centre moved along the
+// light through the voxel's density.
+float latticeFetch(int l, ivec3 i)
+{
+    return l == 0 ? texelFetch(shadowLattice0, i, 0).r : l == 1 ? texelFetch(shadowLattice1, i, 0).r
+         : l == 2 ? texelFetch(shadowLattice2, i, 0).r : texelFetch(shadowLattice3, i, 0).r;
+}
+float latticeFiltered(int l, vec3 u)
+{
+    return l == 0 ? texture(shadowLattice0, u).r : l == 1 ? texture(shadowLattice1, u).r
+         : l == 2 ? texture(shadowLattice2, u).r : texture(shadowLattice3, u).r;
+}
+
+float lightIntegral(int l, vec3 p, float v)
+{
+#ifndef TRILINEAR
+    if (latticeStride == 1.0) {
+        vec3 idx = p - 0.5;
+        vec3 c = floor(idx + 0.5);
+        float D = latticeFetch(l, ivec3(c - latticeLo));
+        return max(0.0, D - v * dot(idx - c, lightGradient[l]));
+    }
+    vec3 q = (p - 0.5 - latticeLo) / latticeStride;
+#else
+    vec3 q = (p - latticeLo) / latticeStride;
+#endif
+#ifdef HARDWARE_FETCH
+    return latticeFiltered(l, (q + 0.5) / latticeDims);
+#else
+    ivec3 i = clamp(ivec3(floor(q)), ivec3(0), ivec3(latticeDims) - 2);
+    vec3 f = q - vec3(i);
+    float c[8];
+    for (int k = 0; k < 8; ++k) c[k] = latticeFetch(l, i + ivec3(k >> 2, (k >> 1) & 1, k & 1));
+    return lerp3(c, f);
+#endif
+}
+#endif
+
+// The optics of a sample of value v at cell-space point p: extinction and source per world unit.
+void optics(float v, vec3 p, out vec3 sigma, out vec3 source)
 {
 #ifdef TRANSFER
     vec4 co = tfAt(v);
@@ -192,21 +310,25 @@ void optics(float v, out vec3 sigma, out vec3 source)
     sigma = sigmaT * v;
     source = emissionRGB * v;
 #endif
+#ifdef LIGHTS
+    for (int l = 0; l < lightCount; ++l)
+        source += sigmaS * v * lightPhase[l] * lightRadiance[l] * exp(-sigmaT * lightIntegral(l, p, v));
+#endif
 }
 
 #ifdef MARCH
 // The samples of the march inside [t0, t1): t = (k + jitter) h from the eye, each standing for a step h.
-// `at(t)` is the value there; the three callers differ only in it, so the loop is a macro.
+// VALUE is the value at t (an expression in t); the callers differ only in it, so the loop is a macro.
 #define MARCH_SAMPLES(t0, t1, VALUE)                                                     \
     {                                                                                    \
         float k = ceil((tBase + (t0)) / stepT - jitter);                                \
         float t = (k + jitter) * stepT - tBase;                                          \
         if (t < (t0)) { k += 1.0; t = (k + jitter) * stepT - tBase; }                   \
         for (int guard = 0; t < (t1) && guard < 1000000; ++guard) {                     \
-            float v = VALUE;                                                             \
-            if (v > 0.0) {                                                               \
+            float sampleValue = VALUE;                                                   \
+            if (sampleValue > 0.0) {                                                     \
                 vec3 sg, sc;                                                             \
-                optics(v, sg, sc);                                                       \
+                optics(sampleValue, ro + t * rd, sg, sc);                                \
                 compositeOptics(sg, sc, stepT);                                          \
                 if (opaque()) return false;                                              \
             }                                                                            \
@@ -217,19 +339,12 @@ void optics(float v, out vec3 sigma, out vec3 source)
     }
 #endif
 
-float lerp3(float c[8], vec3 f)
-{
-    float x00 = mix(c[0], c[4], f.x), x01 = mix(c[1], c[5], f.x), x10 = mix(c[2], c[6], f.x), x11 = mix(c[3], c[7], f.x);
-    return mix(mix(x00, x01, f.z), mix(x10, x11, f.z), f.y);
-}
-
 bool segConstant(float t0, float t1, float v)
 {
 #ifdef MARCH
     MARCH_SAMPLES(t0, t1, v)
 #else
-    compositeOptics(sigmaT, emissionRGB, v * (t1 - t0));
-    return !opaque();
+    return addIntegral(v * (t1 - t0));
 #endif
 }
 
@@ -247,8 +362,7 @@ bool segCorners(float t0, float t1, ivec3 ijk, float c[8])
     // The value along the ray is a cubic: Simpson's rule integrates it exactly (the CPU's cellIntegral).
     float tm = 0.5 * (t0 + t1);
     float I = (t1 - t0) * (lerp3(c, base + t0 * rd) + 4.0 * lerp3(c, base + tm * rd) + lerp3(c, base + t1 * rd)) / 6.0;
-    compositeOptics(sigmaT, emissionRGB, I);
-    return !opaque();
+    return addIntegral(I);
 #endif
 }
 
@@ -356,12 +470,11 @@ bool slot(int level, uint child, float tile, Range range, vec3 so, float t0, flo
     }
     if (level == 1) return segLeaf(t0, t1, child, ivec3(so));
     float ta = t0, tb = t1;
-    if (level == 3) {
-        Coord lo = uppers[child].contentLo[kHalo], hi = uppers[child].contentHi[kHalo];
-        if (clipBox(vec3(lo.x, lo.y, lo.z), vec3(hi.x, hi.y, hi.z), ta, tb)) push(kUpper, so, 128.0, 32, child, 0.0, vec3(0.0), ta, tb);
-    } else {
-        Coord lo = lowers[child].contentLo[kHalo], hi = lowers[child].contentHi[kHalo];
-        if (clipBox(vec3(lo.x, lo.y, lo.z), vec3(hi.x, hi.y, hi.z), ta, tb)) push(kLower, so, 8.0, 16, child, 0.0, vec3(0.0), ta, tb);
+    uint w = level == 3 ? upperWord(child) : lowerWord(child);
+    vec3 lo = vec3(wordsCoord(w + 3u + 3u * uint(kHalo))), hi = vec3(wordsCoord(w + 9u + 3u * uint(kHalo)));
+    if (clipBox(lo, hi, ta, tb)) {
+        if (level == 3) push(kUpper, so, 128.0, 32, w, 0.0, vec3(0.0), ta, tb);
+        else push(kLower, so, 8.0, 16, w, 0.0, vec3(0.0), ta, tb);
     }
     return true;
 }
@@ -372,23 +485,16 @@ bool child(ivec3 i, float t0, float t1)
     int kind = stack[sp].kind;
     uint node = stack[sp].node;
     vec3 so = stack[sp].origin + vec3(i) * stack[sp].size;
+    // An internal node's frame holds its first word.
     if (kind == kUpper) {
         int s = (i.x << 10) | (i.y << 5) | i.z;
-#ifdef TRILINEAR
-        Range r = uppers[node].halo[s];
-#else
-        Range r = uppers[node].plain[s];
-#endif
-        return slot(2, uppers[node].child[s], uppers[node].tile[s], r, so, t0, t1);
+        return slot(2, nodeChild(node, BRUME_UPPER_SLOTS, s), nodeTile(node, BRUME_UPPER_SLOTS, s),
+                    nodeRange(node, BRUME_UPPER_SLOTS, s, kHalo == 1), so, t0, t1);
     }
     if (kind == kLower) {
         int s = (i.x << 8) | (i.y << 4) | i.z;
-#ifdef TRILINEAR
-        Range r = lowers[node].halo[s];
-#else
-        Range r = lowers[node].plain[s];
-#endif
-        return slot(1, lowers[node].child[s], lowers[node].tile[s], r, so, t0, t1);
+        return slot(1, nodeChild(node, BRUME_LOWER_SLOTS, s), nodeTile(node, BRUME_LOWER_SLOTS, s),
+                    nodeRange(node, BRUME_LOWER_SLOTS, s, kHalo == 1), so, t0, t1);
     }
     // kVirtual: a tile whose halo reaches into its +side neighbours (trilinear only). Children inside it,
     // away from its +faces, hold its value; those on a +face are bounded by the neighbours' ranges and
@@ -486,10 +592,7 @@ bool segLeaf(float t0, float t1, uint leaf, ivec3 origin)
         float f0 = filtered(b, origin, ro + c0 * rd), fm = filtered(b, origin, ro + (0.5 * (c0 + c1)) * rd),
               f1 = filtered(b, origin, ro + c1 * rd);
         float I = (c1 - c0) * (f0 + 4.0 * fm + f1) / 6.0;
-        if (I > 0.0) {
-            compositeOptics(sigmaT, emissionRGB, I);
-            if (opaque()) { sp = mine - 1; return false; }
-        }
+        if (I > 0.0 && !addIntegral(I)) { sp = mine - 1; return false; }
 #else
         float c[8];
         for (int k = 0; k < 8; ++k) c[k] = texelFetch(atlas, b + i + ivec3(k >> 2, (k >> 1) & 1, k & 1), 0).r;
@@ -504,6 +607,70 @@ bool segLeaf(float t0, float t1, uint leaf, ivec3 origin)
 #endif
 }
 
+// Walks the cell-space ray ro + t rd (already set) over [0, tMax), clipped to the density's box first.
+void walkRay(float tMax)
+{
+    // From the ray's entry into the density's box: coordinates there stay small, and so do float errors.
+    float ta = 0.0, tb = tMax;
+    if (tw[BRUME_HEADER_HAS_DENSITY] == 0u || !clipBox(boxLo, boxHi, ta, tb)) return;
+    tBase = ta;
+    ro += ta * rd;
+    tb -= ta;
+    // Root entries do not overlap: visit those the ray crosses in the order it enters them.
+    float lastTa = -1.0;
+    int lastIdx = -1;
+    for (uint visited = 0u; visited < rootCount(); ++visited) {
+        int best = -1;
+        float bestTa = kInf, bestTb = 0.0;
+        for (uint e = 0u; e < rootCount(); ++e) {
+            if (rootRange(e, kHalo == 1).hi <= 0.0) continue;
+            vec3 lo = vec3(rootOrigin(e));
+            float a0 = 0.0, b0 = tb;
+            if (!clipBox(lo, lo + 4096.0, a0, b0)) continue;
+            bool after = a0 > lastTa || (a0 == lastTa && int(e) > lastIdx);
+            if (after && (a0 < bestTa || (a0 == bestTa && int(e) < best))) { best = int(e); bestTa = a0; bestTb = b0; }
+        }
+        if (best < 0) return;
+        lastTa = bestTa;
+        lastIdx = best;
+        uint e = uint(best);
+        if (!slot(3, rootChild(e), rootTile(e), rootRange(e, kHalo == 1), vec3(rootOrigin(e)), bestTa, bestTb)) return;
+        if (!walkStack()) return;
+    }
+}
+
+#ifdef SHADOW_BUILD
+// One lattice point: the density integral from its voxel centre towards the light.
+void main()
+{
+    ivec3 q = ivec3(gl_GlobalInvocationID);
+    if (any(greaterThanEqual(q, latticeSize))) return;
+    vec3 indexPoint = latticeLo + latticeStride * vec3(q);
+    vec3 world = (worldFromIndex * vec4(indexPoint, 1.0)).xyz;
+    ro = (indexFromWorld * vec4(world, 1.0)).xyz + cellShift;
+    rd = (indexFromWorld * vec4(toLight, 0.0)).xyz;
+    walkRay(kInf);
+    imageStore(latticeOut, q, vec4(sumD));
+}
+#elif defined(PROBE)
+layout(std430, binding = 5) readonly buffer ProbeIn { int probeCells[]; };  // x, y, z per probe
+layout(std430, binding = 6) writeonly buffer ProbeOut { float probeOut[]; };  // value, then lo, hi at levels 1, 2, 3
+uniform int probeCount;
+void main()
+{
+    int i = int(gl_WorkGroupID.x) * 64 + int(gl_LocalInvocationIndex);
+    if (i >= probeCount) return;
+    ivec3 c = ivec3(probeCells[3 * i], probeCells[3 * i + 1], probeCells[3 * i + 2]);
+    Range r1 = plainAt(1, c), r2 = plainAt(2, c), r3 = plainAt(3, c);
+    probeOut[7 * i] = valueAt(c);
+    probeOut[7 * i + 1] = r1.lo;
+    probeOut[7 * i + 2] = r1.hi;
+    probeOut[7 * i + 3] = r2.lo;
+    probeOut[7 * i + 4] = r2.hi;
+    probeOut[7 * i + 5] = r3.lo;
+    probeOut[7 * i + 6] = r3.hi;
+}
+#else
 void main()
 {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
@@ -525,45 +692,17 @@ void main()
     jitter = pixelJitter(uvec2(px));
     stepT = stepVoxels / length(rd);
 #endif
-    // From the ray's entry into the density's box: coordinates there stay small, and so do float errors.
-    float ta = 0.0, tb = kInf;
-    if (header.hasDensity != 0u && clipBox(boxLo, boxHi, ta, tb)) {
-        tBase = ta;
-        ro += ta * rd;
-        tb -= ta;
-        // Root entries do not overlap: visit those the ray crosses in the order it enters them.
-        float lastTa = -1.0;
-        int lastIdx = -1;
-        for (uint visited = 0u; visited < header.rootCount; ++visited) {
-            int best = -1;
-            float bestTa = kInf, bestTb = 0.0;
-            for (uint e = 0u; e < header.rootCount; ++e) {
-#ifdef TRILINEAR
-                Range r = roots[e].halo;
-#else
-                Range r = roots[e].plain;
-#endif
-                if (r.hi <= 0.0) continue;
-                vec3 lo = vec3(roots[e].origin.x, roots[e].origin.y, roots[e].origin.z);
-                float a0 = 0.0, b0 = tb;
-                if (!clipBox(lo, lo + 4096.0, a0, b0)) continue;
-                bool after = a0 > lastTa || (a0 == lastTa && int(e) > lastIdx);
-                if (after && (a0 < bestTa || (a0 == bestTa && int(e) < best))) { best = int(e); bestTa = a0; bestTb = b0; }
-            }
-            if (best < 0) break;
-            lastTa = bestTa;
-            lastIdx = best;
-#ifdef TRILINEAR
-            Range r = roots[best].halo;
-#else
-            Range r = roots[best].plain;
-#endif
-            Coord og = roots[best].origin;
-            if (!slot(3, roots[best].child, roots[best].tile, r, vec3(og.x, og.y, og.z), bestTa, bestTb)) break;
-            if (!walkStack()) break;
-        }
+#ifdef LIGHTS
+    for (int l = 0; l < lightCount; ++l) {
+        // hgPhase(dot(-toLight, -d), g), as src/render/phase.h
+        float cosTheta = dot(lightToLight[l], d), g = phaseG;
+        float denom = 1.0 + g * g - 2.0 * g * cosTheta;
+        lightPhase[l] = vec3(denom > 1e-12 ? (1.0 - g * g) / (4.0 * 3.14159265358979 * denom * sqrt(denom)) : 0.0);
     }
+#endif
+    walkRay(kInf);
     vec3 rgb = resL + resT * (environment + background.rgb * background.a);
     float tAvg = (resT.x + resT.y + resT.z) / 3.0;
     imageStore(outImage, px, vec4(rgb, 1.0 - tAvg + tAvg * background.a));
 }
+#endif

@@ -38,8 +38,13 @@ std::string mib(double bytes)
 
 // What the GPU computes for the plan: the kernel's defines.
 struct Kernel {
-    bool trilinear = true, march = false, transfer = false, emission = false;
+    bool trilinear = true, march = false, transfer = false, emission = false, lights = false;
 };
+constexpr int kMaxLights = 4;
+
+// The lattice's stride asked for: the transmittance cache's where the plan has one, else every voxel (the
+// GPU's stand-in for the CPU's exact shadow rays).
+int latticeStrideFor(const RenderPlan& plan) { return plan.shadowCache ? std::max(1, plan.integrator.shadowCacheStride) : 1; }
 
 Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, const GpuOptions& opts)
 {
@@ -58,7 +63,13 @@ Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, cons
     default: break;
     }
     if (plan.multipleScattering) refuse("multiple scattering (--bounces)");
-    if (plan.scattering) refuse("lights (scattering)");
+    if (plan.scattering) {
+        for (const Light& l : plan.lights)
+            if (l.type != Light::Type::Directional) refuse("point lights");
+        if (plan.lights.size() > size_t(kMaxLights)) refuse("more than " + std::to_string(kMaxLights) + " directional lights");
+        k.lights = true;
+        k.march = true;
+    }
     if (plan.slice) refuse("a slice plane (--slice-plane)");
     if (plan.layers.size() != 1) refuse("several grids in one frame (emission or temperature grids, several volumes)");
     const Layer& layer = plan.layers[0];
@@ -72,7 +83,7 @@ Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, cons
         k.transfer = true;
         k.march = true;
     } else if (layer.medium->proportional(m)) {
-        k.march = plan.kernel == RayKernel::March;
+        k.march = k.lights || plan.kernel == RayKernel::March;
     } else {
         refuse("a grid whose optics are neither a density nor a transfer function (" + layer.medium->describe() + ")");
     }
@@ -84,7 +95,14 @@ Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, cons
                                                                  : "eight texelFetch reads per point, interpolated in the shader";
     char step[64];
     std::snprintf(step, sizeof step, "%g", integ.step);
-    if (k.transfer)
+    if (k.lights)
+        explain->push_back(std::string("gpu: single scattering from ") + std::to_string(plan.lights.size()) +
+                           " directional light" + (plan.lights.size() == 1 ? "" : "s") +
+                           ", each through a lattice of density integrals to the light built on the GPU by exact walks from "
+                           "voxel centres (every " + std::to_string(latticeStrideFor(plan)) +
+                           "th voxel, or coarser where it would not fit), read as the CPU's transmittance cache reads its own; "
+                           "the camera ray marched at a step of " + step + " voxels, jittered per pixel as the CPU's march");
+    else if (k.transfer)
         explain->push_back(std::string("gpu: the transfer function marched at a step of ") + step +
                            " voxels, jittered per pixel as the CPU's march (the GPU has no exact transfer-function integration: "
                            "--device cpu --integrator exact for it), " + filter + ", " + fetch);
@@ -137,15 +155,20 @@ GLuint compile(const std::string& source)
 }
 
 // raycast.comp with its defines after #version and flat_layout.h in place of its include.
-std::string shaderSource(const Kernel& k, const GpuOptions& opts)
+// The other entries (SHADOW_BUILD, PROBE) take only the filter's defines.
+std::string shaderSource(const Kernel& k, const GpuOptions& opts, bool shadowBuild = false, bool probe = false)
 {
     std::string s = kRaycastSource;
     std::string defines;
+    const bool camera = !shadowBuild && !probe;
+    if (probe) defines += "#define PROBE\n";
+    if (shadowBuild) defines += "#define SHADOW_BUILD\n";
     if (k.trilinear) defines += "#define TRILINEAR\n";
-    if (opts.fetch == GpuFetch::Hardware) defines += "#define HARDWARE_FETCH\n";
-    if (k.march) defines += "#define MARCH\n";
-    if (k.transfer) defines += "#define TRANSFER\n";
-    if (k.emission) defines += "#define EMISSION\n";
+    if (k.trilinear && opts.fetch == GpuFetch::Hardware) defines += "#define HARDWARE_FETCH\n";
+    if (camera && k.lights) defines += "#define LIGHTS\n";
+    if (camera && k.march) defines += "#define MARCH\n";
+    if (camera && k.transfer) defines += "#define TRANSFER\n";
+    if (camera && k.emission) defines += "#define EMISSION\n";
     auto replaceLine = [&](const std::string& line, const std::string& with) {
         size_t at = s.find(line);
         BRUME_CHECK(at != std::string::npos, line);
@@ -178,6 +201,12 @@ struct GpuRenderer::Impl {
     GLuint treeBuffer = 0, tfBuffer = 0, atlas = 0, program = 0, output = 0;
     int outW = 0, outH = 0;
     Facts facts;
+    glm::dvec3 environment{0.0};
+    std::vector<Light> lights;
+    GLuint lattices[kMaxLights] = {0, 0, 0, 0};
+    int latticeStride = 1;
+    glm::ivec3 latticeLo{0}, latticeSize{1};
+    GLint fetchFilter = GL_NEAREST;
 
     ~Impl()
     {
@@ -186,11 +215,92 @@ struct GpuRenderer::Impl {
         glDeleteBuffers(1, &tfBuffer);
         glDeleteTextures(1, &atlas);
         glDeleteTextures(1, &output);
+        glDeleteTextures(kMaxLights, lattices);
         if (program) glDeleteProgram(program);
     }
 
     void upload(const GpuOptions& opts);
+    void buildLattices(const GpuOptions& opts, int stride);
+    void setCommonUniforms(GLuint p);
 };
+
+void GpuRenderer::Impl::setCommonUniforms(GLuint p)
+{
+    auto loc = [&](const char* name) { return glGetUniformLocation(p, name); };
+    glUniform1i(loc("atlas"), 0);
+    glUniform1i(loc("bricksX"), facts.bricks[0]);
+    glUniform1i(loc("bricksY"), facts.bricks[1]);
+    glUniform3f(loc("atlasTexels"), float(facts.bricks[0] * 9), float(facts.bricks[1] * 9), float(facts.bricks[2] * 9));
+    glm::mat4 toIndex(vol->indexFromWorld);
+    glUniformMatrix4fv(loc("indexFromWorld"), 1, GL_FALSE, &toIndex[0][0]);
+    glUniform1f(loc("cellShift"), kernel.trilinear ? 0.f : 0.5f);
+    const DensityTree& tree = vol->tree;
+    const Coord &lo = tree.densityMin, &hi = tree.densityMax;
+    // Every cell that reads a voxel with density: voxel cells [min, max + 1), dual cells [min - 1, max + 1).
+    glUniform3f(loc("boxLo"), float(lo.x - 1), float(lo.y - 1), float(lo.z - 1));
+    glUniform3f(loc("boxHi"), float(hi.x + 1), float(hi.y + 1), float(hi.z + 1));
+    glUniform1f(loc("threshold"), float(integ.threshold));
+    glUniform3f(loc("sigmaT"), float(m.sigmaT.x), float(m.sigmaT.y), float(m.sigmaT.z));
+}
+
+// Per light, the density integral from every lattice point (index s k, k from latticeLo) towards it, by
+// the raycaster's own walk (SHADOW_BUILD), into an R32F 3D texture.
+void GpuRenderer::Impl::buildLattices(const GpuOptions& opts, int stride)
+{
+    GLint max3D = 0;
+    glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3D);
+    const DensityTree& tree = vol->tree;
+    const double budget = ctx->info.memoryBytes > 0.0 ? std::min(0.25 * ctx->info.memoryBytes, 2.0 * 1073741824.0) : 1073741824.0;
+    for (;; stride *= 2) {
+        auto floorDiv = [](int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
+        latticeLo = {floorDiv(tree.densityMin.x - 1, stride), floorDiv(tree.densityMin.y - 1, stride), floorDiv(tree.densityMin.z - 1, stride)};
+        const glm::ivec3 hi{-floorDiv(-(tree.densityMax.x + 1), stride), -floorDiv(-(tree.densityMax.y + 1), stride),
+                            -floorDiv(-(tree.densityMax.z + 1), stride)};
+        latticeSize = hi - latticeLo + 1;
+        const double texels = double(latticeSize.x) * latticeSize.y * latticeSize.z;
+        if ((latticeSize.x <= max3D && latticeSize.y <= max3D && latticeSize.z <= max3D &&
+             texels * 4.0 * double(lights.size()) <= budget) || stride >= 4096)
+            break;
+    }
+    latticeStride = stride;
+    const GLuint program = compile(shaderSource(kernel, opts, true));
+    glUseProgram(program);
+    setCommonUniforms(program);
+    auto loc = [&](const char* name) { return glGetUniformLocation(program, name); };
+    glm::mat4 w(vol->worldFromIndex);
+    glUniformMatrix4fv(loc("worldFromIndex"), 1, GL_FALSE, &w[0][0]);
+    glUniform3f(loc("latticeLo"), float(latticeLo.x * stride), float(latticeLo.y * stride), float(latticeLo.z * stride));
+    glUniform3i(loc("latticeSize"), latticeSize.x, latticeSize.y, latticeSize.z);
+    glUniform1f(loc("latticeStride"), float(stride));
+    const double minSigma = std::min({m.sigmaT.x > 0 ? m.sigmaT.x : 1e300, m.sigmaT.y > 0 ? m.sigmaT.y : 1e300, m.sigmaT.z > 0 ? m.sigmaT.z : 1e300});
+    // Past this integral every channel's transmittance is below the threshold (as the CPU's shadow rays stop).
+    glUniform1f(loc("stopAt"), integ.threshold > 0.0 && minSigma < 1e300 ? float(-std::log(integ.threshold) / minSigma) : 3.0e38f);
+    glUniform1i(loc("latticeOut"), 1);
+    glGenTextures(GLsizei(lights.size()), lattices);
+    for (size_t l = 0; l < lights.size(); ++l) {
+        // Set up on unit 1: unit 0 holds the atlas the walks read.
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_3D, lattices[l]);
+        glTexStorage3D(GL_TEXTURE_3D, 1, GL_R32F, latticeSize.x, latticeSize.y, latticeSize.z);
+        if (glGetError() != GL_NO_ERROR)
+            throw UsageError("--device gpu: the driver cannot make a light's " + std::to_string(latticeSize.x) + "x" +
+                             std::to_string(latticeSize.y) + "x" + std::to_string(latticeSize.z) + " transmittance lattice");
+        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, fetchFilter);
+        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, fetchFilter);
+        for (GLenum e : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTexParameteri(GL_TEXTURE_3D, e, GL_CLAMP_TO_EDGE);
+        const glm::dvec3 toLight = -glm::normalize(lights[l].direction);
+        glUniform3f(loc("toLight"), float(toLight.x), float(toLight.y), float(toLight.z));
+        glBindImageTexture(1, lattices[l], 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_R32F);
+        glActiveTexture(GL_TEXTURE0);
+        glBindTexture(GL_TEXTURE_3D, atlas);
+        glDispatchCompute(GLuint((latticeSize.x + 7) / 8), GLuint((latticeSize.y + 7) / 8), GLuint(latticeSize.z));
+    }
+    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+    glFinish();
+    glDeleteProgram(program);
+    facts.latticeRays = double(latticeSize.x) * latticeSize.y * latticeSize.z * double(lights.size());
+    facts.latticeStride = stride;
+}
 
 void GpuRenderer::Impl::upload(const GpuOptions& opts)
 {
@@ -202,21 +312,13 @@ void GpuRenderer::Impl::upload(const GpuOptions& opts)
     const size_t unit = BRUME_SECTION_BYTES;
     size_t upperBytes = bytes ? std::min(tree.buffer().size, size_t(h.leafOffset) * unit) : sizeof(FlatHeader);
     upperBytes = std::max(upperBytes, sizeof(FlatHeader));
-    GLint align = 0, max3D = 0;
-    glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &align);
-    GLint64 maxBlock64 = 0;
-    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &maxBlock64);
+    GLint max3D = 0;
+    GLint64 maxBlock = 0;
+    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &maxBlock);
     glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3D);
-    if (align > 0 && unit % size_t(align) != 0)
-        throw UsageError("--device gpu: the driver aligns storage buffers to " + std::to_string(align) + " bytes; the tree's sections to " +
-                         std::to_string(unit));
-    const size_t sections[3][2] = {{size_t(h.rootOffset) * unit, size_t(h.rootCount) * sizeof(RootEntry)},
-                                   {size_t(h.upperOffset) * unit, size_t(h.upperCount) * sizeof(FlatUpper)},
-                                   {size_t(h.lowerOffset) * unit, size_t(h.lowerCount) * sizeof(FlatLower)}};
-    for (const auto& sec : sections)
-        if (double(sec[1]) > double(maxBlock64))
-            throw UsageError("--device gpu: a section of the tree (" + mib(double(sec[1])) + ") is larger than the driver's largest storage block (" +
-                             mib(double(maxBlock64)) + "): render with --device cpu");
+    if (double(upperBytes) > double(maxBlock))
+        throw UsageError("--device gpu: the tree's nodes (" + mib(double(upperBytes)) + ") are larger than the driver's largest storage block (" +
+                         mib(double(maxBlock)) + "): render with --device cpu");
 
     // The atlas: brick i at (i % bx, (i / bx) % by, i / (bx by)), bricks of 9^3 texels.
     const size_t leaves = tree.leaves.size(), perAxis = size_t(std::max(1, max3D / 9));
@@ -247,13 +349,7 @@ void GpuRenderer::Impl::upload(const GpuOptions& opts)
     if (bytes && upperBytes > sizeof(FlatHeader))
         glBufferSubData(GL_SHADER_STORAGE_BUFFER, GLintptr(sizeof(FlatHeader)), GLsizeiptr(upperBytes - sizeof(FlatHeader)),
                         bytes + sizeof(FlatHeader));
-    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, treeBuffer, 0, GLsizeiptr(sizeof(FlatHeader)));
-    for (int i = 0; i < 3; ++i) {
-        const bool some = sections[i][1] > 0 && sections[i][0] + sections[i][1] <= upperBytes;
-        // An empty section is never read; its binding points at the header so that it is valid.
-        glBindBufferRange(GL_SHADER_STORAGE_BUFFER, GLuint(i + 1), treeBuffer, some ? GLintptr(sections[i][0]) : 0,
-                          some ? GLsizeiptr(sections[i][1]) : GLsizeiptr(sizeof(FlatHeader)));
-    }
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, treeBuffer);
 
     glGenTextures(1, &atlas);
     glActiveTexture(GL_TEXTURE0);
@@ -294,6 +390,9 @@ GpuRenderer::GpuRenderer(const RenderPlan& plan, const GpuOptions& opts) : mImpl
     g.kernel = kernelFor(plan, nullptr, opts);
     g.integ = plan.integrator;
     g.background = plan.kernel == RayKernel::Background;
+    g.environment = plan.environment;
+    if (g.kernel.lights) g.lights = plan.lights;
+    g.fetchFilter = opts.fetch == GpuFetch::Hardware ? GL_LINEAR : GL_NEAREST;
     g.ctx = makeGlContext(opts.device);
     g.facts.device = g.ctx->info.renderer + " (" + g.ctx->info.version + ", EGL " + g.ctx->info.platform + ")";
     if (g.background) return;
@@ -315,14 +414,58 @@ GpuRenderer::GpuRenderer(const RenderPlan& plan, const GpuOptions& opts) : mImpl
     }
     glFinish();
     g.facts.uploadSeconds = since(t0);
+    if (g.kernel.lights) {
+        t0 = Clock::now();
+        g.buildLattices(opts, latticeStrideFor(plan));
+        g.facts.latticeSeconds = since(t0);
+    }
     t0 = Clock::now();
     g.program = compile(shaderSource(g.kernel, opts));
+    // A driver may compile for the device at the first dispatch (llvmpipe's JIT takes seconds): a tiny frame
+    // now, so that frames are timed without it. 3x3, not 1x1: llvmpipe compiles again for an image whose
+    // sides are not powers of two, as most frames' are.
+    FilmDesc none;
+    RenderStats ignored;
+    Camera one;
+    one.width = one.height = 3;
+    one.prepare();
+    render(one, none, ignored);
     g.facts.compileSeconds = since(t0);
 }
 
 GpuRenderer::~GpuRenderer() = default;
 
 const GpuRenderer::Facts& GpuRenderer::facts() const { return mImpl->facts; }
+
+std::vector<float> GpuRenderer::probe(const std::vector<Coord>& cells)
+{
+    Impl& g = *mImpl;
+    BRUME_CHECK(g.vol, "probe needs a volume");
+    const GLuint program = compile(shaderSource(g.kernel, GpuOptions{}, false, true));
+    glUseProgram(program);
+    g.setCommonUniforms(program);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_3D, g.atlas);
+    std::vector<int> in;
+    for (const Coord& c : cells)
+        for (int v : {c.x, c.y, c.z}) in.push_back(v);
+    std::vector<float> out(cells.size() * 7, -1.f);
+    GLuint buffers[2];
+    glGenBuffers(2, buffers);
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffers[0]);
+    glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(std::max<size_t>(1, in.size()) * sizeof(int)), in.data(), GL_STATIC_DRAW);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, buffers[0]);
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffers[1]);
+    glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(std::max<size_t>(1, out.size()) * sizeof(float)), nullptr, GL_DYNAMIC_READ);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, buffers[1]);
+    glUniform1i(glGetUniformLocation(program, "probeCount"), int(cells.size()));
+    glDispatchCompute(GLuint((cells.size() + 63) / 64), 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    glGetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, GLsizeiptr(out.size() * sizeof(float)), out.data());
+    glDeleteBuffers(2, buffers);
+    glDeleteProgram(program);
+    return out;
+}
 
 Image GpuRenderer::render(const Camera& camera, const FilmDesc& film, RenderStats& stats)
 {
@@ -351,11 +494,8 @@ Image GpuRenderer::render(const Camera& camera, const FilmDesc& film, RenderStat
     const GLuint p = g.program;
     auto loc = [&](const char* name) { return glGetUniformLocation(p, name); };
     auto v3 = [&](const char* name, const glm::dvec3& v) { glUniform3f(loc(name), float(v.x), float(v.y), float(v.z)); };
-    glUniform1i(loc("atlas"), 0);
+    g.setCommonUniforms(p);
     glUniform2i(loc("resolution"), camera.width, camera.height);
-    glUniform1i(loc("bricksX"), g.facts.bricks[0]);
-    glUniform1i(loc("bricksY"), g.facts.bricks[1]);
-    glUniform3f(loc("atlasTexels"), float(g.facts.bricks[0] * 9), float(g.facts.bricks[1] * 9), float(g.facts.bricks[2] * 9));
     glUniform1i(loc("perspective"), camera.type == CameraType::Perspective ? 1 : 0);
     v3("eye", camera.eye);
     v3("forward", camera.forward());
@@ -363,19 +503,30 @@ Image GpuRenderer::render(const Camera& camera, const FilmDesc& film, RenderStat
     v3("up", camera.upVector());
     glUniform1f(loc("halfWidth"), float(camera.halfWidth()));
     glUniform1f(loc("aspect"), float(double(camera.height) / double(camera.width)));
-    glm::mat4 m(g.vol->indexFromWorld);
-    glUniformMatrix4fv(loc("indexFromWorld"), 1, GL_FALSE, &m[0][0]);
-    glUniform1f(loc("cellShift"), g.kernel.trilinear ? 0.f : 0.5f);
-    const DensityTree& tree = g.vol->tree;
-    const Coord &lo = tree.densityMin, &hi = tree.densityMax;
-    // Every cell that reads a voxel with density: voxel cells [min, max + 1), dual cells [min - 1, max + 1).
-    glUniform3f(loc("boxLo"), float(lo.x - 1), float(lo.y - 1), float(lo.z - 1));
-    glUniform3f(loc("boxHi"), float(hi.x + 1), float(hi.y + 1), float(hi.z + 1));
-    glUniform1f(loc("threshold"), float(g.integ.threshold));
-    v3("sigmaT", g.m.sigmaT);
     v3("emissionRGB", g.m.emission);
+    if (g.kernel.lights) {
+        glUniform1i(loc("lightCount"), int(g.lights.size()));
+        v3("sigmaS", g.m.sigmaS);
+        glUniform1f(loc("phaseG"), float(g.m.g));
+        for (size_t l = 0; l < g.lights.size(); ++l) {
+            const std::string i = "[" + std::to_string(l) + "]";
+            const glm::dvec3 toLight = -glm::normalize(g.lights[l].direction);
+            v3(("lightToLight" + i).c_str(), toLight);
+            v3(("lightRadiance" + i).c_str(), g.lights[l].radiance);
+            // As ShadowCache: moving by dp in index space shortens the path to the light by dot(dp, this).
+            v3(("lightGradient" + i).c_str(), glm::transpose(glm::dmat3(g.vol->worldFromIndex)) * toLight);
+            glActiveTexture(GL_TEXTURE1 + GLenum(l));
+            glBindTexture(GL_TEXTURE_3D, g.lattices[l]);
+            glUniform1i(loc(("shadowLattice" + std::to_string(l)).c_str()), 1 + int(l));
+        }
+        glActiveTexture(GL_TEXTURE0);
+        const float s = float(g.latticeStride);
+        glUniform3f(loc("latticeLo"), float(g.latticeLo.x) * s, float(g.latticeLo.y) * s, float(g.latticeLo.z) * s);
+        glUniform3f(loc("latticeDims"), float(g.latticeSize.x), float(g.latticeSize.y), float(g.latticeSize.z));
+        glUniform1f(loc("latticeStride"), s);
+    }
     glUniform4f(loc("background"), float(bg.x), float(bg.y), float(bg.z), float(bg.w));
-    v3("environment", glm::dvec3(0.0));
+    v3("environment", g.environment);
     glUniform1f(loc("stepVoxels"), float(g.integ.step));
     glUniform2ui(loc("seed"), GLuint(g.integ.seed & 0xffffffffu), GLuint(g.integ.seed >> 32));
     glUniform1i(loc("tfCount"), g.tfCount);

@@ -1,3 +1,4 @@
+#include <cstddef>
 #include "brume/volume/tree.h"
 
 #include <tbb/parallel_for.h>
@@ -11,6 +12,27 @@
 #include <new>
 
 namespace brume {
+
+// The word offsets the GPU raycaster reads the layout by (flat_layout.h) are the structs' own.
+static_assert(offsetof(FlatHeader, rootCount) == 4 * BRUME_HEADER_ROOT_COUNT && offsetof(FlatHeader, rootOffset) == 4 * BRUME_HEADER_ROOT_OFFSET &&
+                  offsetof(FlatHeader, upperOffset) == 4 * BRUME_HEADER_UPPER_OFFSET &&
+                  offsetof(FlatHeader, lowerOffset) == 4 * BRUME_HEADER_LOWER_OFFSET &&
+                  offsetof(FlatHeader, hasDensity) == 4 * BRUME_HEADER_HAS_DENSITY,
+              "header words");
+static_assert(sizeof(RootEntry) == 4 * BRUME_ROOT_WORDS && offsetof(RootEntry, child) == 12 && offsetof(RootEntry, tile) == 16 &&
+                  offsetof(RootEntry, plain) == 20 && offsetof(RootEntry, halo) == 28,
+              "root entry words");
+static_assert(offsetof(FlatUpper, child) == 4 * BRUME_NODE_HEAD_WORDS && offsetof(FlatUpper, tile) == 4 * (BRUME_NODE_HEAD_WORDS + BRUME_UPPER_SLOTS) &&
+                  offsetof(FlatUpper, plain) == 4 * (BRUME_NODE_HEAD_WORDS + 2 * BRUME_UPPER_SLOTS) &&
+                  offsetof(FlatUpper, halo) == 4 * (BRUME_NODE_HEAD_WORDS + 4 * BRUME_UPPER_SLOTS) &&
+                  sizeof(FlatUpper) == 4 * (BRUME_NODE_HEAD_WORDS + 6 * BRUME_UPPER_SLOTS) && offsetof(FlatUpper, contentLo) == 12 &&
+                  offsetof(FlatUpper, contentHi) == 36,
+              "upper node words");
+static_assert(offsetof(FlatLower, child) == 4 * BRUME_NODE_HEAD_WORDS && offsetof(FlatLower, tile) == 4 * (BRUME_NODE_HEAD_WORDS + BRUME_LOWER_SLOTS) &&
+                  offsetof(FlatLower, plain) == 4 * (BRUME_NODE_HEAD_WORDS + 2 * BRUME_LOWER_SLOTS) &&
+                  offsetof(FlatLower, halo) == 4 * (BRUME_NODE_HEAD_WORDS + 4 * BRUME_LOWER_SLOTS) &&
+                  sizeof(FlatLower) == 4 * (BRUME_NODE_HEAD_WORDS + 6 * BRUME_LOWER_SLOTS),
+              "lower node words");
 namespace {
 
 uint64_t rootKey(const Coord& ijk)

@@ -64,8 +64,14 @@ public:
         double atlasBytes = 0.0, treeBytes = 0.0;
         int bricks[3] = {0, 0, 0};  // the atlas in bricks per axis
         double lastFrameSeconds = 0.0, lastReadbackSeconds = 0.0;
+        double latticeSeconds = 0.0, latticeRays = 0.0;  // lit frames: building the lights' lattices
+        int latticeStride = 0;
     };
     const Facts& facts() const;
+
+    // What the shader reads at each voxel (for the layout test): its value, then the plain range of the
+    // leaf-, lower- and upper-sized slot holding it (lo, hi each), 7 floats a voxel.
+    std::vector<float> probe(const std::vector<Coord>& cells);
 
 private:
     struct Impl;

@@ -15,6 +15,18 @@
 #define BRUME_LOWER_SLOTS 4096    // 16^3 leaf-sized slots
 #define BRUME_LEAF_VALUES 729     // 9^3: the leaf's 8^3 voxels and one layer of its +x, +y, +z neighbours
 
+// The same layout in 32-bit words, as the GPU raycaster reads the buffer (a GLSL block declared with these
+// structs' big arrays makes Mesa's linker list every element, which takes minutes). tree.cpp checks each
+// against the structs below.
+#define BRUME_HEADER_ROOT_COUNT 2u   // FlatHeader words: rootCount, then the section offsets and hasDensity
+#define BRUME_HEADER_ROOT_OFFSET 6u
+#define BRUME_HEADER_UPPER_OFFSET 7u
+#define BRUME_HEADER_LOWER_OFFSET 8u
+#define BRUME_HEADER_HAS_DENSITY 11u
+#define BRUME_ROOT_WORDS 9u          // RootEntry: origin 0-2, child 3, tile 4, plain 5-6, halo 7-8
+#define BRUME_NODE_HEAD_WORDS 15u    // FlatUpper, FlatLower: origin 0-2, contentLo 3-8, contentHi 9-14, then
+                                     // child[S], tile[S], plain[S] (2 words each), halo[S] (2 words each)
+
 #ifdef __cplusplus
 #include "brume/core/types.h"
 
