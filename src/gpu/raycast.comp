@@ -13,6 +13,8 @@
 //                      (MARCH only)
 //   SHADOW_BUILD       the other entry: one invocation per lattice point writes the density integral from
 //                      it to the light (the same walk, accumulating instead of compositing)
+//   PROJECTION         the largest (blendMode 0), smallest (1) or average (2) value along the ray, exact
+//                      (src/render/mip.cpp), then mapped to a pixel by the transfer function or grey
 //   PROBE              a test's entry: the tree's values and ranges at given voxels, as the walk reads them
 // glslangValidator compiles this file as it is (tests/gpu/shaders_test.sh); the host replaces the two lines
 // below with flat_layout.h's text and adds the defines after #version.
@@ -71,6 +73,19 @@ uniform ivec3 latticeSize;
 uniform float latticeStride, stopAt;
 uniform mat4 worldFromIndex;
 float sumD = 0.0;
+#endif
+#ifdef PROJECTION
+uniform int blendMode;
+uniform float ceiling;      // the grid's largest value: a maximum that reaches it is final
+uniform float greyScale;    // without a transfer function: L = value * greyScale, opaque
+float best = 0.0, sumValue = 0.0, sumLength = 0.0;
+bool anyData = false;
+void take(float v)
+{
+    best = !anyData ? v : blendMode == 0 ? max(best, v) : min(best, v);
+    anyData = true;
+}
+bool projectionGoesOn() { return blendMode != 0 || best < ceiling; }
 #endif
 float kInf = uintBitsToFloat(0x7f800000u);  // (not const: GLSL 4.3 folds no bit casts)
 
@@ -341,7 +356,16 @@ void optics(float v, vec3 p, out vec3 sigma, out vec3 source)
 
 bool segConstant(float t0, float t1, float v)
 {
-#ifdef MARCH
+#ifdef PROJECTION
+    if (blendMode == 2) {
+        sumValue += v * (t1 - t0);
+        sumLength += t1 - t0;
+        anyData = true;
+        return true;
+    }
+    take(v);
+    return projectionGoesOn();
+#elif defined(MARCH)
     MARCH_SAMPLES(t0, t1, v)
 #else
     return addIntegral(v * (t1 - t0));
@@ -356,7 +380,39 @@ bool segCorners(float t0, float t1, ivec3 ijk, float c[8])
     if (hi <= 0.0) return true;
     if (lo == hi) return segConstant(t0, t1, lo);
     vec3 base = ro - vec3(ijk);
-#ifdef MARCH
+#ifdef PROJECTION
+    float len = t1 - t0, h = len / 3.0;
+    float f0 = lerp3(c, base + t0 * rd), f1 = lerp3(c, base + (t0 + h) * rd), f2 = lerp3(c, base + (t0 + 2.0 * h) * rd),
+          f3 = lerp3(c, base + t1 * rd);
+    if (blendMode == 2) {
+        // Simpson's rule, exact for the cubic.
+        sumValue += len * (f0 + 4.0 * lerp3(c, base + (t0 + 0.5 * len) * rd) + f3) / 6.0;
+        sumLength += len;
+        anyData = true;
+        return true;
+    }
+    // The cubic stays within its corners' range.
+    if (anyData && (blendMode == 0 ? hi <= best : lo >= best)) return true;
+    // Its extremes: the ends and where its derivative vanishes (Newton's form through the four points, as
+    // CellCubic).
+    float d1 = (f1 - f0) / h, d2 = (f2 - 2.0 * f1 + f0) / (2.0 * h * h), d3 = (f3 - 3.0 * f2 + 3.0 * f1 - f0) / (6.0 * h * h * h);
+    float A = 3.0 * d3, B = 2.0 * d2 - 6.0 * d3 * h, C = d1 - d2 * h + 2.0 * d3 * h * h;
+    take(f0);
+    take(f3);
+    if (A != 0.0) {
+        float disc = B * B - 4.0 * A * C;
+        if (disc > 0.0) {
+            float q = -0.5 * (B + (B < 0.0 ? -sqrt(disc) : sqrt(disc)));
+            float r1 = q / A, r2 = q != 0.0 ? C / q : r1;
+            if (r1 > 0.0 && r1 < len) take(lerp3(c, base + (t0 + r1) * rd));
+            if (r2 > 0.0 && r2 < len) take(lerp3(c, base + (t0 + r2) * rd));
+        }
+    } else if (B != 0.0) {
+        float r1 = -C / B;
+        if (r1 > 0.0 && r1 < len) take(lerp3(c, base + (t0 + r1) * rd));
+    }
+    return projectionGoesOn();
+#elif defined(MARCH)
     MARCH_SAMPLES(t0, t1, lerp3(c, base + t * rd))
 #else
     // The value along the ray is a cubic: Simpson's rule integrates it exactly (the CPU's cellIntegral).
@@ -461,6 +517,10 @@ const int kHalo = 0;
 bool slot(int level, uint child, float tile, Range range, vec3 so, float t0, float t1)
 {
     if (range.hi <= 0.0) return true;
+#ifdef PROJECTION
+    // A node that cannot raise the maximum (lower the minimum) found so far is passed over whole.
+    if (anyData && (blendMode == 0 ? range.hi <= best : blendMode == 1 ? range.lo >= best : false)) return true;
+#endif
     if (range.lo == range.hi) return segConstant(t0, t1, range.lo);
     float span = level == 3 ? 4096.0 : level == 2 ? 128.0 : 8.0;
     if (child == BRUME_NO_CHILD) {
@@ -701,6 +761,20 @@ void main()
     }
 #endif
     walkRay(kInf);
+#ifdef PROJECTION
+    if (anyData) {
+        float m = blendMode == 2 ? (sumLength > 0.0 ? sumValue / sumLength : 0.0) : best;
+#ifdef TRANSFER
+        vec4 co = tfAt(m);
+        float a = clamp(co.a, 0.0, 1.0);
+        resL = co.rgb * a;
+        resT = vec3(1.0 - a);
+#else
+        resL = vec3(m * greyScale);
+        resT = vec3(0.0);
+#endif
+    }
+#endif
     vec3 rgb = resL + resT * (environment + background.rgb * background.a);
     float tAvg = (resT.x + resT.y + resT.z) / 3.0;
     imageStore(outImage, px, vec4(rgb, 1.0 - tAvg + tAvg * background.a));

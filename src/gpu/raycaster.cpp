@@ -39,6 +39,8 @@ std::string mib(double bytes)
 // What the GPU computes for the plan: the kernel's defines.
 struct Kernel {
     bool trilinear = true, march = false, transfer = false, emission = false, lights = false;
+    bool projection = false;  // RayKernel::Projection: blend 0 maximum, 1 minimum, 2 average
+    int blend = 0;
 };
 constexpr int kMaxLights = 4;
 
@@ -56,7 +58,6 @@ Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, cons
         return k;
     }
     switch (plan.kernel) {
-    case RayKernel::Projection: refuse("projections (--blend max, min or average)");
     case RayKernel::Isosurface: refuse("isosurfaces (--iso)");
     case RayKernel::PreIntegrated: refuse("pre-integration (--integrator preintegrated)");
     case RayKernel::Slices: refuse("object order (--integrator slices)");
@@ -79,6 +80,20 @@ Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, cons
     if (plan.colored) refuse("a colour grid");
     MediumCoeffs m;
     const TransferFunction* tf = layer.medium->transfer();
+    if (plan.kernel == RayKernel::Projection) {
+        k.projection = true;
+        k.blend = plan.projection.blend == Blend::Maximum ? 0 : plan.projection.blend == Blend::Minimum ? 1 : 2;
+        k.transfer = plan.projection.transfer.has_value();
+        if (explain) {
+            const char* what[3] = {"largest", "smallest", "average"};
+            explain->push_back(std::string("gpu: the ") + what[k.blend] + " value along each ray, exact (" +
+                               (k.trilinear ? "the cubic's ends and critical points in each dual cell, eight texelFetch reads per point"
+                                            : "each voxel's value") +
+                               (k.blend == 2 ? ", Simpson's rule for the average" : ", nodes that cannot change it passed over") +
+                               "), then " + (k.transfer ? "the transfer function's colour and opacity at it" : "grey over the grid's range"));
+        }
+        return k;
+    }
     if (tf) {
         k.transfer = true;
         k.march = true;
@@ -164,7 +179,9 @@ std::string shaderSource(const Kernel& k, const GpuOptions& opts, bool shadowBui
     if (probe) defines += "#define PROBE\n";
     if (shadowBuild) defines += "#define SHADOW_BUILD\n";
     if (k.trilinear) defines += "#define TRILINEAR\n";
-    if (k.trilinear && opts.fetch == GpuFetch::Hardware) defines += "#define HARDWARE_FETCH\n";
+    // A projection's extremes need the interpolant itself: it reads the texels whatever --gpu-filter says.
+    if (k.trilinear && opts.fetch == GpuFetch::Hardware && !(camera && k.projection)) defines += "#define HARDWARE_FETCH\n";
+    if (camera && k.projection) defines += "#define PROJECTION\n";
     if (camera && k.lights) defines += "#define LIGHTS\n";
     if (camera && k.march) defines += "#define MARCH\n";
     if (camera && k.transfer) defines += "#define TRANSFER\n";
@@ -207,6 +224,7 @@ struct GpuRenderer::Impl {
     int latticeStride = 1;
     glm::ivec3 latticeLo{0}, latticeSize{1};
     GLint fetchFilter = GL_NEAREST;
+    double ceiling = 0.0, greyScale = 1.0;  // projections
 
     ~Impl()
     {
@@ -401,7 +419,11 @@ GpuRenderer::GpuRenderer(const RenderPlan& plan, const GpuOptions& opts) : mImpl
     layer.medium->proportional(g.m);
     auto t0 = Clock::now();
     g.upload(opts);
-    if (const TransferFunction* tf = layer.medium->transfer()) {
+    const TransferFunction* tf = g.kernel.projection ? (plan.projection.transfer ? &*plan.projection.transfer : nullptr)
+                                                     : layer.medium->transfer();
+    g.ceiling = g.vol->tree.valueRange().hi;
+    g.greyScale = plan.projection.scale;
+    if (tf) {
         std::vector<float> data;
         for (const TransferPoint& p : tf->points)
             for (double v : {p.value, p.color.r, p.color.g, p.color.b, p.opacity}) data.push_back(float(v));
@@ -530,6 +552,9 @@ Image GpuRenderer::render(const Camera& camera, const FilmDesc& film, RenderStat
     glUniform1f(loc("stepVoxels"), float(g.integ.step));
     glUniform2ui(loc("seed"), GLuint(g.integ.seed & 0xffffffffu), GLuint(g.integ.seed >> 32));
     glUniform1i(loc("tfCount"), g.tfCount);
+    glUniform1i(loc("blendMode"), g.kernel.blend);
+    glUniform1f(loc("ceiling"), float(g.ceiling));
+    glUniform1f(loc("greyScale"), float(g.greyScale));
     glUniform1f(loc("tfUnitDistance"), float(g.unitDistance));
     auto t0 = Clock::now();
     glDispatchCompute(GLuint((camera.width + 7) / 8), GLuint((camera.height + 7) / 8), 1);

@@ -271,6 +271,33 @@ TEST(Gpu, TransferFunctionMarchAgreesWithTheCpuMarch)
     }
 }
 
+TEST_F(Samples, ProjectionsAgreeWithTheCpu)
+{
+    // Maximum, minimum and average, grey and through a transfer function, both filters. The value found is
+    // the CPU's to float rounding: at a critical point the cubic is flat (a float error in its place moves
+    // the value by its square), at a cell's end by the end's place (below).
+    const Volume vol = loadVolume((dir / "cloud.vdb").string(), "");
+    const Camera cam = viewOf(vol, 32, 24);
+    for (Blend blend : {Blend::Maximum, Blend::Minimum, Blend::Average})
+        for (Filter f : {Filter::Trilinear, Filter::Nearest})
+            for (bool tf : {false, true}) {
+                MediumDesc m;
+                if (tf) m.transfer = parseTransferFunction("0:0,0,0,0;0.3:0.2,0.4,1,0.3;1:1,0.9,0.6,1", "test");
+                IntegratorDesc integ;
+                integ.blend = blend;
+                integ.filter = f;
+                SCOPED_TRACE(std::to_string(int(blend)) + (f == Filter::Nearest ? " nearest" : " trilinear") + (tf ? " tf" : " grey"));
+                BOTH_OR_SKIP(p, LoadedScene::single(&vol, m, {}, integ), cam);
+                if (!tf) EXPECT_FALSE(blank(p.cpu));  // grey is opaque wherever a ray meets data
+                // The average sums a ray's cells in float: the float tolerance. An extreme at a cell's end
+                // moves with the end's place, which float puts within an ulp of the largest cell coordinate
+                // the ray reaches (the box's 115 plus its length, 693 cells), at a slope of at most the
+                // value range (1) per cell: 4 ulps of 808.
+                const double extreme = 4.0 * 0x1.0p-24 * 808.0;
+                EXPECT_LE(maxDifference(p.cpu, p.gpu), blend == Blend::Average ? floatTolerance(cellsAcross(vol), 1.0) : extreme);
+            }
+}
+
 TEST(Gpu, HalfFloatAtlasStaysWithinItsRounding)
 {
     const Volume vol = blobField();

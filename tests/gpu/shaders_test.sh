@@ -11,7 +11,7 @@ fi
 fails=0 n=0
 for entry in "" "-DSHADOW_BUILD" "-DPROBE"; do
   for filter in "" "-DTRILINEAR" "-DTRILINEAR -DHARDWARE_FETCH"; do
-    for kernel in "" "-DMARCH" "-DMARCH -DTRANSFER" "-DMARCH -DLIGHTS"; do
+    for kernel in "" "-DMARCH" "-DMARCH -DTRANSFER" "-DMARCH -DLIGHTS" "-DPROJECTION" "-DPROJECTION -DTRANSFER"; do
       for emission in "" "-DEMISSION"; do
         # the other entries take only the filter's defines (src/gpu/raycaster.cpp, shaderSource)
         [ -n "$entry" ] && { [ -n "$kernel" ] || [ -n "$emission" ]; } && continue
