@@ -105,6 +105,16 @@ MediumDesc chosenMedium(const Volume& vol)
     return m;
 }
 
+// Grey absorption sigma and emission e per unit value.
+MediumDesc grey(double sigma, double e)
+{
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(sigma);
+    m.emission = glm::dvec3(e);
+    m.coefficientsGiven = true;
+    return m;
+}
+
 struct Pair {
     Image cpu, gpu;
     bool rendered = false;
@@ -288,7 +298,9 @@ TEST_F(Samples, ProjectionsAgreeWithTheCpu)
                 integ.filter = f;
                 SCOPED_TRACE(std::to_string(int(blend)) + (f == Filter::Nearest ? " nearest" : " trilinear") + (tf ? " tf" : " grey"));
                 BOTH_OR_SKIP(p, LoadedScene::single(&vol, m, {}, integ), cam);
-                if (!tf) EXPECT_FALSE(blank(p.cpu));  // grey is opaque wherever a ray meets data
+                if (!tf) {
+                    EXPECT_FALSE(blank(p.cpu));  // grey is opaque wherever a ray meets data
+                }
                 // The average sums a ray's cells in float: the float tolerance. An extreme at a cell's end
                 // moves with the end's place, which float puts within an ulp of the largest cell coordinate
                 // the ray reaches (the box's 115 plus its length, 693 cells), at a slope of at most the
@@ -302,10 +314,7 @@ TEST(Gpu, HalfFloatAtlasStaysWithinItsRounding)
 {
     const Volume vol = blobField();
     const Camera cam = viewOf(vol, 32, 24);
-    MediumDesc m;
-    m.sigmaA = glm::dvec3(0.1);
-    m.emission = glm::dvec3(0.05);
-    m.coefficientsGiven = true;
+    const MediumDesc m = grey(0.1, 0.05);
     GpuOptions half;
     half.format = GpuFormat::R16F;
     BOTH_OR_SKIP(p, LoadedScene::single(&vol, m, {}, IntegratorDesc{}), cam, half);
@@ -321,10 +330,7 @@ TEST(Gpu, HardwareFilterAgreesOnASoftwareDevice)
 {
     const Volume vol = blobField();
     const Camera cam = viewOf(vol, 32, 24);
-    MediumDesc m;
-    m.sigmaA = glm::dvec3(0.1);
-    m.emission = glm::dvec3(0.07);
-    m.coefficientsGiven = true;
+    const MediumDesc m = grey(0.1, 0.07);
     GpuOptions hw;
     hw.fetch = GpuFetch::Hardware;
     RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, IntegratorDesc{}));
