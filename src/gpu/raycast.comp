@@ -438,8 +438,10 @@ float lerp3From(ivec3 b, ivec3 o, vec3 p)
 }
 #endif
 
-// One leaf over [t0, t1): its cells, or for the march (and the hardware filter) its samples directly.
 bool segLeaf(float t0, float t1, uint leaf, ivec3 origin);
+#if !defined(MARCH)
+bool leafCell(uint leaf, ivec3 o, ivec3 i, float t0, float t1);
+#endif
 
 // ---------------------------------------------------------------------------------------------------------
 // The walk: a uniform DDA per level on a small stack, as include/brume/traverse/hdda.h.
@@ -556,6 +558,9 @@ bool child(ivec3 i, float t0, float t1)
         return slot(1, nodeChild(node, BRUME_LOWER_SLOTS, s), nodeTile(node, BRUME_LOWER_SLOTS, s),
                     nodeRange(node, BRUME_LOWER_SLOTS, s, kHalo == 1), so, t0, t1);
     }
+#if !defined(MARCH)
+    if (kind == kLeaf) return leafCell(node, ivec3(stack[sp].origin), i, t0, t1);
+#endif
     // kVirtual: a tile whose halo reaches into its +side neighbours (trilinear only). Children inside it,
     // away from its +faces, hold its value; those on a +face are bounded by the neighbours' ranges and
     // descended to cells, whose corners outside the tile are read from the tree.
@@ -616,9 +621,12 @@ bool walkStack()
     return true;
 }
 
+// One leaf over [t0, t1): the march takes its samples from the brick directly; the closed forms walk its cells.
 bool segLeaf(float t0, float t1, uint leaf, ivec3 origin)
 {
+#if defined(MARCH)
     ivec3 b = brickBase(leaf);
+#endif
 #if defined(MARCH) && defined(TRILINEAR) && defined(HARDWARE_FETCH)
     MARCH_SAMPLES(t0, t1, filtered(b, origin, ro + t * rd))
 #elif defined(MARCH) && defined(TRILINEAR)
@@ -626,46 +634,31 @@ bool segLeaf(float t0, float t1, uint leaf, ivec3 origin)
 #elif defined(MARCH)
     MARCH_SAMPLES(t0, t1, texelFetch(atlas, b + clamp(ivec3(floor(ro + t * rd)) - origin, 0, 7), 0).r)
 #else
-    // The leaf's cells by a DDA of its own (the frame below this one is not disturbed).
+    // The leaf's cells: one more frame, walked by walkStack (leafCell).
     push(kLeaf, vec3(origin), 1.0, 8, leaf, 0.0, vec3(0.0), t0, t1);
-    int mine = sp;
-    for (int guard = 0; sp >= mine && guard < 64; ++guard) {
-        vec3 tn = stack[sp].tNext;
-        int a = tn.x <= tn.y ? (tn.x <= tn.z ? 0 : 2) : (tn.y <= tn.z ? 1 : 2);
-        float c0 = stack[sp].t, c1 = min(tn[a], stack[sp].tb);
-        ivec3 i = stack[sp].idx;
-        bool done = !(tn[a] < stack[sp].tb);
-        if (!done) {
-            int ni = i[a] + stack[sp].stp[a];
-            if (ni < 0 || ni >= 8) done = true;
-            else {
-                stack[sp].idx[a] = ni;
-                stack[sp].tNext[a] = (float(origin[a]) + float(ni + (stack[sp].stp[a] > 0 ? 1 : 0)) - ro[a]) / rd[a];
-            }
-        }
-        stack[sp].t = c1;
-        if (done) --sp;  // a leaf's cells push nothing
-        if (!(c1 > c0)) continue;
-#ifdef TRILINEAR
-#ifdef HARDWARE_FETCH
-        // Simpson's rule on the texture unit's filtered values (three taps per cell).
-        float f0 = filtered(b, origin, ro + c0 * rd), fm = filtered(b, origin, ro + (0.5 * (c0 + c1)) * rd),
-              f1 = filtered(b, origin, ro + c1 * rd);
-        float I = (c1 - c0) * (f0 + 4.0 * fm + f1) / 6.0;
-        if (I > 0.0 && !addIntegral(I)) { sp = mine - 1; return false; }
-#else
-        float c[8];
-        for (int k = 0; k < 8; ++k) c[k] = texelFetch(atlas, b + i + ivec3(k >> 2, (k >> 1) & 1, k & 1), 0).r;
-        if (!segCorners(c0, c1, origin + i, c)) { sp = mine - 1; return false; }
-#endif
-#else
-        float v = texelFetch(atlas, b + i, 0).r;
-        if (v > 0.0 && !segConstant(c0, c1, v)) { sp = mine - 1; return false; }
-#endif
-    }
     return true;
 #endif
 }
+
+#if !defined(MARCH)
+// Cell i of leaf `leaf` (origin o) over [t0, t1]: a voxel's value, or a dual cell from the leaf's brick.
+bool leafCell(uint leaf, ivec3 o, ivec3 i, float t0, float t1)
+{
+    ivec3 b = brickBase(leaf);
+#if defined(TRILINEAR) && defined(HARDWARE_FETCH)
+    // Simpson's rule on the texture unit's filtered values (three taps per cell).
+    float I = (t1 - t0) * (filtered(b, o, ro + t0 * rd) + 4.0 * filtered(b, o, ro + (0.5 * (t0 + t1)) * rd) + filtered(b, o, ro + t1 * rd)) / 6.0;
+    return I > 0.0 ? addIntegral(I) : true;
+#elif defined(TRILINEAR)
+    float c[8];
+    for (int k = 0; k < 8; ++k) c[k] = texelFetch(atlas, b + i + ivec3(k >> 2, (k >> 1) & 1, k & 1), 0).r;
+    return segCorners(t0, t1, o + i, c);
+#else
+    float v = texelFetch(atlas, b + i, 0).r;
+    return v > 0.0 ? segConstant(t0, t1, v) : true;
+#endif
+}
+#endif
 
 // Walks the cell-space ray ro + t rd (already set) over [0, tMax), clipped to the density's box first.
 void walkRay(float tMax)
