@@ -310,6 +310,31 @@ TEST_F(Samples, ProjectionsAgreeWithTheCpu)
             }
 }
 
+TEST(Gpu, ProjectionFindsAMaximumInsideACell)
+{
+    // One dual cell with 0 at two opposite corners and 1 at the six others: along its main diagonal the
+    // value is 1 - (1-s)^3 - s^3, 0 at both ends and 0.75 in the middle, so only the cubic's critical point
+    // finds the maximum. An orthographic view down the diagonal puts the middle pixel's ray on it.
+    GridBuilder b(1.0);
+    for (int k = 1; k < 7; ++k) b.setVoxel({k >> 2, (k >> 1) & 1, k & 1}, 1.f);
+    const Volume vol = b.build();
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.lookAt = {0.5, 0.5, 0.5};
+    cam.eye = cam.lookAt + 10.0 * glm::normalize(glm::dvec3(1.0, 1.0, 1.0));
+    cam.orthoWidth = 0.9;
+    cam.width = cam.height = 9;
+    cam.prepare();
+    IntegratorDesc integ;
+    integ.blend = Blend::Maximum;
+    BOTH_OR_SKIP(p, LoadedScene::single(&vol, MediumDesc{}, {}, integ), cam);
+    // Film background alpha 0.5 and opaque grey: the middle pixel's red is the maximum, 0.75.
+    const size_t mid = (4 * 9 + 4) * 4;
+    EXPECT_NEAR(p.cpu.rgba[mid], 0.75, 1e-6);
+    EXPECT_NEAR(p.gpu.rgba[mid], 0.75, 1e-5);  // float, where the cubic is flat: a few ulps
+    EXPECT_LE(maxDifference(p.cpu, p.gpu), 1e-5);
+}
+
 TEST(Gpu, HalfFloatAtlasStaysWithinItsRounding)
 {
     const Volume vol = blobField();
