@@ -9,6 +9,7 @@ set(BRUME_TEST_SOURCES
   render/integrator_test.cpp
   render/renderer_test.cpp
   render/scattering_test.cpp
+  render/shadow_cache_test.cpp
   render/blackbody_test.cpp
   render/pathtrace_test.cpp
   render/emission_test.cpp

@@ -386,6 +386,17 @@ const SceneOption kSceneOptions[] = {
          s.integrator.shadowCache = true;
          s.integrator.shadowCacheStride = int(st);
      }},
+    {"--shadow-cache-build", "sweep|rays", kIntegration,
+     "how the transmittance cache is built: sweep (each point from its upstream neighbours along the light, one short "
+     "exact piece each) or rays (an exact shadow ray from every point, slower, exact to float storage) (implies "
+     "--shadow-cache)",
+     "sweep", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& b = v.back();
+         if (b != "sweep" && b != "rays") throw UsageError("--shadow-cache-build: expected sweep or rays, got '" + b + "'");
+         s.integrator.shadowCache = true;
+         s.integrator.shadowCacheBuild = b == "rays" ? CacheBuild::Rays : CacheBuild::Sweep;
+     }},
     {"--shadow-step", "S", kIntegration,
      "march shadow rays at S voxels (jittered) instead of integrating them exactly (faster; interpolation error instead of exact shadow rays)",
      "0: exact", false,
@@ -583,6 +594,8 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s)
     if (ra.shadowCache && ra.noShadowCache) throw UsageError("--shadow-cache and --no-shadow-cache contradict each other");
     if (ra.noShadowCache && ra.given("--shadow-cache-stride"))
         throw UsageError("--shadow-cache-stride and --no-shadow-cache contradict each other");
+    if (ra.noShadowCache && ra.given("--shadow-cache-build"))
+        throw UsageError("--shadow-cache-build and --no-shadow-cache contradict each other");
     for (const auto& [o, v] : ra.values) o->apply(v, s);
     if (ra.shadowCache) s.integrator.shadowCache = true;
     if (ra.noShadowCache) s.integrator.shadowCache = false;
@@ -858,7 +871,7 @@ int renderWith(const RenderArgs& ra)
     std::vector<std::string> chosenLines;
     if (defaultLook) {
         scene.lights.push_back(defaultKeyLight(cam));
-        const bool shadowOption = ra.shadowCache || ra.noShadowCache || ra.given("--shadow-cache-stride") ||
+        const bool shadowOption = ra.shadowCache || ra.noShadowCache || ra.given("--shadow-cache-stride") || ra.given("--shadow-cache-build") ||
                                   ra.given("--shadow-step") || !ra.quality.empty();
         if (!shadowOption) {
             scene.integrator.shadowCache = true;

@@ -53,6 +53,7 @@ struct LightOnRay {
     glm::dvec3 toLight, factor;  // directional lights: albedo * phase * radiance
     bool exact;    // a smooth source (exact shadow rays or the cache, not the march): it is refined
     bool mayGraze; // directional lights: parallel to some cell face
+    glm::dvec3 cellLight;  // directional lights: the way to the light in cell space, per world unit
 };
 
 // Exact kernels, specialised at compile time for the effects a frame needs.
@@ -67,11 +68,25 @@ struct ExactVisitor {
     glm::dvec3 albedo;                // sigma_s / sigma_t
     RayResult res;
 
+    bool cachedOnly;  // every light reads a transmittance cache that is trilinear in each dual cell
+
     bool constant(double t0, double t1, float v)
     {
         if (!Scatter) {
             composite<Emit>(res, ctx.m, double(v) * (t1 - t0));
             return maxOf(res.T) >= ctx.threshold;
+        }
+        if (cachedOnly) {
+            // A constant piece inside one dual cell (a constant cell of a leaf) takes the cell's rule.
+            const glm::dvec3 pm = r.o + 0.5 * (t0 + t1) * r.d;
+            const Coord ijk{int32_t(std::floor(pm.x)), int32_t(std::floor(pm.y)), int32_t(std::floor(pm.z))};
+            const glm::dvec3 lo(ijk.x, ijk.y, ijk.z), p0 = r.o + t0 * r.d - lo, p1 = r.o + t1 * r.d - lo;
+            const double eps = 1e-9;
+            if (glm::all(glm::greaterThanEqual(glm::min(p0, p1), glm::dvec3(-eps))) &&
+                glm::all(glm::lessThanEqual(glm::max(p0, p1), glm::dvec3(1.0 + eps)))) {
+                const float c[8] = {v, v, v, v, v, v, v, v};
+                if (cachedCell(t0, t1, ijk, c)) return maxOf(res.T) >= ctx.threshold;
+            }
         }
         return scatterSegment(t0, t1, [&](double a, double b) { return double(v) * (b - a); });
     }
@@ -81,7 +96,89 @@ struct ExactVisitor {
             composite<Emit>(res, ctx.m, cellIntegral(r, t0, t1, ijk, c));
             return maxOf(res.T) >= ctx.threshold;
         }
+        if (cachedOnly && cachedCell(t0, t1, ijk, c)) return maxOf(res.T) >= ctx.threshold;
         return scatterSegment(t0, t1, [&](double a, double b) { return cellIntegral(r, a, b, ijk, c); });
+    }
+
+    // One dual cell crossing whose every light comes from a transmittance cache. The in-scattering is
+    //     integral sigma_t rho(t) exp(-sigma_t (I(t) + D(t))) dt  times albedo * phase * radiance,
+    // I the camera's density integral from t0 (the cubic's own integral, exact) and D the light's: at each
+    // point, the cache's D bilinear on the cell face where the point's light ray leaves the cell, plus that
+    // piece's exact integral (exitDepth: exact along the light inside the cell, interpolated only across
+    // it). The integrand is smooth; Gauss-Legendre with 3 nodes on pieces of at most one unit of optical
+    // depth (of I and D's range together) integrates it to about 5e-7 relative (the rule's remainder,
+    // f^(6) / 2016000, of an integrand whose exponent moves by at most 1 per piece). False where a light's
+    // cache has no leaf at ijk (the caller takes the general path).
+    // D at local point x of the cell from its light ray's exit: the exit face's bilinear D plus the exact
+    // density integral from x to the exit.
+    double exitDepth(size_t k, const float* dc, const float* c, const glm::dvec3& x) const
+    {
+        const glm::dvec3& l = (*lights)[k].cellLight;
+        double te = std::numeric_limits<double>::infinity();
+        int axis = 0;
+        for (int a = 0; a < 3; ++a) {
+            if (l[a] == 0.0) continue;
+            const double ta = ((l[a] > 0.0 ? 1.0 : 0.0) - x[a]) / l[a];
+            if (ta < te) {
+                te = ta;
+                axis = a;
+            }
+        }
+        te = std::max(0.0, te);
+        glm::dvec3 e = glm::clamp(x + te * l, 0.0, 1.0);
+        e[axis] = l[axis] > 0.0 ? 1.0 : 0.0;
+        const double face = lerp3(dc, e);
+        const double f0 = lerp3(c, x), fm = lerp3(c, x + 0.5 * te * l), f1 = lerp3(c, e);
+        return face + te * (f0 + 4.0 * fm + f1) / 6.0;
+    }
+
+    bool cachedCell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        constexpr int kMaxLights = 8;
+        const size_t nl = ctx.lights.size();
+        if (nl > kMaxLights) return false;
+        float dc[kMaxLights][8];
+        for (size_t k = 0; k < nl; ++k)
+            if (!ctx.lights[k].cache->dualCellCorners(ijk, dc[k])) return false;
+        const glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        const CellCubic rho(c, base, r.d, t0, t1);
+        // I(u) = integral_0^u rho, from the cubic's Newton form.
+        auto I = [&](double u) {
+            const double h = rho.h, u2 = u * u;
+            return rho.f0 * u + rho.d1 * 0.5 * u2 + rho.d2 * (u2 * u / 3.0 - 0.5 * h * u2) +
+                   rho.d3 * (0.25 * u2 * u2 - h * u2 * u + h * h * u2);
+        };
+        const double len = t1 - t0, total = I(len);
+        const double sMax = maxOf(ctx.m.sigmaT);
+        double span = total;
+        for (size_t k = 0; k < nl; ++k) {
+            float lo = dc[k][0], hi = dc[k][0];
+            for (int q = 1; q < 8; ++q) {
+                lo = std::min(lo, dc[k][q]);
+                hi = std::max(hi, dc[k][q]);
+            }
+            span = std::max(span, total + double(hi - lo));
+        }
+        const int pieces = int(std::min(64.0, std::max(1.0, std::ceil(sMax * span))));
+        static constexpr double kNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
+        static constexpr double kWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+        const double hp = len / pieces;
+        glm::dvec3 L(0.0);
+        const bool grey = ctx.m.sigmaT.x == ctx.m.sigmaT.y && ctx.m.sigmaT.x == ctx.m.sigmaT.z;
+        for (int p = 0; p < pieces; ++p)
+            for (int q = 0; q < 3; ++q) {
+                const double u = (p + kNode[q]) * hp;
+                const double w = kWeight[q] * hp * rho.at(u), Iu = I(u);
+                for (size_t k = 0; k < nl; ++k) {
+                    const double depth = Iu + exitDepth(k, dc[k], c, base + (t0 + u) * r.d);
+                    const glm::dvec3 tr = grey ? glm::dvec3(std::exp(-ctx.m.sigmaT.x * depth)) : glm::exp(-ctx.m.sigmaT * depth);
+                    L += w * ctx.m.sigmaT * tr * (*lights)[k].factor;
+                }
+            }
+        counters.cacheLookups += uint64_t(3 * pieces) * nl;
+        res.L += res.T * L;
+        composite<Emit>(res, ctx.m, total);
+        return true;
     }
 
     // The source of light `k` at t: albedo * phase * radiance * transmittance to the light, per unit
@@ -178,9 +275,12 @@ RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dve
                                                           : glm::dvec3(0.0);
             glm::dvec3 c = glm::dmat3(ctx.vol->indexFromWorld) * lr.toLight;
             lr.mayGraze = c.x == 0.0 || c.y == 0.0 || c.z == 0.0;
+            lr.cellLight = c;
         }
     }
-    ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, &lights, albedo, {}};
+    bool cachedOnly = Scatter && !Colored && ctx.filter == Filter::Trilinear && !ctx.lights.empty();
+    for (const Light& l : ctx.lights) cachedOnly = cachedOnly && l.cache && l.type == Light::Type::Directional;
+    ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, &lights, albedo, {}, cachedOnly};
     TreeWalker<ExactVisitor<Emit, Scatter, Colored>> walker(ctx.vol->tree, tri, vis, counters);
     walker.walk(r, tmin, tmax);
     return vis.res;

@@ -490,7 +490,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
             if (!c.medium->absorbs() || !c.proportional) continue;  // the cache stores density integrals
             for (Light& l : c.lights) {
                 if (l.type != Light::Type::Directional) continue;
-                caches.push_back(std::make_unique<ShadowCache>(c, l.direction, integ.shadowCacheStride, built));
+                caches.push_back(std::make_unique<ShadowCache>(c, l.direction, integ.shadowCacheStride, integ.shadowCacheBuild, built));
                 l.cache = caches.back().get();
             }
         }

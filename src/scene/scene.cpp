@@ -325,7 +325,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     if (root.contains("integrator")) {
         const json& g = root["integrator"];
-        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_step", "bounces", "spp", "blend", "order", "table_size"});
+        rd.checkKeys(g, "integrator", {"type", "filter", "step", "seed", "threshold", "shadow_cache", "shadow_cache_stride", "shadow_cache_build", "shadow_step", "bounces", "spp", "blend", "order", "table_size"});
         if (g.contains("type")) {
             std::string t = rd.string(g["type"], "integrator.type");
             if (t == "exact") s.integrator.type = IntegratorType::Exact;
@@ -363,6 +363,11 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
         if (g.contains("shadow_cache_stride")) {
             s.integrator.shadowCacheStride = int(rd.integer(g["shadow_cache_stride"], "integrator.shadow_cache_stride", 1, 8));
             if (8 % s.integrator.shadowCacheStride) rd.fail("integrator.shadow_cache_stride", "expected 1, 2, 4 or 8");
+        }
+        if (g.contains("shadow_cache_build")) {
+            const std::string b = rd.string(g["shadow_cache_build"], "integrator.shadow_cache_build");
+            if (b != "sweep" && b != "rays") rd.fail("integrator.shadow_cache_build", "expected \"sweep\" or \"rays\"");
+            s.integrator.shadowCacheBuild = b == "rays" ? CacheBuild::Rays : CacheBuild::Sweep;
         }
         if (g.contains("shadow_cache")) {
             if (!g["shadow_cache"].is_boolean()) rd.fail("integrator.shadow_cache", "expected true or false");

@@ -1,5 +1,5 @@
 // A transmittance cache for one directional light: the density integral from every voxel centre of every
-// leaf towards the light, computed once with the exact traversal, in parallel. Light reaching any point is
+// leaf towards the light, computed once before the frame. Light reaching any point is
 // then exp(-sigma_t * D) with D interpolated trilinearly between the eight surrounding voxel centres: an
 // interpolation error instead of one exact shadow ray per point. Points outside leaves fall back to exact
 // shadow rays. Storing the density integral, not the transmittance, keeps one cache for every colour
@@ -11,8 +11,19 @@
 // With a stride s > 1 the integrals are computed at every s-th voxel only (s^3 fewer shadow rays) and
 // interpolated trilinearly between them with either filter: a coarser cache, cheaper to build, whose error
 // grows with s (docs/accuracy.md).
+//
+// Two ways to build it (CacheBuild): an exact shadow ray from every lattice point (Rays: exact to float
+// storage, one full walk per point), or a sweep through the leaves in light order (Sweep, the default):
+// each point's integral is its upstream neighbours', interpolated bilinearly where its ray crosses the next
+// lattice plane towards the light, plus the exact integral over the piece between. One short walk per point
+// instead of a long one; exact for a light along a lattice axis, otherwise off by the bilinear
+// interpolation of D across that plane, which accumulates along the light (docs/accuracy.md measures it).
+// Points outside leaves that the stencil reads take exact rays.
 #pragma once
 #include "brume/render/integrator.h"
+#include "brume/scene/scene.h"
+
+#include <tbb/enumerable_thread_specific.h>
 
 #include <vector>
 
@@ -22,12 +33,20 @@ class ShadowCache {
 public:
     // `ctx` gives the volume, filter, extinction and threshold; `direction` is the way the light travels;
     // `stride` is 1, 2, 4 or 8 voxels.
-    ShadowCache(const RayContext& ctx, const glm::dvec3& direction, int stride, WalkCounters& counters);
+    ShadowCache(const RayContext& ctx, const glm::dvec3& direction, int stride, CacheBuild build, WalkCounters& counters);
 
     // D at index-space point p, or -1 where p's dual cell has no leaf.
     double densityIntegral(const glm::dvec3& indexPoint) const;
+    // D at the eight corners of the dual cell whose lowest corner is voxel ijk (index dx*4 + dy*2 + dz), which
+    // is trilinear inside it (the cell lies in one lattice cell): false where ijk is in no leaf, or with the
+    // nearest filter (whose D is not trilinear).
+    bool dualCellCorners(const Coord& ijk, float out[8]) const;
 
 private:
+    template <class LatticeValue>
+    void sweep(const RayContext& ctx, const glm::dvec3& toLight, tbb::enumerable_thread_specific<WalkCounters>& local,
+               LatticeValue& latticeValue);
+
     const DensityTree* mTree;
     bool mNearest;
     int mStride, mDim;  // lattice points every mStride voxels, mDim = 8 / mStride + 1 per leaf and axis

@@ -89,6 +89,10 @@ enum class IntegratorType { Exact, March, PreIntegrated, Slices };
 // or the largest, smallest or average value (render/mip.h).
 enum class Blend { Composite, Maximum, Minimum, Average };
 
+// How a transmittance cache is built (render/shadow_cache.h): a sweep along the light (default) or an exact
+// ray from every lattice point.
+enum class CacheBuild { Sweep, Rays };
+
 struct IntegratorDesc {
     IntegratorType type = IntegratorType::Exact;
     Filter filter = Filter::Trilinear;
@@ -98,6 +102,7 @@ struct IntegratorDesc {
     double threshold = 1e-6;  // stop once transmittance is below this, in every channel
     bool shadowCache = false;  // directional lights read a precomputed transmittance cache
     int shadowCacheStride = 1; // the cache holds every stride-th voxel (1, 2, 4 or 8)
+    CacheBuild shadowCacheBuild = CacheBuild::Sweep;
     double shadowStep = 0.0;   // voxels: shadow rays marched at this step (0: exact shadow rays)
     int bounces = 0;           // multiple scattering: scattering events per path (0: none)
     int spp = 1;               // samples per pixel of the random walks

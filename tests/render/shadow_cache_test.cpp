@@ -1,0 +1,179 @@
+// The transmittance cache's two builds (render/shadow_cache.h) against exact shadow rays: the sweep is exact
+// where the density integral is linear across the lattice planes it interpolates on (a constant box away
+// from its shadow edges, a light along an axis), and its error elsewhere is bounded by the ray build's.
+#include "brume/render/integrator.h"
+#include "brume/render/medium.h"
+#include "brume/render/shadow_cache.h"
+#include "brume/volume/builder.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace brume;
+
+namespace {
+
+RayContext contextFor(const Volume& vol, Filter filter)
+{
+    RayContext ctx;
+    ctx.vol = &vol;
+    ctx.filter = filter;
+    ctx.m.sigmaT = glm::dvec3(1.0);
+    ctx.m.sigmaS = glm::dvec3(0.5);
+    ctx.proportional = true;
+    ctx.threshold = 0.0;
+    return ctx;
+}
+
+double exactD(const RayContext& ctx, const glm::dvec3& p, const glm::dvec3& direction)
+{
+    WalkCounters c;
+    glm::dvec3 w = glm::dvec3(ctx.vol->worldFromIndex * glm::dvec4(p, 1.0));
+    return shadowDensityIntegral(ctx, w, -glm::normalize(direction), std::numeric_limits<double>::infinity(), c);
+}
+
+} // namespace
+
+// A box lit obliquely from above, its density linear in x and y: with the trilinear filter the density is
+// that linear function, so for points whose light ray leaves through the top D(p) is linear across every
+// lattice plane (at fixed z the ray's density integral is linear in x and y) and the bilinear stencil is
+// exact; the sweep's chain stays exact for points whose dependency cone (it widens by one lattice step per
+// leaf of light path) keeps clear of the side faces. With the nearest filter the density is piecewise
+// constant, so the same holds for a constant box. 1e-4: the float storage of D (6e-8 relative of D <= 40, a
+// few times along a chain of at most 7 leaves). A wrong stencil weight or a missed leaf order is off by far
+// more (a weight swapped between the two lateral axes fails at the first point).
+TEST(ShadowCache, SweepIsExactWhereTheDensityIntegralIsLinearAcrossTheLattice)
+{
+    const int n = 64;
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(-0.3, -0.2, -0.9));  // travelling down: the light is above +z
+    const glm::dvec3 toLight = -dir;
+    for (Filter f : {Filter::Trilinear, Filter::Nearest}) {
+        GridBuilder b(1.0);
+        for (int x = 0; x < n; ++x)
+            for (int y = 0; y < n; ++y)
+                for (int z = 0; z < n; ++z)
+                    b.setVoxel({x, y, z}, f == Filter::Trilinear ? 0.2f + 0.01f * float(x) + 0.006f * float(y) : 0.5f);
+        Volume vol = b.build();
+        RayContext ctx = contextFor(vol, f);
+        for (int stride : {1, 2}) {
+            WalkCounters c;
+            ShadowCache sweep(ctx, dir, stride, CacheBuild::Sweep, c);
+            int checked = 0;
+            for (int x = 0; x < n; x += stride)
+                for (int y = 0; y < n; y += stride)
+                    for (int z = 0; z < n - 8; z += stride) {
+                        // Where the ray leaves through the top (z = n - 1, the last voxel centre), and how far
+                        // the cone around it stays from the side faces.
+                        const double t = (n - 1 - z) / toLight.z;
+                        const double ex = x + t * toLight.x, ey = y + t * toLight.y, cone = t / 8.0 + 2.0 * stride + 1.0;
+                        if (ex - cone < 0 || ex + cone > n - 1 || ey - cone < 0 || ey + cone > n - 1) continue;
+                        const glm::dvec3 p(x, y, z);
+                        ASSERT_NEAR(sweep.densityIntegral(p), exactD(ctx, p, dir), 1e-4)
+                            << "stride " << stride << " filter " << int(f) << " at " << x << "," << y << "," << z;
+                        ++checked;
+                    }
+            EXPECT_GT(checked, 1000 / (stride * stride * stride)) << stride;
+        }
+    }
+}
+
+// A light along a lattice axis puts q on a lattice point: no interpolation, so the sweep equals the exact
+// rays on any density (a random field here) to the float storage of the values (2e-6 relative: the chain
+// adds a stored float per leaf).
+TEST(ShadowCache, SweepEqualsRaysForALightAlongAnAxis)
+{
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    GridBuilder b(1.0);
+    for (int x = 0; x < 40; ++x)
+        for (int y = 0; y < 40; ++y)
+            for (int z = 0; z < 40; ++z)
+                if (u(rng) < 0.8f) b.setVoxel({x, y, z}, u(rng));
+    Volume vol = b.build();
+    for (const glm::dvec3 dir : {glm::dvec3(0, 0, -1), glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0)}) {
+        RayContext ctx = contextFor(vol, Filter::Trilinear);
+        WalkCounters c;
+        ShadowCache sweep(ctx, dir, 1, CacheBuild::Sweep, c), rays(ctx, dir, 1, CacheBuild::Rays, c);
+        for (int x = 0; x < 40; x += 3)
+            for (int y = 0; y < 40; y += 3)
+                for (int z = 0; z < 40; z += 3) {
+                    const glm::dvec3 p(x, y, z);
+                    const double e = rays.densityIntegral(p);
+                    ASSERT_NEAR(sweep.densityIntegral(p), e, 2e-6 * std::max(1.0, e)) << x << "," << y << "," << z;
+                }
+    }
+}
+
+// On a random field lit obliquely the sweep interpolates at every leaf step; its error against exact rays
+// stays of the order of the ray build's own interpolation error between lattice points (measured here:
+// about 1.25 times it in RMS). 3x the ray build's RMS is the bound: a sweep whose chain drifted (a stencil
+// weight off by a few percent) exceeds it.
+TEST(ShadowCache, SweepErrorOnARandomFieldIsOfTheOrderOfTheLatticeInterpolation)
+{
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    GridBuilder b(1.0);
+    for (int x = 0; x < 48; ++x)
+        for (int y = 0; y < 48; ++y)
+            for (int z = 0; z < 48; ++z) b.setVoxel({x, y, z}, 0.3f + 0.4f * u(rng));
+    Volume vol = b.build();
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(-0.5, -0.35, -0.8));
+    RayContext ctx = contextFor(vol, Filter::Trilinear);
+    WalkCounters c;
+    ShadowCache sweep(ctx, dir, 1, CacheBuild::Sweep, c), rays(ctx, dir, 1, CacheBuild::Rays, c);
+    double sumSweep = 0.0, sumRays = 0.0;
+    int count = 0;
+    std::uniform_real_distribution<double> pos(1.0, 46.0);
+    for (int k = 0; k < 4000; ++k) {
+        const glm::dvec3 p(pos(rng), pos(rng), pos(rng));
+        const double e = exactD(ctx, p, dir);
+        sumSweep += std::pow(sweep.densityIntegral(p) - e, 2);
+        sumRays += std::pow(rays.densityIntegral(p) - e, 2);
+        ++count;
+    }
+    const double rmsSweep = std::sqrt(sumSweep / count), rmsRays = std::sqrt(sumRays / count);
+    std::printf("RMS error of D: sweep %.3g, rays %.3g\n", rmsSweep, rmsRays);
+    EXPECT_GT(rmsRays, 0.0);
+    EXPECT_LT(rmsSweep, 3.0 * rmsRays);
+}
+
+// The lookups: densityIntegral is the trilinear blend of the lattice values around the point, and
+// dualCellCorners gives the same values the frame's cached cells integrate (stride 1 and 2). 1e-5
+// relative: float lattice values blended in double, against the same blend done here.
+TEST(ShadowCache, LookupsAreTheTrilinearBlendOfTheLattice)
+{
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    GridBuilder b(1.0);
+    for (int x = 0; x < 32; ++x)
+        for (int y = 0; y < 32; ++y)
+            for (int z = 0; z < 32; ++z) b.setVoxel({x, y, z}, u(rng));
+    Volume vol = b.build();
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(-0.4, -0.7, -0.3));
+    RayContext ctx = contextFor(vol, Filter::Trilinear);
+    for (int stride : {1, 2}) {
+        WalkCounters c;
+        ShadowCache cache(ctx, dir, stride, CacheBuild::Sweep, c);
+        std::uniform_real_distribution<double> pos(0.0, 30.0);
+        for (int k = 0; k < 500; ++k) {
+            const glm::dvec3 p(pos(rng), pos(rng), pos(rng));
+            const glm::dvec3 lo = glm::floor(p / double(stride)) * double(stride), f = (p - lo) / double(stride);
+            double blend = 0.0;
+            for (int q = 0; q < 8; ++q) {
+                const glm::dvec3 corner = lo + double(stride) * glm::dvec3(q >> 2, (q >> 1) & 1, q & 1);
+                const double w = ((q >> 2) ? f.x : 1 - f.x) * (((q >> 1) & 1) ? f.y : 1 - f.y) * ((q & 1) ? f.z : 1 - f.z);
+                blend += w * cache.densityIntegral(corner);
+            }
+            ASSERT_NEAR(cache.densityIntegral(p), blend, 1e-5 * std::max(1.0, blend)) << stride << " " << k;
+            const Coord ijk{int(std::floor(p.x)), int(std::floor(p.y)), int(std::floor(p.z))};
+            float corners[8];
+            ASSERT_TRUE(cache.dualCellCorners(ijk, corners));
+            for (int q = 0; q < 8; ++q) {
+                const glm::dvec3 at(ijk.x + (q >> 2), ijk.y + ((q >> 1) & 1), ijk.z + (q & 1));
+                ASSERT_NEAR(corners[q], cache.densityIntegral(at), 1e-5 * std::max(1.0, double(corners[q]))) << stride << " " << q;
+            }
+        }
+    }
+}
