@@ -993,6 +993,8 @@ int renderWith(const RenderArgs& ra)
             writeImage(out, frame(turned(cam, double(k) / ra.turntable), st));
             stats.rays += st.rays;
             stats.seconds += st.seconds;
+            stats.cacheRays += st.cacheRays;
+            stats.cacheSeconds += st.cacheSeconds;
             if (gpuRenderer) device += gpuRenderer->facts().lastFrameSeconds;
             if (!ra.quiet && isatty(2))
                 std::fprintf(stderr, "brume: turntable frame %d/%d in %.3f s -> %s\n", k + 1, ra.turntable, st.seconds, out.c_str());
@@ -1001,6 +1003,9 @@ int renderWith(const RenderArgs& ra)
             std::fprintf(stderr, "brume: turntable of %d frames %dx%d in %.3f s (%.2f ms a frame, %.1f frames/s) -> %s\n", ra.turntable,
                          cam.width, cam.height, stats.seconds, 1e3 * stats.seconds / ra.turntable, ra.turntable / std::max(stats.seconds, 1e-9),
                          framePath(scene.film.output, 0).c_str());
+            if (stats.cacheSeconds > 0.0)
+                std::fprintf(stderr, "brume: transmittance caches: %s rays in %.3f s of that, built for the first frame and reused by the others\n",
+                             human(stats.cacheRays).c_str(), stats.cacheSeconds);
             if (gpuRenderer)
                 std::fprintf(stderr, "brume: on the device: %.2f ms a frame (%.1f frames/s) without the readback\n", 1e3 * device / ra.turntable,
                              ra.turntable / std::max(device, 1e-9));

@@ -303,12 +303,43 @@ struct ShadowVisitor {
     }
 };
 
-// A shadow ray's density integral by a fixed-step march: samples at tOrigin + (k + jitter) h.
+// The density at cell-space point q inside a leaf's slot, from the leaf's own 9^3 values: the dual cell
+// holding q (trilinear) or the voxel (nearest; its cell space is index + 0.5).
+inline double leafDensity(const LeafNode& leaf, bool trilinear, const glm::dvec3& q)
+{
+    const glm::dvec3 local = q - glm::dvec3(leaf.origin.x, leaf.origin.y, leaf.origin.z);
+    const int x = std::clamp(int(std::floor(local.x)), 0, 7), y = std::clamp(int(std::floor(local.y)), 0, 7),
+              z = std::clamp(int(std::floor(local.z)), 0, 7);
+    if (!trilinear) return leaf.at(x, y, z);
+    float c[8];
+    for (int k = 0; k < 8; ++k) c[k] = leaf.at(x + (k >> 2), y + ((k >> 1) & 1), z + (k & 1));
+    return lerp3(c, local - glm::dvec3(x, y, z));
+}
+
+// A shadow ray's density integral by a fixed-step march: samples at tOrigin + (k + jitter) h inside leaves,
+// sampled from the leaf's values without a cell walk; constant ranges (tiles, constant nodes) are taken
+// whole, exactly, as the exact walk takes them, and empty ones are skipped by the walk.
 struct MarchShadowVisitor {
     const CellRay& r;
     double h, jitter, stopAt;
+    bool trilinear;
     double sum = 0.0;
     WalkCounters& counters;
+    bool constant(double t0, double t1, float v)
+    {
+        sum += double(v) * (t1 - t0);
+        return sum < stopAt;
+    }
+    // Dual cells of a tile's faces, which reach into the neighbours (leaves come whole, to leafSlot).
+    bool cell(double t0, double t1, const Coord& ijk, const float* c)
+    {
+        const glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        return run(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
+    }
+    bool leafSlot(double t0, double t1, const LeafNode& leaf)
+    {
+        return run(t0, t1, [&](double t) { return leafDensity(leaf, trilinear, r.o + t * r.d); });
+    }
     template <class Density>
     bool run(double t0, double t1, Density&& rho)
     {
@@ -322,27 +353,7 @@ struct MarchShadowVisitor {
         }
         return true;
     }
-    bool constant(double t0, double t1, float v) { return run(t0, t1, [&](double) { return double(v); }); }
-    bool cell(double t0, double t1, const Coord& ijk, const float* c)
-    {
-        glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
-        return run(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
-    }
 };
-
-// A jitter in [0, 1) from the shadow ray's origin: the same for any thread count or tile order.
-double jitterFrom(const glm::dvec3& o)
-{
-    uint64_t h = 0x9e3779b97f4a7c15ull;
-    for (int k = 0; k < 3; ++k) {
-        uint64_t bits;
-        std::memcpy(&bits, &o[k], sizeof bits);
-        h ^= bits + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-        h *= 0xbf58476d1ce4e5b9ull;
-        h ^= h >> 31;
-    }
-    return double(h >> 11) * 0x1.0p-53;
-}
 
 struct IntegralVisitor {
     const CellRay& r;
@@ -367,6 +378,7 @@ struct MarchVisitor {
     const MediumCoeffs& m;
     double threshold;
     double h, jitter, tOrigin;
+    bool trilinear;
     RayResult res;
     WalkCounters& counters;
 
@@ -387,10 +399,15 @@ struct MarchVisitor {
     {
         return run(t0, t1, [&](double) { return double(v); });
     }
+    // Dual cells of a tile's faces, which reach into the neighbours (leaves come whole, to leafSlot).
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
     {
-        glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
+        const glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
         return run(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
+    }
+    bool leafSlot(double t0, double t1, const LeafNode& leaf)
+    {
+        return run(t0, t1, [&](double t) { return leafDensity(leaf, trilinear, r.o + t * r.d); });
     }
 };
 
@@ -403,6 +420,19 @@ CellRay toCellRay(const Volume& vol, Filter filter, const glm::dvec3& o, const g
     r.o = glm::dvec3(vol.indexFromWorld * glm::dvec4(o, 1.0)) + shift;
     r.d = glm::dvec3(vol.indexFromWorld * glm::dvec4(d, 0.0));
     return r;
+}
+
+double shadowJitter(const glm::dvec3& o)
+{
+    uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (int k = 0; k < 3; ++k) {
+        uint64_t bits;
+        std::memcpy(&bits, &o[k], sizeof bits);
+        h ^= bits + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+        h *= 0xbf58476d1ce4e5b9ull;
+        h ^= h >> 31;
+    }
+    return double(h >> 11) * 0x1.0p-53;
 }
 
 bool lightGeometry(const Light& l, const glm::dvec3& x, glm::dvec3& toLight, double& dist, glm::dvec3& radiance)
@@ -476,7 +506,7 @@ double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const g
     double stopAt = ctx.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(ctx.threshold) / sigmaMin
                                                             : std::numeric_limits<double>::infinity();
     if (ctx.shadowStep > 0.0) {
-        MarchShadowVisitor vis{r, ctx.shadowStep / glm::length(r.d), jitterFrom(o), stopAt, 0.0, counters};
+        MarchShadowVisitor vis{r, ctx.shadowStep / glm::length(r.d), shadowJitter(o), stopAt, ctx.filter == Filter::Trilinear, 0.0, counters};
         TreeWalker<MarchShadowVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
         walker.walk(r, 0.0, tmax);
         return std::min(vis.sum, stopAt);
@@ -530,7 +560,7 @@ RayResult integrateMarch(const Volume& vol, Filter filter, const MediumCoeffs& m
 {
     CellRay r = toCellRay(vol, filter, o, d);
     bool tri = filter == Filter::Trilinear;
-    MarchVisitor vis{r, m, threshold, stepVoxels / glm::length(r.d), jitter, tmin, {}, counters};
+    MarchVisitor vis{r, m, threshold, stepVoxels / glm::length(r.d), jitter, tmin, tri, {}, counters};
     TreeWalker<MarchVisitor> walker(vol.tree, tri, vis, counters);
     walker.walk(r, tmin, tmax);
     return vis.res;

@@ -127,9 +127,23 @@ LoadedScene LoadedScene::single(const Volume* vol, const MediumDesc& medium, con
     return s;
 }
 
+struct ShadowCacheStore {
+    struct Entry {
+        const Volume* vol;
+        Filter filter;
+        glm::dvec3 direction;
+        int stride;
+        CacheBuild build;
+        std::unique_ptr<ShadowCache> cache;
+    };
+    std::mutex mutex;
+    std::vector<Entry> entries;
+};
+
 RenderPlan makePlan(const LoadedScene& scene)
 {
     RenderPlan plan;
+    plan.shadowCaches = std::make_shared<ShadowCacheStore>();
     const IntegratorDesc& integ = scene.integrator;
     plan.integrator = integ;
     int unused = 0;
@@ -486,16 +500,34 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     if (plan.shadowCache) {
         auto cacheStart = std::chrono::steady_clock::now();
         WalkCounters built;
+        ShadowCacheStore* store = plan.shadowCaches.get();
+        bool builtAny = false;
+        std::unique_lock<std::mutex> lock;
+        if (store) lock = std::unique_lock<std::mutex>(store->mutex);
         for (RayContext& c : lc.layers) {
             if (!c.medium->absorbs() || !c.proportional) continue;  // the cache stores density integrals
             for (Light& l : c.lights) {
                 if (l.type != Light::Type::Directional) continue;
-                caches.push_back(std::make_unique<ShadowCache>(c, l.direction, integ.shadowCacheStride, integ.shadowCacheBuild, built));
-                l.cache = caches.back().get();
+                const ShadowCache* found = nullptr;
+                if (store)
+                    for (const ShadowCacheStore::Entry& e : store->entries)
+                        if (e.vol == c.vol && e.filter == c.filter && e.direction == l.direction && e.stride == integ.shadowCacheStride &&
+                            e.build == integ.shadowCacheBuild)
+                            found = e.cache.get();
+                if (!found) {
+                    builtAny = true;
+                    auto made = std::make_unique<ShadowCache>(c, l.direction, integ.shadowCacheStride, integ.shadowCacheBuild, built);
+                    found = made.get();
+                    if (store)
+                        store->entries.push_back({c.vol, c.filter, l.direction, integ.shadowCacheStride, integ.shadowCacheBuild, std::move(made)});
+                    else
+                        caches.push_back(std::move(made));
+                }
+                l.cache = found;
             }
         }
         stats.cacheRays += built.shadowRays;
-        stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
+        if (builtAny) stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
     if (!film.aovs.empty() && plan.kernel != RayKernel::Isosurface && plan.kernel != RayKernel::Background)
         throw UsageError("--aov: depth, normal and position layers come from isosurface frames (--iso) for now");

@@ -142,6 +142,7 @@ void ShadowCache::sweep(const RayContext& ctx, const glm::dvec3& toLight, tbb::e
                         if (ub > 0.0) D += ub * (1 - uc) * planeValue(oa, lb + 1, lc);
                         if (ub > 0.0 && uc > 0.0) D += ub * uc * planeValue(oa, lb + 1, lc + 1);
                         const glm::dvec3 w = glm::dvec3(ctx.vol->worldFromIndex * glm::dvec4(p.x, p.y, p.z, 1.0));
+                        ++cnt.shadowRays;  // a short one: the piece to the plane upstream
                         D += shadowDensityIntegral(exact, w, toLight, H, cnt);
                         mValues[size_t(i) * perLeaf + size_t((o[0] * dim + o[1]) * dim + o[2])] = float(D);
                     }

@@ -1,10 +1,13 @@
 // The transmittance cache's two builds (render/shadow_cache.h) against exact shadow rays: the sweep is exact
-// where the density integral is linear across the lattice planes it interpolates on (a constant box away
-// from its shadow edges, a light along an axis), and its error elsewhere is bounded by the ray build's.
+// where the density integral is linear across the lattice planes it interpolates on (a linear field away
+// from its shadow edges, a light along an axis), and its error elsewhere is of the ray build's order. Also
+// the cache's lookups, its reuse across a plan's frames, and marched shadow rays.
 #include "brume/render/integrator.h"
 #include "brume/render/medium.h"
+#include "brume/render/renderer.h"
 #include "brume/render/shadow_cache.h"
 #include "brume/volume/builder.h"
+#include "scenes.h"
 
 #include <gtest/gtest.h>
 
@@ -176,4 +179,75 @@ TEST(ShadowCache, LookupsAreTheTrilinearBlendOfTheLattice)
             }
         }
     }
+}
+
+// Marched shadow rays: on a field with no constant range (every slot is sampled) the march is exactly the
+// sum of h times the filtered density at (k + jitter) h, here summed by brute force with densityAtCell (1e-9
+// relative: the same samples summed in another order); through a box of tiles (one constant range) it is
+// the exact integral whatever the step (1e-12).
+TEST(MarchedShadows, SampleTheLeavesAndTakeConstantRangesWhole)
+{
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0.1f, 1.f);
+    GridBuilder b(1.0);
+    for (int x = 0; x < 24; ++x)
+        for (int y = 0; y < 24; ++y)
+            for (int z = 0; z < 24; ++z) b.setVoxel({x, y, z}, u(rng));
+    Volume vol = b.build();
+    const glm::dvec3 toLight = glm::normalize(glm::dvec3(0.4, 0.3, 0.85));
+    for (Filter f : {Filter::Trilinear, Filter::Nearest}) {
+        RayContext ctx = contextFor(vol, f);
+        ctx.shadowStep = 2.5;
+        for (int k = 0; k < 50; ++k) {
+            std::uniform_real_distribution<double> pos(2.0, 20.0);
+            const glm::dvec3 o(pos(rng), pos(rng), pos(rng));
+            WalkCounters c;
+            const double marched = shadowDensityIntegral(ctx, o, toLight, std::numeric_limits<double>::infinity(), c);
+            const CellRay r = toCellRay(vol, f, o, toLight);
+            const double h = ctx.shadowStep / glm::length(r.d), j = shadowJitter(o);
+            double brute = 0.0;
+            for (int s = 0; s < 1000; ++s) brute += h * densityAtCell(vol.tree, f, r.o + (s + j) * h * r.d);
+            ASSERT_GT(c.samples, 0u);
+            ASSERT_NEAR(marched, brute, 1e-9 * brute) << int(f) << " " << k;
+        }
+    }
+    GridBuilder t(1.0);
+    t.fillBox({-64, -64, -64}, {63, 63, 63}, 0.5f);
+    Volume box = t.build();
+    RayContext ctx = contextFor(box, Filter::Nearest);
+    ctx.shadowStep = 3.0;
+    WalkCounters c;
+    const double D = shadowDensityIntegral(ctx, glm::dvec3(0.3, 0.2, 0.1), glm::dvec3(0, 0, 1), std::numeric_limits<double>::infinity(), c);
+    EXPECT_NEAR(D, 0.5 * (63.5 - 0.1), 1e-12);
+    EXPECT_EQ(c.samples, 0u);
+}
+
+// A plan's later frames reuse the caches its first frame built (a turntable: the camera moves, the grid and
+// the light do not), and render the same pixels as a frame that builds its own.
+TEST(ShadowCache, LaterFramesOfAPlanReuseItsCaches)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 20; ++x)
+        for (int y = 0; y < 20; ++y)
+            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, 0.1f + 0.04f * float((x + 2 * y + 3 * z) % 7));
+    Volume vol = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.05);
+    m.sigmaS = glm::dvec3(0.3);
+    LightDesc sun;
+    sun.direction = glm::normalize(glm::dvec3(-0.3, -0.5, -0.8));
+    IntegratorDesc integ;
+    integ.shadowCache = true;
+    const RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {sun}, integ));
+    Camera cam = brume::test::orthoDown(8);
+    RenderStats first, second, fresh;
+    const Image a = renderFrame(cam, plan, FilmDesc{}, {2, false}, first);
+    const Image again = renderFrame(cam, plan, FilmDesc{}, {2, false}, second);
+    const Image own = renderFrame(cam, makePlan(LoadedScene::single(&vol, m, {sun}, integ)), FilmDesc{}, {2, false}, fresh);
+    EXPECT_GT(first.cacheSeconds, 0.0);
+    EXPECT_GT(second.cacheLookups, 0u);
+    EXPECT_EQ(second.cacheRays, 0u);
+    EXPECT_EQ(second.cacheSeconds, 0.0);
+    EXPECT_EQ(again.rgba, a.rgba);
+    EXPECT_EQ(own.rgba, a.rgba);
 }

@@ -111,7 +111,11 @@ bool lightGeometry(const Light& l, const glm::dvec3& x, glm::dvec3& toLight, dou
 // index space) lies in a leaf, otherwise by an exact shadow ray. Counts either.
 glm::dvec3 lightTransmittance(const RayContext& ctx, const Light& l, const glm::dvec3& x, const glm::dvec3& indexPoint,
                               const glm::dvec3& toLight, double dist, WalkCounters& counters);
+// A marched shadow ray's jitter in [0, 1), from its origin: the same for any thread count or tile order.
+double shadowJitter(const glm::dvec3& o);
 // The density integral behind that transmittance (capped where every channel is below the threshold).
+// With ctx.shadowStep > 0 the shadow ray is marched: samples at (k + shadowJitter(o)) h inside leaves, h the
+// world length of shadowStep cells, while constant ranges (tiles, constant nodes) are integrated whole.
 double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                              WalkCounters& counters);
 

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,11 @@ enum class RayKernel {
 
 // The whole plan of a frame, decided once from the loaded scene: effects that contribute nothing are off
 // and cost nothing (the closed-form kernel is compiled without them).
+// The transmittance caches a plan's frames have built, kept for its later frames (a turntable, a sequence
+// over one volume): a cache depends only on its layer's grid, filter, light direction, stride and build,
+// none of which a frame's camera changes. Shared by copies of the plan.
+struct ShadowCacheStore;
+
 struct RenderPlan {
     IntegratorDesc integrator;
     std::vector<Layer> layers;   // every grid the rays walk, with its provider
@@ -78,6 +84,7 @@ struct RenderPlan {
     std::vector<IsoSurface> isosurfaces;  // RayKernel::Isosurface
     std::optional<SlicePaint> slice;      // a slice plane inside the frame (the layered kernel)
     std::vector<std::shared_ptr<const Volume>> owned;  // grids the plan derived (pre-classification)
+    std::shared_ptr<ShadowCacheStore> shadowCaches;     // made by makePlan
 };
 
 // Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with

@@ -101,6 +101,15 @@ inline bool ddaGrid(const CellRay& r, const glm::dvec3& origin, double size, int
 // (constant regions still come as constant()).
 // A visitor may also have `bool skip(const Range& range)`: slots whose value range it says cannot matter
 // (a maximum intensity projection's, below the maximum found so far) are passed over whole.
+// A visitor may have `bool leafSlot(double t0, double t1, const LeafNode& leaf)`: a leaf's crossing is then
+// handed to it whole instead of cell by cell (a march that samples the leaf's values directly: its
+// samples need no cell walk; the dual cells of a leaf's slot read only its 9^3 values).
+template <class V, class = void>
+struct HasLeafSlot : std::false_type {};
+template <class V>
+struct HasLeafSlot<V, std::void_t<decltype(std::declval<V&>().leafSlot(0.0, 0.0, std::declval<const LeafNode&>()))>>
+    : std::true_type {};
+
 template <class V, class = void>
 struct HasSkip : std::false_type {};
 template <class V>
@@ -171,6 +180,10 @@ private:
         if (child == kNoChild) return virtualTile(r, level, origin, tile, range, t0, t1);
         if (level == 3) return internal(r, mTree.uppers[child], 7, 2, t0, t1);
         if (level == 2) return internal(r, mTree.lowers[child], 3, 1, t0, t1);
+        if constexpr (HasLeafSlot<Visitor>::value) {
+            ++mCount.cells;
+            return mVis.leafSlot(t0, t1, mTree.leaves[child]);
+        }
         return leaf(r, mTree.leaves[child], t0, t1);
     }
 
