@@ -147,8 +147,8 @@ std::vector<Setting> frontierSettings(const SceneProbe& p, int maxSpp)
             out.push_back({"marched shadows", "shadow step " + num(s), 1 / s, {"--no-shadow-cache", "--shadow-step", num(s)}});
         for (int stride : {8, 4, 2})
             out.push_back({"transmittance cache", "cache stride " + std::to_string(stride), 1.0 / (stride * stride * stride),
-                           {"--shadow-cache-stride", std::to_string(stride), "--shadow-step", "0"}});
-        out.push_back({"transmittance cache", "cache", 1, {"--shadow-cache", "--shadow-cache-stride", "1", "--shadow-step", "0"}});
+                           {"--shadow-cache-stride", std::to_string(stride), "--shadow-step", "0"}, true});
+        out.push_back({"transmittance cache", "cache", 1, {"--shadow-cache", "--shadow-cache-stride", "1", "--shadow-step", "0"}, true});
         out.push_back({"exact shadows", "exact", 1, {"--no-shadow-cache", "--shadow-step", "0"}});
         return out;
     }

@@ -26,6 +26,7 @@ struct Setting {
     std::string label;   // this point: "trilinear", "step 0.5", ...
     double effort = 1;   // larger is more work, for ordering along the curve
     std::vector<std::string> args;  // render options that make it
+    bool effortInBuild = false;     // the effort is in a build before the frame (a cache), not per pixel
 };
 
 struct Measured {

@@ -472,8 +472,8 @@ void declareRenderOptions(CLI::App& app, RenderArgs& ra)
         ->type_name("Q")
         ->group(integration);
     app.add_option("--error", ra.error,
-                   "pick the cheapest setting whose RMSE on a quarter-size proxy render, against a proxy reference, is at "
-                   "most E; prints what it chose")
+                   "pick the cheapest setting whose RMSE, estimated on a sparse sample of the frame's own pixels against "
+                   "the exact reference, is at most E; prints what it chose (docs/cli.md)")
         ->type_name("E")
         ->group(integration);
     addInputOptions(app, ra.read, &ra.readGiven);
@@ -583,7 +583,9 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s)
         IntegratorDesc& g = s.integrator;
         g.type = IntegratorType::Exact;
         g.shadowCacheStride = 1;
-        if (q == "draft") { g.filter = Filter::Nearest; g.threshold = 1e-3; g.shadowCache = true; g.shadowCacheStride = 4; g.spp = 4; }
+        // Draft: nearest is the cheaper filter for emission-absorption; with lights the trilinear filter's
+        // cached cells are both faster and closer (docs/performance.md).
+        if (q == "draft") { g.filter = s.lights.empty() ? Filter::Nearest : Filter::Trilinear; g.threshold = 1e-3; g.shadowCache = true; g.shadowCacheStride = 4; g.spp = 4; }
         else if (q == "preview") { g.filter = Filter::Trilinear; g.threshold = 1e-4; g.shadowCache = true; g.shadowCacheStride = 2; g.spp = 16; }
         else if (q == "final") { g.filter = Filter::Trilinear; g.threshold = 1e-6; g.shadowCache = false; g.spp = 256; }
         else if (q == "reference") { g.filter = Filter::Trilinear; g.threshold = 0; g.shadowCache = false; g.spp = 1024; }
@@ -616,11 +618,6 @@ std::string human(double v)
     return buf;
 }
 
-// --error TARGET: measures the frontier's settings on a proxy (a quarter of the width and height, at
-// least 16 pixels) against a proxy reference, picks the cheapest whose RMSE is at or below TARGET, and
-// renders the frame with it. When none is, the reference's own settings are used.
-int renderWith(const RenderArgs& ra);
-
 // The setting `args` (render options) parsed by the same declarations as the command line.
 RenderArgs parseSetting(const std::string& input, const std::vector<std::string>& args)
 {
@@ -634,111 +631,169 @@ RenderArgs parseSetting(const std::string& input, const std::vector<std::string>
     return r;
 }
 
-int renderToErrorTarget(const std::vector<std::string>& args, const RenderArgs& ra)
+// --error TARGET, in this process on the loaded scene: each setting of the frontier renders a sparse,
+// regular sample of the frame's own pixels (about 1024 of them), as does the reference (exact shadows,
+// trilinear; random walks at 4 x 256 spp); the sample's RMSE estimates the frame's. Its time predicts the
+// frame's: the part that grows with the pixels scaled by their count, plus what does not (a transmittance
+// cache's build, which a chosen cache keeps for the frame). Settings are measured in order of their
+// predicted cost, each predicted from a measured neighbour on its curve (effort ratios: a cache's in its
+// build, the others' per pixel); the search stops once a measured setting meets the target and no
+// unmeasured one is predicted cheaper. When none meets it, the reference's settings render the frame.
+int renderWith(const RenderArgs& ra);
+
+RenderPlan chooseForError(const RenderArgs& ra, const SceneDesc& scene, const LoadedScene& loaded, const RenderPlan& plan,
+                          const Camera& cam, const RenderOptions& baseOpts)
 {
-    double target = parseNumber(ra.error, "--error");
+    const double target = parseNumber(ra.error, "--error");
     if (!(target > 0)) throw UsageError("--error: expected a positive RMSE, got '" + ra.error + "'");
     if (!ra.quality.empty()) throw UsageError("--error and --quality choose the same settings; give one");
-    std::vector<std::string> rest;  // the user's options without the input, -o, --res and --error
-    int w = 1280, h = 720;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        std::string name = a.substr(0, a.find('='));
-        bool inlineValue = a.find('=') != std::string::npos && a.rfind("--", 0) == 0;
-        if (a == ra.input) continue;
-        if (name == "-o" || name == "--output" || name == "--res" || name == "--error" || name == "--stats-json") {
-            if (name == "--res") {
-                auto r = parseResolution(inlineValue ? a.substr(a.find('=') + 1) : args[i + 1], "--res");
-                w = r[0];
-                h = r[1];
+    const auto start = std::chrono::steady_clock::now();
+    const double pixels = double(cam.width) * double(cam.height);
+    const int step = std::max(1, int(std::sqrt(pixels / 1024.0)));
+    RenderOptions opts = baseOpts;
+    opts.progress = false;
+    opts.pixelStep = step;
+    auto planFor = [&](const std::vector<std::string>& args) {
+        SceneDesc s = scene;
+        const RenderArgs choice = parseSetting(ra.input, args);
+        for (const auto& [o, v] : choice.values) o->apply(v, s);
+        if (choice.shadowCache) s.integrator.shadowCache = true;
+        if (choice.noShadowCache) s.integrator.shadowCache = false;
+        LoadedScene l = loaded;
+        l.integrator = s.integrator;
+        try {
+            return makePlan(l);
+        } catch (const ValueError& e) {
+            throw UsageError(e.what());
+        }
+    };
+    // A frame's time: what it builds first (fixed: caches), the per-pixel part, and the rest (the full-size
+    // image's allocation and the like: tens of ms, which the frame pays once).
+    struct Timed { Image image; double fixed = 0, perPixel = 0, perCall = 0; };
+    auto run = [&](const RenderPlan& p) {
+        RenderStats st;
+        Timed t{renderFrame(cam, p, scene.film, opts, st)};
+        t.fixed = st.cacheSeconds;
+        t.perPixel = st.pixelSeconds / double(std::max<uint64_t>(1, st.rays));
+        t.perCall = std::max(0.0, st.seconds - st.cacheSeconds - st.pixelSeconds);
+        return t;
+    };
+    auto sampleRmse = [&](const Image& a, const Image& b) {
+        double sum = 0.0;
+        size_t n = 0;
+        for (int y = step / 2; y < cam.height; y += step)
+            for (int x = step / 2; x < cam.width; x += step) {
+                const float *pa = a.pixel(x, y), *pb = b.pixel(x, y);
+                for (int c = 0; c < 4; ++c) sum += double(pa[c] - pb[c]) * double(pa[c] - pb[c]);
+                n += 4;
             }
-            if (!inlineValue) ++i;
-            continue;
+        return std::sqrt(sum / double(std::max<size_t>(1, n)));
+    };
+    SceneProbe probe;
+    probe.scattering = plan.scattering;
+    probe.multiple = plan.multipleScattering;
+    probe.emission = plan.emission;
+    probe.layers = int(plan.layers.size());
+    const int maxSpp = 256;
+    // The reference: as frontier.h's, on the sample.
+    Image reference;
+    double referencePerPixel = 0;
+    // Early termination at 1e-6 changes a pixel by at most 1e-6 of what lies behind: the reference keeps it
+    // for targets of 1e-4 and above (it is several times cheaper), and goes without it below.
+    const std::string refThreshold = target >= 1e-4 ? "1e-6" : "0";
+    const std::vector<std::string> exact{"--integrator", "exact", "--filter", "trilinear", "--threshold", refThreshold,
+                                         "--no-shadow-cache", "--shadow-step", "0"};
+    if (!probe.multiple) {
+        Timed r = run(planFor(exact));
+        reference = std::move(r.image);
+        referencePerPixel = r.perPixel;
+    } else {
+        auto half = [&](const char* seed) {
+            std::vector<std::string> a{"--spp", std::to_string(2 * maxSpp), "--seed", seed, "--threshold", refThreshold, "--no-shadow-cache", "--shadow-step", "0"};
+            return run(planFor(a));
+        };
+        Timed a = half("101"), b = half("202");
+        reference = std::move(a.image);
+        for (size_t i = 0; i < reference.rgba.size(); ++i) reference.rgba[i] = 0.5f * (reference.rgba[i] + b.image.rgba[i]);
+        referencePerPixel = 0.5 * (a.perPixel + b.perPixel) / double(4 * maxSpp);  // per sample
+    }
+    const std::vector<Setting> settings = frontierSettings(probe, maxSpp);
+    struct Candidate {
+        const Setting* s;
+        bool measured = false;
+        double predicted = 0, fixed = 0, perCallAndPixels = 0, err = 0;
+        std::unique_ptr<RenderPlan> plan;
+    };
+    std::vector<Candidate> cands;
+    for (const Setting& st : settings) cands.push_back({&st, false, 0.0, 0.0, 0.0, 0.0, nullptr});
+    // A prediction from the nearest measured setting of the same method, by the ratio of efforts; the
+    // exact shadows and the random walks from the reference; a method with nothing measured yet: 0 for its
+    // first (cheapest) setting, so that it is measured, and unknown (infinite) for the rest.
+    auto predict = [&](size_t i) {
+        const Candidate& c = cands[i];
+        if (c.measured) return c.predicted;
+        const Candidate* near = nullptr;
+        for (const Candidate& o : cands)
+            if (o.measured && o.s->method == c.s->method &&
+                (!near || std::abs(std::log(o.s->effort / c.s->effort)) < std::abs(std::log(near->s->effort / c.s->effort))))
+                near = &o;
+        if (near) {
+            const double ratio = c.s->effort / near->s->effort;
+            return c.s->effortInBuild ? near->fixed * ratio + near->perCallAndPixels : (near->fixed + near->perCallAndPixels) * ratio;
         }
-        if (a == "--quiet" || a == "-q" || a == "--explain" || a == "--dry-run" || a == "--json") continue;
-        rest.push_back(a);
-    }
-    if (!ra.given("--res") && endsWith(ra.input, ".json")) {
-        SceneDesc sd = parseSceneFile(ra.input);
-        w = sd.camera.width;
-        h = sd.camera.height;
-    }
-    const int pw = std::max(16, w / 4), ph = std::max(16, h / 4);
-    const std::string proxy = std::to_string(pw) + "x" + std::to_string(ph);
-    // The proxy renders' folder, removed however this ends.
-    struct Folder {
-        std::string path;
-        ~Folder()
-        {
-            std::error_code ec;
-            std::filesystem::remove_all(path, ec);
-        }
-    } folder;
-    {
-        const char* tmp = std::getenv("TMPDIR");
-        std::string t = std::string(tmp && *tmp ? tmp : "/tmp") + "/brume-error-XXXXXX";
-        if (!mkdtemp(t.data())) throw IoError("--error: cannot make a temporary folder");
-        folder.path = t;
-    }
-    const std::string& dir = folder.path;
-    std::vector<std::string> chosen;
-    std::string why;
-    {
-        SceneProbe p = probeScene(ra.input, rest, proxy, dir);
-        Reference ref = renderReference(ra.input, rest, p, 256, proxy, dir);
-        // Each setting's time on the frame is predicted from its proxy: what grows with the pixel count
-        // scaled by the ratio of pixel counts, plus what does not (a transmittance cache's build). The
-        // proxy is timed twice and the faster run kept (proxy renders are short and timings noisy);
-        // among the settings within 10% of the fastest prediction that meet the target, the most
-        // accurate wins.
-        struct Try { const Setting* s; double secs, err; };
-        std::vector<Try> fit;
-        std::vector<Setting> settings = frontierSettings(p, 256);
-        const double scale = double(w) * double(h) / (double(pw) * double(ph));
-        for (const Setting& s : settings) {
-            std::string path = dir + "/proxy.exr";
-            double fixed = 0, fixed2 = 0;
-            double secs = renderTimed(ra.input, rest, s.args, proxy, path, &fixed);
-            double again = renderTimed(ra.input, rest, s.args, proxy, path, &fixed2);
-            if (again < secs) {
-                secs = again;
-                fixed = fixed2;
+        if (c.s->method == "exact shadows") return referencePerPixel * pixels;
+        if (c.s->method == "random walk") return referencePerPixel * pixels * c.s->effort;
+        for (size_t k = 0; k < cands.size(); ++k)
+            if (cands[k].s->method == c.s->method) return k == i ? 0.0 : std::numeric_limits<double>::infinity();
+        return 0.0;
+    };
+    int measured = 0;
+    Candidate* best = nullptr;
+    for (;;) {
+        size_t next = cands.size();
+        double nextCost = std::numeric_limits<double>::infinity();
+        for (size_t i = 0; i < cands.size(); ++i) {
+            if (cands[i].measured) continue;
+            const double p = predict(i);
+            if (p < nextCost) {
+                nextCost = p;
+                next = i;
             }
-            double predicted = fixed + (secs - fixed) * scale;
-            double err = compareImages(ref.image, readExr(path)).rmse;
-            std::remove(path.c_str());
-            if (err <= target) fit.push_back({&s, predicted, err});
         }
-        double fastest = 1e300;
-        for (const Try& t : fit) fastest = std::min(fastest, t.secs);
-        const Try* pick = nullptr;
-        for (const Try& t : fit)
-            if (t.secs <= 1.1 * fastest && (!pick || t.err < pick->err)) pick = &t;
-        if (pick) {
-            chosen = pick->s->args;
-            char line[256];
-            std::snprintf(line, sizeof line, "%s, %s (proxy %s: RMSE %.3g; predicted %.3g s for the frame", pick->s->method.c_str(),
-                          pick->s->label.c_str(), proxy.c_str(), pick->err, pick->secs);
-            why = line;
-        }
-        why += "; " + std::to_string(settings.size()) + " settings measured)";
-        if (chosen.empty()) {
-            chosen = {"--quality", "reference"};
-            why = "the reference's settings: no setting reached RMSE " + ra.error + " on the proxy " + proxy;
+        if (next == cands.size() || (best && best->predicted <= nextCost)) break;
+        Candidate& c = cands[next];
+        c.plan = std::make_unique<RenderPlan>(planFor(c.s->args));
+        Timed t = run(*c.plan);
+        c.measured = true;
+        ++measured;
+        c.fixed = t.fixed;
+        c.perCallAndPixels = t.perCall + t.perPixel * pixels;
+        c.predicted = c.fixed + c.perCallAndPixels;
+        c.err = sampleRmse(reference, t.image);
+        if (c.err <= target && (!best || c.predicted < best->predicted)) {
+            if (best) best->plan.reset();  // keep only the chosen plan (and its caches)
+            best = &c;
+        } else {
+            c.plan.reset();
         }
     }
-    if (!ra.quiet) std::fprintf(stderr, "brume: --error %s: %s\n", ra.error.c_str(), why.c_str());
-    // The frame itself, in this process: the user's options with the chosen setting over them.
-    RenderArgs final = ra;
-    final.error.clear();
-    const RenderArgs choice = parseSetting(ra.input, chosen);
-    for (const auto& [o, v] : choice.values) final.set(o, v.back());
-    if (!choice.quality.empty()) final.quality = choice.quality;
-    if (choice.shadowCache || choice.noShadowCache) {
-        final.shadowCache = choice.shadowCache;
-        final.noShadowCache = choice.noShadowCache;
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    char line[512];
+    RenderPlan chosen;
+    if (best) {
+        std::snprintf(line, sizeof line,
+                      "%s, %s (RMSE %.3g on %d x %d sampled pixels against the exact reference; predicted %.3g s for the frame; "
+                      "chosen in %.3g s, %d of %zu settings measured)",
+                      best->s->method.c_str(), best->s->label.c_str(), best->err, (cam.width + step - 1 - step / 2) / step,
+                      (cam.height + step - 1 - step / 2) / step, best->predicted, took, measured, settings.size());
+        chosen = std::move(*cands[size_t(best - cands.data())].plan);
+    } else {
+        std::snprintf(line, sizeof line, "the reference's settings: no setting reached RMSE %s on the sampled pixels (chosen in %.3g s)",
+                      ra.error.c_str(), took);
+        chosen = planFor(probe.multiple ? std::vector<std::string>{"--quality", "reference"} : exact);
     }
-    return renderWith(final);
+    if (!ra.quiet) std::fprintf(stderr, "brume: --error %s: %s\n", ra.error.c_str(), line);
+    return chosen;
 }
 
 } // namespace
@@ -754,7 +809,6 @@ int renderCommand(const std::vector<std::string>& args)
     setLibraryWarnings(!ra.quiet);
     if (ra.json && !ra.explain) throw UsageError("--json goes with --explain or --dry-run");
     if (!ra.error.empty() && ra.device != "cpu") throw UsageError("--error chooses among the CPU's methods: it does not go with --device gpu");
-    if (!ra.error.empty()) return renderToErrorTarget(args, ra);
     return renderWith(ra);
 }
 
@@ -935,6 +989,7 @@ int renderWith(const RenderArgs& ra)
     } catch (const ValueError& e) {
         throw UsageError(e.what());
     }
+    if (!ra.error.empty() && !ra.dryRun) plan = chooseForError(ra, scene, loaded, plan, cam, opts);
     // What the GPU does with the plan, or its refusal, before any note.
     const std::vector<std::string> gpuLines = gpu ? gpuExplain(plan, *gpu) : std::vector<std::string>{};
     if (!ra.quiet && !ra.explain)

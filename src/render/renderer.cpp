@@ -659,6 +659,7 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
     const int tile = 16;
     const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
     Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
+    const int step = std::max(1, opts.pixelStep);
     WalkCounters total;
     std::mutex totalMutex;
     auto body = [&](const tbb::blocked_range2d<int>& r) {
@@ -666,7 +667,9 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
         for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty) {
             for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
                 for (int y = ty * tile; y < std::min(height, (ty + 1) * tile); ++y) {
+                    if (step > 1 && y % step != step / 2) continue;
                     for (int x = tx * tile; x < std::min(width, (tx + 1) * tile); ++x) {
+                        if (step > 1 && x % step != step / 2) continue;
                         RayResult res = pixel(x, y, counters);
                         float* p = img.pixel(x, y);
                         double tAvg = (res.T.x + res.T.y + res.T.z) / 3.0;
@@ -680,10 +683,13 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
         std::lock_guard<std::mutex> lock(totalMutex);
         total.add(counters);
     };
+    const auto pixelStart = std::chrono::steady_clock::now();
     tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1), body); });
+    stats.pixelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - pixelStart).count();
     progress.finish();
-    stats.rays += uint64_t(width) * uint64_t(height);
+    stats.rays += step > 1 ? uint64_t((width - step / 2 + step - 1) / step) * uint64_t((height - step / 2 + step - 1) / step)
+                           : uint64_t(width) * uint64_t(height);
     stats.cells += total.cells;
     stats.nodes += total.nodes;
     stats.samples += total.samples;

@@ -24,6 +24,9 @@ namespace brume {
 struct RenderOptions {
     int threads = 0;        // 0: all cores
     bool progress = false;  // draw a progress bar (only on a terminal)
+    // k > 1: only the pixels (x, y) with x % k == k / 2 and y % k == k / 2 are rendered (the others stay 0):
+    // a sparse sample of the frame's own pixels, for estimating its error and time (--error).
+    int pixelStep = 1;
 };
 
 // One volume of a scene, loaded: its density grid and the further grids its medium names (each with its
@@ -124,6 +127,7 @@ struct RenderStats {
     double cacheSeconds = 0.0;  // time to build them (included in seconds)
     uint64_t nodes = 0;  // nodes entered by the traversal
     double seconds = 0.0;
+    double pixelSeconds = 0.0;  // the part of seconds spent on pixels (not on caches or the image's allocation)
 };
 
 Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& film, const RenderOptions& opts,
