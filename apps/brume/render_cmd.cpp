@@ -375,6 +375,15 @@ const SceneOption kSceneOptions[] = {
      [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.tableSize = int(parseInteger(v.back(), "--table-size", 2, 4096)); }},
     {"--bounces", "N", kIntegration, "multiple scattering: scattering events per path (0: none)", "0", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.bounces = int(parseInteger(v.back(), "--bounces", 0, 1000)); }},
+    {"--majorant", "tree|global", kIntegration,
+     "random walks: free paths against the tree's per-node majorants (empty space skipped) or, as an ablation, one "
+     "majorant for the whole grid (its largest value over its whole box)",
+     "tree", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         const std::string& m = v.back();
+         if (m != "tree" && m != "global") throw UsageError("--majorant: expected tree or global, got '" + m + "'");
+         s.integrator.globalMajorant = m == "global";
+     }},
     {"--spp", "N", kIntegration, "samples per pixel of the random walks, stratified", "1", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.spp = int(parseInteger(v.back(), "--spp", 1, 1 << 20)); }},
     {"--shadow-cache-stride", "S", kIntegration,
@@ -464,7 +473,7 @@ void declareRenderOptions(CLI::App& app, RenderArgs& ra)
         if (*o.def) added->default_str(o.def);
     }
     const char* integration = kIntegration;
-    app.add_flag("--shadow-cache", ra.shadowCache, "directional lights read a per-voxel transmittance cache built once")->group(integration);
+    app.add_flag("--shadow-cache", ra.shadowCache, "lights (directional and point) read a per-voxel transmittance cache built once, kept across a turntable's frames")->group(integration);
     app.add_flag("--no-shadow-cache", ra.noShadowCache, "exact shadow rays even where the scene asks for the cache")->group(integration);
     app.add_option("--quality", ra.quality,
                    "draft | preview | final | reference: presets from the measured frontier (docs/accuracy.md); options given "

@@ -95,10 +95,38 @@ struct RatioVisitor {
 
 } // namespace
 
+// Delta tracking against one majorant for the whole grid, the textbook form: the grid's largest value over
+// its whole box, empty space included (the ablation the tree's majorants are measured against).
+static bool deltaTrackGlobal(const RayContext& ctx, int channel, const CellRay& r, double tmax, Rng& rng, double& t, double& value,
+                      WalkCounters& counters)
+{
+    const DensityTree& tree = ctx.vol->tree;
+    if (!tree.hasDensity()) return false;
+    const double rate = pick(maxExtinctionAt(ctx, double(tree.valueRange().hi)), channel);
+    if (!(rate > 0.0)) return false;
+    const int reach = ctx.filter == Filter::Trilinear ? 1 : 0;
+    const glm::dvec3 lo(tree.densityMin.x, tree.densityMin.y, tree.densityMin.z);
+    // Density is nonzero on (min - 1, max + 1) in a trilinear cell space, [min, max + 1) in a nearest one.
+    const glm::dvec3 hi(tree.densityMax.x + 1, tree.densityMax.y + 1, tree.densityMax.z + 1);
+    double ta = 0.0, tb = tmax;
+    if (!clipToBox(r, lo - double(reach), hi, ta, tb)) return false;
+    for (double s = ta + freePath(rng, rate); s < tb; s += freePath(rng, rate)) {
+        ++counters.samples;
+        const double rho = densityAtCell(tree, ctx.filter, r.o + s * r.d);
+        if (rng.uniform() * rate < pick(extinctionAt(ctx, rho), channel)) {
+            t = s;
+            value = rho;
+            return true;
+        }
+    }
+    return false;
+}
+
 bool deltaTrack(const RayContext& ctx, int channel, const glm::dvec3& o, const glm::dvec3& d, double tmax, Rng& rng,
                 double& t, double& value, WalkCounters& counters)
 {
     CellRay r = toCellRay(*ctx.vol, ctx.filter, o, d);
+    if (ctx.globalMajorant) return deltaTrackGlobal(ctx, channel, r, tmax, rng, t, value, counters);
     DeltaVisitor vis{ctx, r, channel, rng, counters};
     TreeWalker<DeltaVisitor, true> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
     walker.walk(r, 0.0, tmax);

@@ -131,7 +131,8 @@ struct ShadowCacheStore {
     struct Entry {
         const Volume* vol;
         Filter filter;
-        glm::dvec3 direction;
+        bool directional;
+        glm::dvec3 where;  // directional: the direction; point: the position
         int stride;
         CacheBuild build;
         std::unique_ptr<ShadowCache> cache;
@@ -438,9 +439,11 @@ RenderPlan makePlan(const LoadedScene& scene)
                     (integ.bounces == 0 ? "--bounces 0" : !scatters ? "sigma_s is 0 or no density" : "no light") +
                     "): no random walks");
     const std::string shadows =
-        plan.shadowCache ? "directional lights from a transmittance cache per absorbing layer" +
+        plan.shadowCache ? "lights from a transmittance cache per absorbing layer" +
                                (integ.shadowCacheStride > 1 ? " at every " + std::to_string(integ.shadowCacheStride) + "th voxel" : std::string()) +
-                               ", point lights by " + std::string(integ.shadowStep > 0 ? "marched" : "exact") + " shadow rays"
+                               std::string(integ.shadowCacheBuild == CacheBuild::Sweep ? ", directional ones built by a sweep along the light"
+                                                                                      : ", built by exact rays") +
+                               ", point lights' by exact rays from every lattice point"
         : integ.shadowStep > 0 ? "shadow rays marched at " + std::to_string(integ.shadowStep) + " voxels"
                                : std::string("exact shadow rays");
     if (plan.multipleScattering)
@@ -484,6 +487,7 @@ LayeredContext frameContext(const RenderPlan& plan)
     for (const Layer& layer : plan.layers) {
         RayContext c = layerContext(layer, integ.filter, integ.threshold);
         c.shadowStep = integ.shadowStep;
+        c.globalMajorant = integ.globalMajorant;
         c.lights = plan.lights;
         lc.layers.push_back(c);
     }
@@ -495,7 +499,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
 {
     const IntegratorDesc& integ = plan.integrator;
     LayeredContext lc = frameContext(plan);
-    // One transmittance cache per directional light and absorbing layer.
+    // One transmittance cache per light and absorbing layer, kept in the plan's store for its later frames.
     std::vector<std::unique_ptr<ShadowCache>> caches;
     if (plan.shadowCache) {
         auto cacheStart = std::chrono::steady_clock::now();
@@ -507,19 +511,20 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         for (RayContext& c : lc.layers) {
             if (!c.medium->absorbs() || !c.proportional) continue;  // the cache stores density integrals
             for (Light& l : c.lights) {
-                if (l.type != Light::Type::Directional) continue;
+                const bool directional = l.type == Light::Type::Directional;
+                const glm::dvec3 where = directional ? l.direction : l.position;
                 const ShadowCache* found = nullptr;
                 if (store)
                     for (const ShadowCacheStore::Entry& e : store->entries)
-                        if (e.vol == c.vol && e.filter == c.filter && e.direction == l.direction && e.stride == integ.shadowCacheStride &&
-                            e.build == integ.shadowCacheBuild)
+                        if (e.vol == c.vol && e.filter == c.filter && e.directional == directional && e.where == where &&
+                            e.stride == integ.shadowCacheStride && e.build == integ.shadowCacheBuild)
                             found = e.cache.get();
                 if (!found) {
                     builtAny = true;
-                    auto made = std::make_unique<ShadowCache>(c, l.direction, integ.shadowCacheStride, integ.shadowCacheBuild, built);
+                    auto made = std::make_unique<ShadowCache>(c, l, integ.shadowCacheStride, integ.shadowCacheBuild, built);
                     found = made.get();
                     if (store)
-                        store->entries.push_back({c.vol, c.filter, l.direction, integ.shadowCacheStride, integ.shadowCacheBuild, std::move(made)});
+                        store->entries.push_back({c.vol, c.filter, directional, where, integ.shadowCacheStride, integ.shadowCacheBuild, std::move(made)});
                     else
                         caches.push_back(std::move(made));
                 }

@@ -7,16 +7,19 @@
 
 namespace brume {
 
-ShadowCache::ShadowCache(const RayContext& ctx, const glm::dvec3& direction, int stride, CacheBuild build,
-                         WalkCounters& counters)
-    : mTree(&ctx.vol->tree), mNearest(ctx.filter == Filter::Nearest), mStride(stride), mDim(8 / stride + 1),
+ShadowCache::ShadowCache(const RayContext& ctx, const Light& light, int stride, CacheBuild build, WalkCounters& counters)
+    : mTree(&ctx.vol->tree), mStride(stride), mDim(8 / stride + 1),
       mValues(ctx.vol->tree.leaves.size() * size_t(mDim * mDim * mDim), 0.f)
 {
+    const bool directional = light.type == Light::Type::Directional;
+    mNearest = ctx.filter == Filter::Nearest;
+    mMoveAlongLight = mNearest && stride == 1 && directional;
     // Moving by dp in index space moves by worldFromIndex * dp in the world, shortening the path to the
     // light by dot(worldFromIndex * dp, toLight) = dot(dp, transpose(linear part) * toLight).
-    mGradient = glm::transpose(glm::dmat3(ctx.vol->worldFromIndex)) * (-glm::normalize(direction));
+    const glm::dvec3 toLight = directional ? -glm::normalize(light.direction) : glm::dvec3(0.0);
+    mGradient = glm::transpose(glm::dmat3(ctx.vol->worldFromIndex)) * toLight;
+    if (!directional) build = CacheBuild::Rays;  // the sweep needs parallel light
     const DensityTree& tree = *mTree;
-    const glm::dvec3 toLight = -glm::normalize(direction);
     const double inf = std::numeric_limits<double>::infinity();
     const int dim = mDim, own = dim - 1, s = mStride;
     const size_t perLeaf = size_t(dim * dim * dim);
@@ -28,7 +31,12 @@ ShadowCache::ShadowCache(const RayContext& ctx, const glm::dvec3& direction, int
     auto worldAt = [&](const Coord& ijk) { return glm::dvec3(ctx.vol->worldFromIndex * glm::dvec4(ijk.x, ijk.y, ijk.z, 1.0)); };
     auto fromVoxel = [&](const Coord& ijk, WalkCounters& c) {
         ++c.shadowRays;
-        return float(shadowDensityIntegral(exact, worldAt(ijk), toLight, inf, c));
+        const glm::dvec3 w = worldAt(ijk);
+        if (directional) return float(shadowDensityIntegral(exact, w, toLight, inf, c));
+        glm::dvec3 to, radiance;
+        double dist;
+        if (!lightGeometry(light, w, to, dist, radiance)) return 0.f;  // on the light
+        return float(shadowDensityIntegral(exact, w, to, dist, c));
     };
     auto at = [&](int x, int y, int z) { return size_t((x * dim + y) * dim + z); };
     // A lattice point's value where it is some leaf's own point (already computed), else by an exact ray.
@@ -180,7 +188,7 @@ bool ShadowCache::dualCellCorners(const Coord& ijk, float out[8]) const
 double ShadowCache::densityIntegral(const glm::dvec3& p) const
 {
     const size_t perLeaf = size_t(mDim * mDim * mDim);
-    if (mNearest && mStride == 1) {
+    if (mMoveAlongLight) {
         Coord c{int32_t(std::floor(p.x + 0.5)), int32_t(std::floor(p.y + 0.5)), int32_t(std::floor(p.z + 0.5))};
         const LeafNode* leaf = mTree->leafAt(c);
         if (!leaf) return -1.0;

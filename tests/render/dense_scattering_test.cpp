@@ -209,9 +209,20 @@ TEST(DenseScattering, ObliqueSunInAConstantBoxMatchesTheClosedForm)
 // pixel's mean and its standard error; |mean - exact| / se follows a t distribution with 31 degrees of
 // freedom, and 5 is exceeded with probability 2e-5 per pixel (3e-4 over the 16 pixels: the false-failure
 // rate). g = 0.6 makes the phase function matter (a sign error in its cosine fails here).
-TEST(DenseScattering, OneBounceRandomWalksAverageToExactSingleScattering)
+// One-bounce random walks average to exact single scattering: the box, or the box with an uneven density
+// (0.2 to 0.8 from one voxel layer to the next along z, so that delta tracking meets null collisions; along
+// z only, so that a pixel's area, which the walks sample and the exact render does not, sees one value),
+// with the tree's majorants or one global majorant (--majorant global, the ablation): all unbiased.
+void oneBounceAgainstExact(bool uneven, bool global)
 {
     Volume vol = box();
+    if (uneven) {
+        GridBuilder b(1.0);
+        for (int x = 0; x < kN; ++x)
+            for (int y = 0; y < kN; ++y)
+                for (int z = 0; z < kN; ++z) b.setVoxel({x, y, z}, 0.2f + 0.06f * float((z * 7) % 11));
+        vol = b.build();
+    }
     MediumDesc m;
     m.sigmaA = glm::dvec3(kSigmaA);
     m.sigmaS = glm::dvec3(kSigmaS);
@@ -232,6 +243,7 @@ TEST(DenseScattering, OneBounceRandomWalksAverageToExactSingleScattering)
     Image exact = renderFrame(cam, makePlan(LoadedScene::single(&vol, m, {sun}, integ)), FilmDesc{}, {2, false}, s0);
     integ.bounces = 1;
     integ.spp = 64;
+    integ.globalMajorant = global;
     const int runs = 32;
     std::vector<double> sum(16, 0.0), sum2(16, 0.0);
     for (int r = 0; r < runs; ++r) {
@@ -248,8 +260,14 @@ TEST(DenseScattering, OneBounceRandomWalksAverageToExactSingleScattering)
         double mean = sum[size_t(i)] / runs, var = (sum2[size_t(i)] / runs - mean * mean) * runs / (runs - 1);
         double se = std::sqrt(std::max(var, 0.0) / runs), want = exact.pixel(i % 4, i / 4)[0];
         ASSERT_GT(want, 1e-4);
-        EXPECT_LT(std::abs(mean - want), 5.0 * se + 1e-7) << "pixel " << i << ": mean " << mean << " exact " << want << " se " << se;
+        EXPECT_LT(std::abs(mean - want), 5.0 * se + 1e-7) << (uneven ? "uneven " : "") << (global ? "global " : "") << "pixel " << i << ": mean " << mean << " exact " << want << " se " << se;
     }
+}
+
+TEST(DenseScattering, OneBounceRandomWalksAverageToExactSingleScattering)
+{
+    for (bool uneven : {false, true})
+        for (bool global : {false, true}) oneBounceAgainstExact(uneven, global);
 }
 
 // The transmittance cache in the same regime, against exact shadow rays: its error is measured and bounded

@@ -30,6 +30,13 @@ RayContext contextFor(const Volume& vol, Filter filter)
     return ctx;
 }
 
+Light sunAlong(const glm::dvec3& direction)
+{
+    Light l;
+    l.direction = glm::normalize(direction);
+    return l;
+}
+
 double exactD(const RayContext& ctx, const glm::dvec3& p, const glm::dvec3& direction)
 {
     WalkCounters c;
@@ -62,7 +69,7 @@ TEST(ShadowCache, SweepIsExactWhereTheDensityIntegralIsLinearAcrossTheLattice)
         RayContext ctx = contextFor(vol, f);
         for (int stride : {1, 2}) {
             WalkCounters c;
-            ShadowCache sweep(ctx, dir, stride, CacheBuild::Sweep, c);
+            ShadowCache sweep(ctx, sunAlong(dir), stride, CacheBuild::Sweep, c);
             int checked = 0;
             for (int x = 0; x < n; x += stride)
                 for (int y = 0; y < n; y += stride)
@@ -98,7 +105,7 @@ TEST(ShadowCache, SweepEqualsRaysForALightAlongAnAxis)
     for (const glm::dvec3 dir : {glm::dvec3(0, 0, -1), glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0)}) {
         RayContext ctx = contextFor(vol, Filter::Trilinear);
         WalkCounters c;
-        ShadowCache sweep(ctx, dir, 1, CacheBuild::Sweep, c), rays(ctx, dir, 1, CacheBuild::Rays, c);
+        ShadowCache sweep(ctx, sunAlong(dir), 1, CacheBuild::Sweep, c), rays(ctx, sunAlong(dir), 1, CacheBuild::Rays, c);
         for (int x = 0; x < 40; x += 3)
             for (int y = 0; y < 40; y += 3)
                 for (int z = 0; z < 40; z += 3) {
@@ -125,7 +132,7 @@ TEST(ShadowCache, SweepErrorOnARandomFieldIsOfTheOrderOfTheLatticeInterpolation)
     const glm::dvec3 dir = glm::normalize(glm::dvec3(-0.5, -0.35, -0.8));
     RayContext ctx = contextFor(vol, Filter::Trilinear);
     WalkCounters c;
-    ShadowCache sweep(ctx, dir, 1, CacheBuild::Sweep, c), rays(ctx, dir, 1, CacheBuild::Rays, c);
+    ShadowCache sweep(ctx, sunAlong(dir), 1, CacheBuild::Sweep, c), rays(ctx, sunAlong(dir), 1, CacheBuild::Rays, c);
     double sumSweep = 0.0, sumRays = 0.0;
     int count = 0;
     std::uniform_real_distribution<double> pos(1.0, 46.0);
@@ -158,7 +165,7 @@ TEST(ShadowCache, LookupsAreTheTrilinearBlendOfTheLattice)
     RayContext ctx = contextFor(vol, Filter::Trilinear);
     for (int stride : {1, 2}) {
         WalkCounters c;
-        ShadowCache cache(ctx, dir, stride, CacheBuild::Sweep, c);
+        ShadowCache cache(ctx, sunAlong(dir), stride, CacheBuild::Sweep, c);
         std::uniform_real_distribution<double> pos(0.0, 30.0);
         for (int k = 0; k < 500; ++k) {
             const glm::dvec3 p(pos(rng), pos(rng), pos(rng));
@@ -250,4 +257,44 @@ TEST(ShadowCache, LaterFramesOfAPlanReuseItsCaches)
     EXPECT_EQ(second.cacheSeconds, 0.0);
     EXPECT_EQ(again.rgba, a.rgba);
     EXPECT_EQ(own.rgba, a.rgba);
+}
+
+// A point light's cache (exact rays from every lattice point to the light) in a box of voxels: along a ray
+// that passes at least r = 14 voxels from the light, D = rho * distance is interpolated trilinearly
+// between voxel centres, off by at most rho * 3 / (8 r) (h^2 / 8 times the distance's second derivative,
+// 1 / r across, on each of three axes), so the light is within sigma_t * that = 2.7e-3 relative of exact
+// shadow rays' (and well below it where the light is farther). 3e-3.
+TEST(ShadowCache, PointLightCacheAgreesWithExactShadowRays)
+{
+    GridBuilder b(1.0);
+    for (int x = 0; x < 40; ++x)
+        for (int y = 0; y < 40; ++y)
+            for (int z = 0; z < 40; ++z) b.setVoxel({x, y, z}, 0.4f);
+    Volume vol = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.05);
+    m.sigmaS = glm::dvec3(0.2);
+    LightDesc bulb;
+    bulb.type = LightDesc::Type::Point;
+    bulb.position = {26.3, 25.1, 20.7};
+    bulb.intensity = 200;
+    IntegratorDesc integ;
+    Camera cam;
+    cam.type = CameraType::Orthographic;
+    cam.eye = {8.5, 12.5, 80};
+    cam.lookAt = {8.5, 12.5, 0};
+    cam.orthoWidth = 1e-3;  // one ray along -z at x = 8.5, y = 12.5: 21.9 voxels from the light's column
+    cam.width = cam.height = 1;
+    cam.prepare();
+    RenderStats exactStats, cacheStats;
+    const Image exact = renderFrame(cam, makePlan(LoadedScene::single(&vol, m, {bulb}, integ)), FilmDesc{}, {1, false}, exactStats);
+    integ.shadowCache = true;
+    const Image cached = renderFrame(cam, makePlan(LoadedScene::single(&vol, m, {bulb}, integ)), FilmDesc{}, {1, false}, cacheStats);
+    EXPECT_GT(cacheStats.cacheLookups, 0u);
+    EXPECT_GT(cacheStats.cacheRays, 0u);
+    EXPECT_LT(cacheStats.shadowRays * 10, exactStats.shadowRays);
+    const double e = exact.pixel(0, 0)[0], k = cached.pixel(0, 0)[0];
+    ASSERT_GT(e, 1e-4);
+    EXPECT_NEAR(k, e, 3e-3 * e);
+    std::printf("point light cache: %.9g, exact shadows %.9g, relative %.2g\n", k, e, std::abs(k - e) / e);
 }

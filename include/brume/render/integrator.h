@@ -75,6 +75,7 @@ struct RayContext {
     std::vector<Light> lights;  // only lights that contribute
     double threshold = 1e-6;
     double shadowStep = 0.0;  // voxels: shadow rays by a jittered fixed-step march; 0: exact
+    bool globalMajorant = false;  // random walks: one majorant over the grid's box (an ablation)
     InscatterSettings inscatter;
 };
 

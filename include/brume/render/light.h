@@ -14,7 +14,7 @@ struct Light {
     glm::dvec3 direction{0, 0, -1};  // directional: the way the light travels (unit)
     glm::dvec3 position{0.0};        // point
     glm::dvec3 radiance{1.0};        // colour times intensity: irradiance (directional) or intensity (point)
-    const ShadowCache* cache = nullptr;  // directional only: precomputed transmittance, when asked for
+    const ShadowCache* cache = nullptr;  // precomputed transmittance, when asked for (--shadow-cache)
 };
 
 } // namespace brume

@@ -1,12 +1,13 @@
-// A transmittance cache for one directional light: the density integral from every voxel centre of every
-// leaf towards the light, computed once before the frame. Light reaching any point is
+// A transmittance cache for one light (directional, or a point light): the density integral from every
+// voxel centre of every leaf towards the light, computed once before the frame. Light reaching any point is
 // then exp(-sigma_t * D) with D interpolated trilinearly between the eight surrounding voxel centres: an
 // interpolation error instead of one exact shadow ray per point. Points outside leaves fall back to exact
 // shadow rays. Storing the density integral, not the transmittance, keeps one cache for every colour
 // channel and makes the interpolation exact wherever D is linear. With the nearest filter the density is
 // constant inside a voxel, so D is instead taken from the point's own voxel centre and moved along the
 // light through that voxel's density: exact while the two paths leave the voxel the same way, and free of
-// the interpolation across a face towards empty space that the trilinear form has.
+// the interpolation across a face towards empty space that the trilinear form has (directional lights; a
+// point light's cache is trilinear with either filter).
 //
 // With a stride s > 1 the integrals are computed at every s-th voxel only (s^3 fewer shadow rays) and
 // interpolated trilinearly between them with either filter: a coarser cache, cheaper to build, whose error
@@ -31,9 +32,10 @@ namespace brume {
 
 class ShadowCache {
 public:
-    // `ctx` gives the volume, filter, extinction and threshold; `direction` is the way the light travels;
-    // `stride` is 1, 2, 4 or 8 voxels.
-    ShadowCache(const RayContext& ctx, const glm::dvec3& direction, int stride, CacheBuild build, WalkCounters& counters);
+    // `ctx` gives the volume, filter, extinction and threshold; `light` is directional or a point (whose
+    // cache is built by rays whatever `build` says: the sweep needs parallel light); `stride` is 1, 2, 4
+    // or 8 voxels.
+    ShadowCache(const RayContext& ctx, const Light& light, int stride, CacheBuild build, WalkCounters& counters);
 
     // D at index-space point p, or -1 where p's dual cell has no leaf.
     double densityIntegral(const glm::dvec3& indexPoint) const;
@@ -48,7 +50,7 @@ private:
                LatticeValue& latticeValue);
 
     const DensityTree* mTree;
-    bool mNearest;
+    bool mNearest, mMoveAlongLight;  // the nearest filter's own lookup: directional, stride 1
     int mStride, mDim;  // lattice points every mStride voxels, mDim = 8 / mStride + 1 per leaf and axis
     glm::dvec3 mGradient;  // d(path length to the light) / d(index position) is -mGradient
     std::vector<float> mValues;  // mDim^3 per leaf, in the leaves' order, the far faces from the neighbours

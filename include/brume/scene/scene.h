@@ -106,6 +106,8 @@ struct IntegratorDesc {
     double shadowStep = 0.0;   // voxels: shadow rays marched at this step (0: exact shadow rays)
     int bounces = 0;           // multiple scattering: scattering events per path (0: none)
     int spp = 1;               // samples per pixel of the random walks
+    bool globalMajorant = false;  // an ablation: the random walks' free paths against one majorant for the
+                                  // whole grid (its largest value, its whole box) instead of the tree's
     Blend blend = Blend::Composite;
     bool backToFront = false;  // composite from the far end (the lecture's other order); the same image
 };
