@@ -105,10 +105,11 @@ struct ExactVisitor {
     // I the camera's density integral from t0 (the cubic's own integral, exact) and D the light's: at each
     // point, the cache's D bilinear on the cell face where the point's light ray leaves the cell, plus that
     // piece's exact integral (exitDepth: exact along the light inside the cell, interpolated only across
-    // it). The integrand is smooth; Gauss-Legendre with 3 nodes on pieces of at most one unit of optical
-    // depth (of I and D's range together) integrates it to about 5e-7 relative (the rule's remainder,
-    // f^(6) / 2016000, of an integrand whose exponent moves by at most 1 per piece). False where a light's
-    // cache has no leaf at ijk (the caller takes the general path).
+    // it). The integrand is smooth; Gauss-Legendre with 4 nodes on pieces of at most three units of
+    // optical depth (of I and D's range together) integrates it to about 4e-6 relative (the rule's
+    // remainder, f^(8) / 1.8e9 on [0, 1], of an integrand whose exponent moves by at most 3 per piece:
+    // 3^8 / 1.8e9), for 1.3 nodes per unit of depth where 3 nodes per unit would give 5e-7. False where a
+    // light's cache has no leaf at ijk (the caller takes the general path).
     // D at local point x of the cell from its light ray's exit: the exit face's bilinear D plus the exact
     // density integral from x to the exit.
     double exitDepth(size_t k, const float* dc, const float* c, const glm::dvec3& x) const
@@ -159,14 +160,16 @@ struct ExactVisitor {
             }
             span = std::max(span, total + double(hi - lo));
         }
-        const int pieces = int(std::min(64.0, std::max(1.0, std::ceil(sMax * span))));
-        static constexpr double kNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
-        static constexpr double kWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+        const int pieces = int(std::min(64.0, std::max(1.0, std::ceil(sMax * span / 3.0))));
+        // Gauss-Legendre's 4 nodes and weights on [0, 1].
+        static constexpr double kNode[4] = {0.5 - 0.4305681557970262, 0.5 - 0.1699905217924281, 0.5 + 0.1699905217924281,
+                                            0.5 + 0.4305681557970262};
+        static constexpr double kWeight[4] = {0.1739274225687269, 0.3260725774312731, 0.3260725774312731, 0.1739274225687269};
         const double hp = len / pieces;
         glm::dvec3 L(0.0);
         const bool grey = ctx.m.sigmaT.x == ctx.m.sigmaT.y && ctx.m.sigmaT.x == ctx.m.sigmaT.z;
         for (int p = 0; p < pieces; ++p)
-            for (int q = 0; q < 3; ++q) {
+            for (int q = 0; q < 4; ++q) {
                 const double u = (p + kNode[q]) * hp;
                 const double w = kWeight[q] * hp * rho.at(u), Iu = I(u);
                 for (size_t k = 0; k < nl; ++k) {
@@ -175,7 +178,7 @@ struct ExactVisitor {
                     L += w * ctx.m.sigmaT * tr * (*lights)[k].factor;
                 }
             }
-        counters.cacheLookups += uint64_t(3 * pieces) * nl;
+        counters.cacheLookups += uint64_t(4 * pieces) * nl;
         res.L += res.T * L;
         composite<Emit>(res, ctx.m, total);
         return true;

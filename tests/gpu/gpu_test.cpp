@@ -189,6 +189,7 @@ TEST_F(Samples, LitMarchThroughTheLightLatticeAgreesWithTheCpuCache)
     integ.type = IntegratorType::March;
     integ.shadowCache = true;
     integ.shadowCacheStride = 4;  // the CPU cache's lattice, which the GPU builds the same
+    integ.shadowCacheBuild = CacheBuild::Rays;  // as the GPU builds it: an exact walk from every point
     const Camera cam = viewOf(vol, 32, 18);
     BOTH_OR_SKIP(p, LoadedScene::single(&vol, m, {light}, integ), cam);
     EXPECT_FALSE(blank(p.cpu));
