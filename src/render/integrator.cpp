@@ -161,24 +161,31 @@ struct ExactVisitor {
             span = std::max(span, total + double(hi - lo));
         }
         const int pieces = int(std::min(64.0, std::max(1.0, std::ceil(sMax * span / 3.0))));
-        // Gauss-Legendre's 4 nodes and weights on [0, 1].
-        static constexpr double kNode[4] = {0.5 - 0.4305681557970262, 0.5 - 0.1699905217924281, 0.5 + 0.1699905217924281,
-                                            0.5 + 0.4305681557970262};
-        static constexpr double kWeight[4] = {0.1739274225687269, 0.3260725774312731, 0.3260725774312731, 0.1739274225687269};
+        // Gauss-Legendre's 4 nodes and weights on [0, 1]; a thin cell (exponent moving by at most 0.3)
+        // takes the 2-node rule, whose remainder f^(4) / 4320 is then below 2e-6 relative.
+        static constexpr double kNode4[4] = {0.5 - 0.4305681557970262, 0.5 - 0.1699905217924281, 0.5 + 0.1699905217924281,
+                                             0.5 + 0.4305681557970262};
+        static constexpr double kWeight4[4] = {0.1739274225687269, 0.3260725774312731, 0.3260725774312731, 0.1739274225687269};
+        static constexpr double kNode2[2] = {0.5 - 0.2886751345948129, 0.5 + 0.2886751345948129};
+        static constexpr double kWeight2[2] = {0.5, 0.5};
+        const bool thin = sMax * span <= 0.3;
+        const int nodes = thin ? 2 : 4;
+        const double* node = thin ? kNode2 : kNode4;
+        const double* weight = thin ? kWeight2 : kWeight4;
         const double hp = len / pieces;
         glm::dvec3 L(0.0);
         const bool grey = ctx.m.sigmaT.x == ctx.m.sigmaT.y && ctx.m.sigmaT.x == ctx.m.sigmaT.z;
         for (int p = 0; p < pieces; ++p)
-            for (int q = 0; q < 4; ++q) {
-                const double u = (p + kNode[q]) * hp;
-                const double w = kWeight[q] * hp * rho.at(u), Iu = I(u);
+            for (int q = 0; q < nodes; ++q) {
+                const double u = (p + node[q]) * hp;
+                const double w = weight[q] * hp * rho.at(u), Iu = I(u);
                 for (size_t k = 0; k < nl; ++k) {
                     const double depth = Iu + exitDepth(k, dc[k], c, base + (t0 + u) * r.d);
                     const glm::dvec3 tr = grey ? glm::dvec3(std::exp(-ctx.m.sigmaT.x * depth)) : glm::exp(-ctx.m.sigmaT * depth);
                     L += w * ctx.m.sigmaT * tr * (*lights)[k].factor;
                 }
             }
-        counters.cacheLookups += uint64_t(4 * pieces) * nl;
+        counters.cacheLookups += uint64_t(nodes * pieces) * nl;
         res.L += res.T * L;
         composite<Emit>(res, ctx.m, total);
         return true;

@@ -247,30 +247,34 @@ TEST(SingleScattering, TransmittanceCacheIsExactWhereTheShadowDepthIsTrilinear)
         for (int y = 0; y < 24; ++y)
             for (int z = 0; z < 24; ++z) b.setVoxel({x, y, z}, 0.2f + 0.05f * float((x * 7) % 11));
     Volume vol = b.build();
-    MediumDesc m;
-    m.sigmaA = glm::dvec3(0.05);
-    m.sigmaS = glm::dvec3(0.25);
-    LightDesc sun;
-    sun.direction = {0, 0, -1};
-    IntegratorDesc integ;
-    integ.threshold = 0.0;
-    Camera cam;
-    cam.type = CameraType::Orthographic;
-    cam.eye = {11.5, 60, 11.5};
-    cam.lookAt = {11.5, 0, 11.5};
-    cam.up = {0, 0, 1};
-    cam.orthoWidth = 18;  // x and z from 2.5 to 20.5: inside the box's constant part in z
-    cam.width = cam.height = 12;
-    cam.prepare();
-    RenderStats exactStats, cacheStats;
-    Image exact = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, exactStats);
-    integ.shadowCache = true;
-    Image cached = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, cacheStats);
-    EXPECT_GT(cacheStats.cacheLookups, cacheStats.shadowRays);  // exact rays only below y = 0, outside the leaves
-    for (size_t i = 0; i < exact.rgba.size(); ++i) {
-        if (i % 4 == 3) continue;
-        ASSERT_GT(exact.rgba[i], 1e-3f) << i;
-        EXPECT_NEAR(cached.rgba[i], exact.rgba[i], 2e-6 * exact.rgba[i]) << "pixel " << i / 4;
+    // sigma as given (a cell's exponent moves by about 0.3 to 0.5: the cached cells' 4-node rule) and a
+    // tenth of it (every cell thin: their 2-node rule).
+    for (double scale : {1.0, 0.1}) {
+        MediumDesc m;
+        m.sigmaA = glm::dvec3(0.05 * scale);
+        m.sigmaS = glm::dvec3(0.25 * scale);
+        LightDesc sun;
+        sun.direction = {0, 0, -1};
+        IntegratorDesc integ;
+        integ.threshold = 0.0;
+        Camera cam;
+        cam.type = CameraType::Orthographic;
+        cam.eye = {11.5, 60, 11.5};
+        cam.lookAt = {11.5, 0, 11.5};
+        cam.up = {0, 0, 1};
+        cam.orthoWidth = 18;  // x and z from 2.5 to 20.5: inside the box's constant part in z
+        cam.width = cam.height = 12;
+        cam.prepare();
+        RenderStats exactStats, cacheStats;
+        Image exact = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, exactStats);
+        integ.shadowCache = true;
+        Image cached = renderFrame(cam, LoadedScene::single(&vol, m, {sun}, integ), FilmDesc{}, {2, false}, cacheStats);
+        EXPECT_GT(cacheStats.cacheLookups, cacheStats.shadowRays);  // exact rays only below y = 0, outside the leaves
+        for (size_t i = 0; i < exact.rgba.size(); ++i) {
+            if (i % 4 == 3) continue;
+            ASSERT_GT(exact.rgba[i], 1e-3f) << i;
+            EXPECT_NEAR(cached.rgba[i], exact.rgba[i], 2e-6 * exact.rgba[i]) << "scale " << scale << " pixel " << i / 4;
+        }
     }
 }
 
