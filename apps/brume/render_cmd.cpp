@@ -792,9 +792,9 @@ RenderPlan chooseForError(const RenderArgs& ra, const SceneDesc& scene, const Lo
     if (best) {
         std::snprintf(line, sizeof line,
                       "%s, %s (RMSE %.3g on %d x %d sampled pixels against the exact reference; predicted %.3g s for the frame; "
-                      "chosen in %.3g s, %d of %zu settings measured)",
+                      "chosen in %.3g s, %.3g s of it building the cache the frame keeps; %d of %zu settings measured)",
                       best->s->method.c_str(), best->s->label.c_str(), best->err, (cam.width + step - 1 - step / 2) / step,
-                      (cam.height + step - 1 - step / 2) / step, best->predicted, took, measured, settings.size());
+                      (cam.height + step - 1 - step / 2) / step, best->predicted, took, best->fixed, measured, settings.size());
         chosen = std::move(*cands[size_t(best - cands.data())].plan);
     } else {
         std::snprintf(line, sizeof line, "the reference's settings: no setting reached RMSE %s on the sampled pixels (chosen in %.3g s)",

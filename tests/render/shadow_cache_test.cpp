@@ -30,6 +30,19 @@ RayContext contextFor(const Volume& vol, Filter filter)
     return ctx;
 }
 
+// An n^3 cube of voxels with values uniform in [lo, hi), each voxel kept with probability `keep`.
+Volume randomCube(int n, uint32_t seed, float lo, float hi, float keep = 1.f)
+{
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    GridBuilder b(1.0);
+    for (int x = 0; x < n; ++x)
+        for (int y = 0; y < n; ++y)
+            for (int z = 0; z < n; ++z)
+                if (keep >= 1.f || u(rng) < keep) b.setVoxel({x, y, z}, lo + (hi - lo) * u(rng));
+    return b.build();
+}
+
 Light sunAlong(const glm::dvec3& direction)
 {
     Light l;
@@ -94,14 +107,7 @@ TEST(ShadowCache, SweepIsExactWhereTheDensityIntegralIsLinearAcrossTheLattice)
 // adds a stored float per leaf).
 TEST(ShadowCache, SweepEqualsRaysForALightAlongAnAxis)
 {
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    GridBuilder b(1.0);
-    for (int x = 0; x < 40; ++x)
-        for (int y = 0; y < 40; ++y)
-            for (int z = 0; z < 40; ++z)
-                if (u(rng) < 0.8f) b.setVoxel({x, y, z}, u(rng));
-    Volume vol = b.build();
+    Volume vol = randomCube(40, 7, 0.f, 1.f, 0.8f);
     for (const glm::dvec3 dir : {glm::dvec3(0, 0, -1), glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0)}) {
         RayContext ctx = contextFor(vol, Filter::Trilinear);
         WalkCounters c;
@@ -123,12 +129,7 @@ TEST(ShadowCache, SweepEqualsRaysForALightAlongAnAxis)
 TEST(ShadowCache, SweepErrorOnARandomFieldIsOfTheOrderOfTheLatticeInterpolation)
 {
     std::mt19937 rng(11);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    GridBuilder b(1.0);
-    for (int x = 0; x < 48; ++x)
-        for (int y = 0; y < 48; ++y)
-            for (int z = 0; z < 48; ++z) b.setVoxel({x, y, z}, 0.3f + 0.4f * u(rng));
-    Volume vol = b.build();
+    Volume vol = randomCube(48, 11, 0.3f, 0.7f);
     const glm::dvec3 dir = glm::normalize(glm::dvec3(-0.5, -0.35, -0.8));
     RayContext ctx = contextFor(vol, Filter::Trilinear);
     WalkCounters c;
@@ -155,12 +156,7 @@ TEST(ShadowCache, SweepErrorOnARandomFieldIsOfTheOrderOfTheLatticeInterpolation)
 TEST(ShadowCache, LookupsAreTheTrilinearBlendOfTheLattice)
 {
     std::mt19937 rng(5);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    GridBuilder b(1.0);
-    for (int x = 0; x < 32; ++x)
-        for (int y = 0; y < 32; ++y)
-            for (int z = 0; z < 32; ++z) b.setVoxel({x, y, z}, u(rng));
-    Volume vol = b.build();
+    Volume vol = randomCube(32, 5, 0.f, 1.f);
     const glm::dvec3 dir = glm::normalize(glm::dvec3(-0.4, -0.7, -0.3));
     RayContext ctx = contextFor(vol, Filter::Trilinear);
     for (int stride : {1, 2}) {
@@ -195,12 +191,7 @@ TEST(ShadowCache, LookupsAreTheTrilinearBlendOfTheLattice)
 TEST(MarchedShadows, SampleTheLeavesAndTakeConstantRangesWhole)
 {
     std::mt19937 rng(3);
-    std::uniform_real_distribution<float> u(0.1f, 1.f);
-    GridBuilder b(1.0);
-    for (int x = 0; x < 24; ++x)
-        for (int y = 0; y < 24; ++y)
-            for (int z = 0; z < 24; ++z) b.setVoxel({x, y, z}, u(rng));
-    Volume vol = b.build();
+    Volume vol = randomCube(24, 3, 0.1f, 1.f);
     const glm::dvec3 toLight = glm::normalize(glm::dvec3(0.4, 0.3, 0.85));
     for (Filter f : {Filter::Trilinear, Filter::Nearest}) {
         RayContext ctx = contextFor(vol, f);
