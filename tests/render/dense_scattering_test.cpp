@@ -270,10 +270,13 @@ TEST(DenseScattering, OneBounceRandomWalksAverageToExactSingleScattering)
         for (bool global : {false, true}) oneBounceAgainstExact(uneven, global);
 }
 
-// The transmittance cache in the same regime, against exact shadow rays: its error is measured and bounded
-// here. Nearest: each point's depth is moved from its voxel centre through its own voxel, exact wherever
-// the point's path to the light leaves the voxel through the same face as the centre's: all points but
-// those near the box's edges along the light; trilinear: interpolated between voxel centres.
+// The transmittance cache in the same regime (4.5 optical depths per voxel), against exact shadow rays: the
+// cache cannot resolve a light that dies within a voxel, so its error here is measured, and held to it.
+// Nearest: each point's depth is its voxel centre's moved along the light by the voxel's density, which
+// leaves out how D changes across the light within the voxel (exact for a light along an axis; here up to
+// half a voxel of D's lateral slope); trilinear: interpolated between voxel centres (the cells exactly
+// along the light). Bounds: the RMS over the lit pixels measured in session 8 (nearest 0.0222, trilinear
+// 0.0082, the sweep's build) with a quarter's margin, so that a regression shows.
 TEST(DenseScattering, TransmittanceCacheErrorInADenseBox)
 {
     Volume vol = box();
@@ -302,5 +305,8 @@ TEST(DenseScattering, TransmittanceCacheErrorInADenseBox)
         }
         std::printf("%s cache: worst relative error %.3g, rms %.3g\n", filter == Filter::Nearest ? "nearest" : "trilinear",
                     worst, std::sqrt(sum / n));
+        ASSERT_GT(n, 100);
+        EXPECT_LT(std::sqrt(sum / n), filter == Filter::Nearest ? 0.028 : 0.0103);
+        EXPECT_GT(b.cacheLookups, 0u);
     }
 }

@@ -5,9 +5,10 @@
 // shadow rays. Storing the density integral, not the transmittance, keeps one cache for every colour
 // channel and makes the interpolation exact wherever D is linear. With the nearest filter the density is
 // constant inside a voxel, so D is instead taken from the point's own voxel centre and moved along the
-// light through that voxel's density: exact while the two paths leave the voxel the same way, and free of
-// the interpolation across a face towards empty space that the trilinear form has (directional lights; a
-// point light's cache is trilinear with either filter).
+// light through that voxel's density: exact for a light along an axis, and otherwise off by how D changes
+// across the light over the point's offset from the centre (up to half a voxel of D's lateral slope), but
+// free of the interpolation across a face towards empty space that the trilinear form has (directional
+// lights; a point light's cache is trilinear with either filter).
 //
 // With a stride s > 1 the integrals are computed at every s-th voxel only (s^3 fewer shadow rays) and
 // interpolated trilinearly between them with either filter: a coarser cache, cheaper to build, whose error
