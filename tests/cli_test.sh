@@ -202,6 +202,23 @@ check turntable-zero 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --turnta
 # A turntable writes its frames, numbered in place of the #s.
 check turntable 0 "$brume" render "$dir/cloud.vdb" -o "$dir/spin.##.png" --res 16x16 --turntable 3 --quiet
 for k in 00 01 02; do [ -s "$dir/spin.$k.png" ] || { echo "FAIL turntable: no frame $k"; fails=$((fails + 1)); }; done
+# A 3-frame sequence writes 3 files, one camera for all (framed over the sequence), and --resume renders none.
+cp "$dir/cloud.vdb" "$dir/seq.0001.vdb"; cp "$dir/sphere.vdb" "$dir/seq.0002.vdb"; cp "$dir/box.vdb" "$dir/seq.0003.vdb"
+check frames 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 --sigma-a 1 -o "$dir/f.\$F4.exr" --explain
+for k in 0001 0002 0003; do [ -s "$dir/f.$k.exr" ] || { echo "FAIL frames: no frame $k"; fails=$((fails + 1)); }; done
+[ "$(grep -c '^camera:' "$dir/out")" = 3 ] && [ "$(grep '^camera:' "$dir/out" | sort -u | wc -l)" = 1 ] ||
+    { echo "FAIL frames: the camera is not the same for every frame:"; grep '^camera:' "$dir/out"; fails=$((fails + 1)); }
+before=$(stat -c %Y.%s "$dir"/f.000?.exr)
+check frames-resume 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 --sigma-a 1 -o "$dir/f.\$F4.exr" --resume
+grep -q "0 rendered, 3 skipped" "$dir/err" || { echo "FAIL frames-resume: $(cat "$dir/err")"; fails=$((fails + 1)); }
+[ "$before" = "$(stat -c %Y.%s "$dir"/f.000?.exr)" ] || { echo "FAIL frames-resume: a frame was rewritten"; fails=$((fails + 1)); }
+rm "$dir/f.0002.exr"
+check frames-resume-one 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 --sigma-a 1 -o "$dir/f.\$F4.exr" --resume --quiet
+[ -s "$dir/f.0002.exr" ] || { echo "FAIL frames-resume-one: frame 2 not rendered again"; fails=$((fails + 1)); }
+check frames-bad 2 "$brume" render "$dir/seq.####.vdb" --frames 3-1 -o "$dir/f.exr"
+check frames-word 2 "$brume" render "$dir/seq.####.vdb" --frames one-three -o "$dir/f.exr"
+check resume-alone 2 "$brume" render "$dir/cloud.vdb" --resume -o "$dir/f.exr"
+check frames-missing 1 "$brume" render "$dir/seq.####.vdb" --frames 1-4 --res 16x16 --sigma-a 1 -o "$dir/g.####.exr"
 
 echo "$pass passed, $fails failed"
 [ "$fails" = 0 ]

@@ -437,6 +437,13 @@ struct RenderArgs {
     std::string quality, error, statsJson;
     std::string device = "cpu", gpuFormat = "r32f", gpuFilter = "exact";
     int turntable = 0;
+    std::string frames;  // --frames A-B
+    bool resume = false;
+    // One frame of a sequence (set by renderSequence): the frame number put into the files' patterns, the
+    // box the camera frames (the whole sequence's), or where to put this frame's box instead of rendering.
+    std::optional<int> frame;
+    std::optional<std::pair<glm::dvec3, glm::dvec3>> framing;
+    std::optional<std::pair<glm::dvec3, glm::dvec3>>* boundsOut = nullptr;
     int threads = 0;
     bool quiet = false, explain = false, shadowCache = false, noShadowCache = false, strict = false, dryRun = false, json = false;
 
@@ -499,6 +506,12 @@ void declareRenderOptions(CLI::App& app, RenderArgs& ra)
         ->type_name("FILE")
         ->group(running);
     app.add_flag("-q,--quiet", ra.quiet, "no progress bar, warnings or summary line")->group(running);
+    app.add_option("--frames", ra.frames,
+                   "render frames A to B of a sequence: the frame number goes into FILE's (or the scene's volume files') "
+                   "and OUT's run of # (zero-padded to its length) or $F / $F4 (padded to 4), OUT without one gets it "
+                   "before the extension; an automatic camera frames the whole sequence (docs/cli.md)")
+        ->type_name("A-B");
+    app.add_flag("--resume", ra.resume, "with --frames: skip the frames whose output file exists (outputs are whole or absent)");
     app.add_option("--turntable", ra.turntable,
                    "render N frames around the volume (the camera turned about its up axis through the look-at point, "
                    "360/N degrees apart) to OUT with the frame number before the extension, or in place of a run of #")
@@ -545,6 +558,27 @@ std::optional<GpuOptions> gpuOptions(const RenderArgs& ra)
     g.format = ra.gpuFormat == "r16f" ? GpuFormat::R16F : GpuFormat::R32F;
     g.fetch = ra.gpuFilter == "hardware" ? GpuFetch::Hardware : GpuFetch::Exact;
     return g;
+}
+
+// `path` with frame f in place of its last run of '#' (zero-padded to the run's length) or its last $F / $Fn
+// (Houdini's: padded to n digits); `had` says whether it has either.
+std::string framePattern(const std::string& path, int f, bool& had)
+{
+    char num[32];
+    const size_t hash = path.rfind('#'), dollar = path.rfind("$F");
+    had = hash != std::string::npos || dollar != std::string::npos;
+    if (!had) return path;
+    if (dollar != std::string::npos && (hash == std::string::npos || dollar > hash)) {
+        size_t end = dollar + 2;
+        int width = 0;
+        while (end < path.size() && std::isdigit(static_cast<unsigned char>(path[end]))) width = width * 10 + (path[end++] - '0');
+        std::snprintf(num, sizeof num, "%0*d", std::min(width, 12), f);
+        return path.substr(0, dollar) + num + path.substr(end);
+    }
+    size_t first = hash;
+    while (first > 0 && path[first - 1] == '#') --first;
+    std::snprintf(num, sizeof num, "%0*d", int(hash - first + 1), f);
+    return path.substr(0, first) + num + path.substr(hash + 1);
 }
 
 // Frame k of a turntable: `path` with the frame number in place of its last run of '#', or before its
@@ -807,6 +841,70 @@ RenderPlan chooseForError(const RenderArgs& ra, const SceneDesc& scene, const Lo
 
 } // namespace
 
+namespace {
+
+// --frames A-B: each frame rendered as its own render (its files' patterns filled in), after a first pass
+// that loads every frame for the box of its density, so that an automatic camera frames the whole sequence
+// and does not jump; --resume skips the frames whose output exists.
+int renderSequence(const RenderArgs& ra)
+{
+    int a = 0, b = 0;
+    {
+        const size_t dash = ra.frames.find('-', 1);
+        try {
+            a = int(parseInteger(ra.frames.substr(0, dash), "--frames", 0, 1 << 30));
+            b = dash == std::string::npos ? a : int(parseInteger(ra.frames.substr(dash + 1), "--frames", 0, 1 << 30));
+        } catch (const UsageError&) {
+            throw UsageError("--frames: expected A-B (frame numbers, A <= B), got '" + ra.frames + "'");
+        }
+        if (b < a) throw UsageError("--frames: expected A-B with A <= B, got '" + ra.frames + "'");
+    }
+    if (ra.turntable > 0) throw UsageError("--frames and --turntable both make a sequence of frames; give one");
+    if (!ra.error.empty()) throw UsageError("--error chooses for one frame: it does not go with --frames");
+    const bool framed = !(ra.given("--eye") && ra.given("--look-at"));
+    std::optional<std::pair<glm::dvec3, glm::dvec3>> box;
+    if (framed) {
+        for (int f = a; f <= b; ++f) {
+            RenderArgs p = ra;
+            p.frame = f;
+            p.quiet = true;
+            std::optional<std::pair<glm::dvec3, glm::dvec3>> one;
+            p.boundsOut = &one;
+            renderWith(p);
+            if (one) box = box ? std::make_pair(glm::min(box->first, one->first), glm::max(box->second, one->second)) : *one;
+        }
+    }
+    int rendered = 0, skipped = 0;
+    for (int f = a; f <= b; ++f) {
+        RenderArgs fr = ra;
+        fr.frame = f;
+        if (box) fr.framing = box;
+        if (ra.resume) {
+            // The output this frame writes, found the way renderWith finds it.
+            std::string out;
+            for (const auto& [o, v] : ra.values)
+                if (o == findSceneOption("-o")) out = v.back();
+            if (out.empty() && endsWith(ra.input, ".json")) out = parseSceneFile(ra.input).film.output;
+            bool had = false;
+            const std::string path = framePattern(out, f, had);
+            const std::string file = had ? path : framePath(out, f);
+            if (!out.empty() && std::filesystem::exists(file)) {
+                ++skipped;
+                if (!ra.quiet) std::fprintf(stderr, "brume: frame %d: %s exists, skipped (--resume)\n", f, file.c_str());
+                continue;
+            }
+        }
+        if (!ra.quiet) std::fprintf(stderr, "brume: frame %d (%d of %d)\n", f, f - a + 1, b - a + 1);
+        renderWith(fr);
+        ++rendered;
+    }
+    if (!ra.quiet)
+        std::fprintf(stderr, "brume: frames %d-%d: %d rendered, %d skipped (--resume)\n", a, b, rendered, skipped);
+    return 0;
+}
+
+} // namespace
+
 int renderCommand(const std::vector<std::string>& args)
 {
     RenderArgs ra;
@@ -818,6 +916,8 @@ int renderCommand(const std::vector<std::string>& args)
     setLibraryWarnings(!ra.quiet);
     if (ra.json && !ra.explain) throw UsageError("--json goes with --explain or --dry-run");
     if (!ra.error.empty() && ra.device != "cpu") throw UsageError("--error chooses among the CPU's methods: it does not go with --device gpu");
+    if (!ra.frames.empty()) return renderSequence(ra);
+    if (ra.resume) throw UsageError("--resume goes with --frames");
     return renderWith(ra);
 }
 
@@ -837,6 +937,12 @@ int renderWith(const RenderArgs& ra)
     const std::optional<GpuOptions> gpu = gpuOptions(ra);
     applyOverrides(ra, scene);
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
+    if (ra.frame) {
+        bool had = false;
+        for (VolumeDesc& v : scene.volumes) v.file = framePattern(v.file, *ra.frame, had);
+        const std::string out = framePattern(scene.film.output, *ra.frame, had);
+        scene.film.output = had ? out : framePath(scene.film.output, *ra.frame);
+    }
     checkWritable(scene.film.output);
 
     // A volume named by a scene: its errors say which scene entry named it. Every grid read (densities,
@@ -914,6 +1020,23 @@ int renderWith(const RenderArgs& ra)
         v.densityBoundsWorld(scene.integrator.filter == Filter::Trilinear, a, b);
         lo = glm::min(lo, a);
         hi = glm::max(hi, b);
+    }
+    if (ra.boundsOut) {  // a sequence's first pass: the box of this frame's density, none where it has none
+        std::optional<std::pair<glm::dvec3, glm::dvec3>> box;
+        auto add = [&](const Volume& v) {
+            if (!v.tree.hasDensity()) return;
+            glm::dvec3 a, b;
+            v.densityBoundsWorld(scene.integrator.filter == Filter::Trilinear, a, b);
+            box = box ? std::make_pair(glm::min(box->first, a), glm::max(box->second, b)) : std::make_pair(a, b);
+        };
+        if (vol) add(*vol);
+        for (const Volume& v : others) add(v);
+        *ra.boundsOut = box;
+        return 0;
+    }
+    if (ra.framing) {
+        lo = ra.framing->first;
+        hi = ra.framing->second;
     }
     cam = frameBox(lo, hi, cd.type, cd.fovDeg, cd.width, cd.height);
     if (cd.lookAt) cam.lookAt = *cd.lookAt;
