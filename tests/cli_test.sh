@@ -208,6 +208,11 @@ check frames 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 --si
 for k in 0001 0002 0003; do [ -s "$dir/f.$k.exr" ] || { echo "FAIL frames: no frame $k"; fails=$((fails + 1)); }; done
 [ "$(grep -c '^camera:' "$dir/out")" = 3 ] && [ "$(grep '^camera:' "$dir/out" | sort -u | wc -l)" = 1 ] ||
     { echo "FAIL frames: the camera is not the same for every frame:"; grep '^camera:' "$dir/out"; fails=$((fails + 1)); }
+# With no coefficient given the medium is chosen once for the sequence: the same for every frame.
+check frames-chosen 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 -o "$dir/c.\$F.png" --explain
+[ "$(grep -c '^medium:' "$dir/out")" = 3 ] && [ "$(grep '^medium:' "$dir/out" | sort -u | wc -l)" = 1 ] ||
+    { echo "FAIL frames-chosen: the medium changes between frames:"; grep '^medium:' "$dir/out"; fails=$((fails + 1)); }
+[ -s "$dir/c.1.png" ] && [ -s "$dir/c.3.png" ] || { echo "FAIL frames-chosen: \$F not filled in"; fails=$((fails + 1)); }
 before=$(stat -c %Y.%s "$dir"/f.000?.exr)
 check frames-resume 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 --sigma-a 1 -o "$dir/f.\$F4.exr" --resume
 grep -q "0 rendered, 3 skipped" "$dir/err" || { echo "FAIL frames-resume: $(cat "$dir/err")"; fails=$((fails + 1)); }

@@ -444,6 +444,10 @@ struct RenderArgs {
     std::optional<int> frame;
     std::optional<std::pair<glm::dvec3, glm::dvec3>> framing;
     std::optional<std::pair<glm::dvec3, glm::dvec3>>* boundsOut = nullptr;
+    // A sequence's medium, where its coefficients are chosen from the volume: chosen once (from the frame
+    // with the largest box), then given to every frame.
+    std::optional<ChosenCoefficients> chosenIn;
+    std::optional<ChosenCoefficients>* chosenOut = nullptr;
     int threads = 0;
     bool quiet = false, explain = false, shadowCache = false, noShadowCache = false, strict = false, dryRun = false, json = false;
 
@@ -509,7 +513,8 @@ void declareRenderOptions(CLI::App& app, RenderArgs& ra)
     app.add_option("--frames", ra.frames,
                    "render frames A to B of a sequence: the frame number goes into FILE's (or the scene's volume files') "
                    "and OUT's run of # (zero-padded to its length) or $F / $F4 (padded to 4), OUT without one gets it "
-                   "before the extension; an automatic camera frames the whole sequence (docs/cli.md)")
+                   "before the extension; an automatic camera frames the whole sequence, and a chosen medium is chosen once for it "
+                   "(docs/cli.md)")
         ->type_name("A-B");
     app.add_flag("--resume", ra.resume, "with --frames: skip the frames whose output file exists (outputs are whole or absent)");
     app.add_option("--turntable", ra.turntable,
@@ -862,23 +867,39 @@ int renderSequence(const RenderArgs& ra)
     if (ra.turntable > 0) throw UsageError("--frames and --turntable both make a sequence of frames; give one");
     if (!ra.error.empty()) throw UsageError("--error chooses for one frame: it does not go with --frames");
     const bool framed = !(ra.given("--eye") && ra.given("--look-at"));
+    // The first pass: every frame's box, and the medium chosen from the frame with the largest box where
+    // no coefficient is given.
     std::optional<std::pair<glm::dvec3, glm::dvec3>> box;
-    if (framed) {
-        for (int f = a; f <= b; ++f) {
-            RenderArgs p = ra;
-            p.frame = f;
-            p.quiet = true;
-            std::optional<std::pair<glm::dvec3, glm::dvec3>> one;
-            p.boundsOut = &one;
-            renderWith(p);
-            if (one) box = box ? std::make_pair(glm::min(box->first, one->first), glm::max(box->second, one->second)) : *one;
+    std::optional<ChosenCoefficients> chosen;
+    double largest = -1.0;
+    int chosenFrame = -1;
+    for (int f = a; f <= b; ++f) {
+        RenderArgs p = ra;
+        p.frame = f;
+        p.quiet = true;
+        std::optional<std::pair<glm::dvec3, glm::dvec3>> one;
+        std::optional<ChosenCoefficients> c;
+        p.boundsOut = &one;
+        p.chosenOut = &c;
+        renderWith(p);
+        if (!one) continue;
+        box = box ? std::make_pair(glm::min(box->first, one->first), glm::max(box->second, one->second)) : *one;
+        const glm::dvec3 size = one->second - one->first;
+        if (c && size.x * size.y * size.z > largest) {
+            largest = size.x * size.y * size.z;
+            chosen = c;
+            chosenFrame = f;
         }
     }
+    if (chosen && !ra.quiet)
+        std::fprintf(stderr, "brume: note: --frames: the medium is chosen once, from frame %d (the largest box), for every frame\n",
+                     chosenFrame);
     int rendered = 0, skipped = 0;
     for (int f = a; f <= b; ++f) {
         RenderArgs fr = ra;
         fr.frame = f;
-        if (box) fr.framing = box;
+        if (box && framed) fr.framing = box;
+        fr.chosenIn = chosen;
         if (ra.resume) {
             // The output this frame writes, found the way renderWith finds it.
             std::string out;
@@ -1021,19 +1042,6 @@ int renderWith(const RenderArgs& ra)
         lo = glm::min(lo, a);
         hi = glm::max(hi, b);
     }
-    if (ra.boundsOut) {  // a sequence's first pass: the box of this frame's density, none where it has none
-        std::optional<std::pair<glm::dvec3, glm::dvec3>> box;
-        auto add = [&](const Volume& v) {
-            if (!v.tree.hasDensity()) return;
-            glm::dvec3 a, b;
-            v.densityBoundsWorld(scene.integrator.filter == Filter::Trilinear, a, b);
-            box = box ? std::make_pair(glm::min(box->first, a), glm::max(box->second, b)) : std::make_pair(a, b);
-        };
-        if (vol) add(*vol);
-        for (const Volume& v : others) add(v);
-        *ra.boundsOut = box;
-        return 0;
-    }
     if (ra.framing) {
         lo = ra.framing->first;
         hi = ra.framing->second;
@@ -1068,7 +1076,10 @@ int renderWith(const RenderArgs& ra)
     }
     auto choose = [&](MediumDesc& m, const Volume& v, size_t i) {
         if (m.coefficientsGiven) return;
-        ChosenCoefficients c = chooseCoefficients(v, scene.integrator.filter == Filter::Trilinear, !scene.lights.empty() || defaultLook);
+        // A sequence's frames take one choice (renderSequence's), so that the medium does not change.
+        ChosenCoefficients c = i == 0 && ra.chosenIn
+                                   ? *ra.chosenIn
+                                   : chooseCoefficients(v, scene.integrator.filter == Filter::Trilinear, !scene.lights.empty() || defaultLook);
         if (!(c.sigmaT > 0.0)) return;
         m.sigmaA = glm::dvec3(c.sigmaA);
         m.sigmaS = glm::dvec3(c.sigmaS);
@@ -1086,6 +1097,21 @@ int renderWith(const RenderArgs& ra)
         scene.volumes[0].medium = medium;
     }
     for (size_t i = 0; i < others.size(); ++i) choose(scene.volumes[i + 1].medium, others[i], i + 1);
+    if (ra.boundsOut) {  // a sequence's first pass: the box of this frame's density, none where it has none
+        std::optional<std::pair<glm::dvec3, glm::dvec3>> box;
+        auto add = [&](const Volume& v) {
+            if (!v.tree.hasDensity()) return;
+            glm::dvec3 a, b;
+            v.densityBoundsWorld(scene.integrator.filter == Filter::Trilinear, a, b);
+            box = box ? std::make_pair(glm::min(box->first, a), glm::max(box->second, b)) : std::make_pair(a, b);
+        };
+        if (vol) add(*vol);
+        for (const Volume& v : others) add(v);
+        *ra.boundsOut = box;
+        if (ra.chosenOut && vol && vol->tree.hasDensity() && !scene.volumes[0].medium.coefficientsGiven)
+            *ra.chosenOut = chooseCoefficients(*vol, scene.integrator.filter == Filter::Trilinear, !scene.lights.empty() || defaultLook);
+        return 0;
+    }
 
     RenderOptions opts;
     opts.threads = threads;
