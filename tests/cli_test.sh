@@ -220,6 +220,16 @@ grep -q "0 rendered, 3 skipped" "$dir/err" || { echo "FAIL frames-resume: $(cat 
 rm "$dir/f.0002.exr"
 check frames-resume-one 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 --sigma-a 1 -o "$dir/f.\$F4.exr" --resume --quiet
 [ -s "$dir/f.0002.exr" ] || { echo "FAIL frames-resume-one: frame 2 not rendered again"; fails=$((fails + 1)); }
+# A keyframed camera follows its keys over a sequence (a scene whose volume file is the pattern).
+cat >"$dir/keys.json" <<'JSON'
+{"camera": {"keys": [{"frame": 1, "eye": [0, 0, 5], "look_at": [0, 0, 0]}, {"frame": 3, "eye": [4, 0, 1], "look_at": [0, 2, 0]}]},
+ "film": {"width": 16, "height": 16},
+ "volumes": [{"file": "seq.####.vdb", "medium": {"sigma_a": 1}}]}
+JSON
+check frames-keys 0 "$brume" render "$dir/keys.json" --frames 1-3 --explain --quiet -o "$dir/k.####.png"
+grep -q '^camera: persp eye 2,0,3 look_at 0,1,0 ' "$dir/out" ||
+    { echo "FAIL frames-keys: frame 2's camera is not halfway:"; grep '^camera:' "$dir/out"; fails=$((fails + 1)); }
+[ -s "$dir/k.0003.png" ] || { echo "FAIL frames-keys: no frame 3"; fails=$((fails + 1)); }
 check frames-bad 2 "$brume" render "$dir/seq.####.vdb" --frames 3-1 -o "$dir/f.exr"
 check frames-word 2 "$brume" render "$dir/seq.####.vdb" --frames one-three -o "$dir/f.exr"
 check resume-alone 2 "$brume" render "$dir/cloud.vdb" --resume -o "$dir/f.exr"

@@ -956,6 +956,9 @@ int renderWith(const RenderArgs& ra)
     }
     const int threads = ra.threads;
     const std::optional<GpuOptions> gpu = gpuOptions(ra);
+    // A keyframed camera at this frame (the first key's without --frames); options given override it.
+    if (!scene.camera.keys.empty())
+        scene.camera = scene.camera.atFrame(ra.frame ? double(*ra.frame) : scene.camera.keys.front().frame);
     applyOverrides(ra, scene);
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
     if (ra.frame) {

@@ -172,7 +172,27 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
 
     if (root.contains("camera")) {
         const json& c = root["camera"];
-        rd.checkKeys(c, "camera", {"type", "eye", "look_at", "up", "fov_deg", "ortho_width"});
+        rd.checkKeys(c, "camera", {"type", "eye", "look_at", "up", "fov_deg", "ortho_width", "keys"});
+        if (c.contains("keys")) {
+            const json& ks = c["keys"];
+            if (!ks.is_array() || ks.empty()) rd.fail("camera.keys", "expected a non-empty array of keys");
+            for (size_t i = 0; i < ks.size(); ++i) {
+                const std::string at = "camera.keys[" + std::to_string(i) + "]";
+                const json& k = ks[i];
+                rd.checkKeys(k, at, {"frame", "eye", "look_at", "up", "fov_deg"});
+                if (!k.contains("frame") || !k.contains("eye") || !k.contains("look_at"))
+                    rd.fail(at, "expected \"frame\", \"eye\" and \"look_at\"");
+                CameraKey key;
+                key.frame = rd.number(k["frame"], at + ".frame");
+                key.eye = rd.vec3(k["eye"], at + ".eye");
+                key.lookAt = rd.vec3(k["look_at"], at + ".look_at");
+                if (k.contains("up")) key.up = rd.vec3(k["up"], at + ".up");
+                if (k.contains("fov_deg")) key.fovDeg = rd.number(k["fov_deg"], at + ".fov_deg");
+                if (!s.camera.keys.empty() && !(key.frame > s.camera.keys.back().frame))
+                    rd.fail(at + ".frame", "expected frames in increasing order");
+                s.camera.keys.push_back(key);
+            }
+        }
         if (c.contains("type")) {
             std::string t = rd.string(c["type"], "camera.type");
             if (t == "persp" || t == "perspective") s.camera.type = CameraType::Perspective;
@@ -441,6 +461,27 @@ void validateScene(const SceneDesc& s)
     }
     const glm::dvec4& b = s.film.background;
     if (!(b.x >= 0 && b.y >= 0 && b.z >= 0 && b.w >= 0 && b.w <= 1)) throw ValueError("film.background: colour must not be negative and alpha must be in [0, 1]");
+}
+
+CameraDesc CameraDesc::atFrame(double frame) const
+{
+    if (keys.empty()) return *this;
+    CameraDesc c = *this;
+    size_t hi = 0;
+    while (hi < keys.size() && keys[hi].frame < frame) ++hi;
+    const CameraKey& b = keys[std::min(hi, keys.size() - 1)];
+    const CameraKey& a = keys[hi == 0 ? 0 : hi - 1];
+    const double w = hi == 0 || hi == keys.size() ? (hi == 0 ? 0.0 : 1.0) : (frame - a.frame) / (b.frame - a.frame);
+    const CameraKey& k0 = hi == keys.size() ? b : a;
+    const CameraKey& k1 = b;
+    c.eye = k0.eye + (k1.eye - k0.eye) * w;
+    c.lookAt = k0.lookAt + (k1.lookAt - k0.lookAt) * w;
+    const glm::dvec3 u0 = k0.up.value_or(up), u1 = k1.up.value_or(up);
+    const glm::dvec3 u = u0 + (u1 - u0) * w;
+    if (glm::length(u) > 0.0) c.up = glm::normalize(u);
+    const double f0 = k0.fovDeg.value_or(fovDeg), f1 = k1.fovDeg.value_or(fovDeg);
+    c.fovDeg = f0 + (f1 - f0) * w;
+    return c;
 }
 
 } // namespace brume

@@ -68,3 +68,34 @@ TEST(Scene, MissingFileIsAnIoError)
 {
     EXPECT_THROW(parseSceneFile("/nonexistent/scene.json"), IoError);
 }
+
+// A keyframed camera: linear between its keys (exact to rounding here: 1e-12), held outside them, up
+// renormalised; keys out of order or missing a position are refused naming the key.
+TEST(Scene, KeyframedCameraInterpolatesBetweenItsKeys)
+{
+    const SceneDesc s = parseSceneText(R"({"camera": {"fov_deg": 30, "keys": [
+        {"frame": 1, "eye": [0, 0, 10], "look_at": [0, 0, 0]},
+        {"frame": 5, "eye": [8, 0, 2], "look_at": [0, 4, 0], "up": [1, 0, 0], "fov_deg": 50}]}})",
+                                       "s.json");
+    ASSERT_EQ(s.camera.keys.size(), 2u);
+    const CameraDesc mid = s.camera.atFrame(2.0);  // a quarter of the way
+    EXPECT_NEAR(mid.eye->x, 2.0, 1e-12);
+    EXPECT_NEAR(mid.eye->z, 8.0, 1e-12);
+    EXPECT_NEAR(mid.lookAt->y, 1.0, 1e-12);
+    EXPECT_NEAR(mid.fovDeg, 35.0, 1e-12);
+    const glm::dvec3 u = glm::normalize(glm::dvec3(0.25, 0.75, 0.0));
+    EXPECT_NEAR(mid.up.x, u.x, 1e-12);
+    EXPECT_NEAR(mid.up.y, u.y, 1e-12);
+    const CameraDesc before = s.camera.atFrame(-3.0), after = s.camera.atFrame(99.0);
+    EXPECT_EQ(*before.eye, glm::dvec3(0, 0, 10));
+    EXPECT_EQ(before.fovDeg, 30.0);
+    EXPECT_EQ(*after.eye, glm::dvec3(8, 0, 2));
+    EXPECT_EQ(after.fovDeg, 50.0);
+    EXPECT_EQ(*s.camera.atFrame(5.0).lookAt, glm::dvec3(0, 4, 0));
+    EXPECT_NE(errorOf(R"({"camera": {"keys": [{"frame": 2, "eye": [0,0,1], "look_at": [0,0,0]},
+                                                {"frame": 2, "eye": [0,0,2], "look_at": [0,0,0]}]}})")
+                  .find("camera.keys[1].frame"),
+              std::string::npos);
+    EXPECT_NE(errorOf(R"({"camera": {"keys": [{"frame": 2, "eye": [0,0,1]}]}})").find("camera.keys[0]"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"camera": {"keys": []}})").find("camera.keys"), std::string::npos);
+}

@@ -71,6 +71,14 @@ struct VolumeDesc {
     MediumDesc medium;
 };
 
+// A keyframe of an animated camera (camera.keys): where it is at one frame.
+struct CameraKey {
+    double frame = 0.0;
+    glm::dvec3 eye{0.0}, lookAt{0.0};
+    std::optional<glm::dvec3> up;
+    std::optional<double> fovDeg;
+};
+
 struct CameraDesc {
     CameraType type = CameraType::Perspective;
     std::optional<glm::dvec3> eye, lookAt;
@@ -78,6 +86,11 @@ struct CameraDesc {
     double fovDeg = 40.0;
     std::optional<double> orthoWidth;
     int width = 1280, height = 720;  // the image, in pixels (the scene file's film.width and film.height)
+    std::vector<CameraKey> keys;     // frames strictly increasing; empty: a fixed camera
+
+    // The camera at `frame`: eye, look-at, up and field of view interpolated linearly between the keys
+    // around it (up renormalised), held at the first and last key outside them. Without keys, itself.
+    CameraDesc atFrame(double frame) const;
 };
 
 // exact: closed form per cell or piece; march: fixed steps; preintegrated: fixed segments read from a
