@@ -1084,6 +1084,7 @@ int renderWith(const RenderArgs& ra)
                                    ? *ra.chosenIn
                                    : chooseCoefficients(v, scene.integrator.filter == Filter::Trilinear, !scene.lights.empty() || defaultLook);
         if (!(c.sigmaT > 0.0)) return;
+        if (i == 0 && ra.chosenOut && v.tree.hasDensity()) *ra.chosenOut = c;
         m.sigmaA = glm::dvec3(c.sigmaA);
         m.sigmaS = glm::dvec3(c.sigmaS);
         if (defaultLook) m.emission = m.sigmaS * kSkyFill;
@@ -1111,8 +1112,6 @@ int renderWith(const RenderArgs& ra)
         if (vol) add(*vol);
         for (const Volume& v : others) add(v);
         *ra.boundsOut = box;
-        if (ra.chosenOut && vol && vol->tree.hasDensity() && !scene.volumes[0].medium.coefficientsGiven)
-            *ra.chosenOut = chooseCoefficients(*vol, scene.integrator.filter == Filter::Trilinear, !scene.lights.empty() || defaultLook);
         return 0;
     }
 

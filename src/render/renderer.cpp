@@ -499,34 +499,30 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
 {
     const IntegratorDesc& integ = plan.integrator;
     LayeredContext lc = frameContext(plan);
-    // One transmittance cache per light and absorbing layer, kept in the plan's store for its later frames.
-    std::vector<std::unique_ptr<ShadowCache>> caches;
+    // One transmittance cache per light and absorbing layer, kept in the plan's store for its later frames
+    // (a plan made by hand, without one, keeps them for this frame).
+    ShadowCacheStore frameStore;
     if (plan.shadowCache) {
         auto cacheStart = std::chrono::steady_clock::now();
         WalkCounters built;
-        ShadowCacheStore* store = plan.shadowCaches.get();
+        ShadowCacheStore& store = plan.shadowCaches ? *plan.shadowCaches : frameStore;
         bool builtAny = false;
-        std::unique_lock<std::mutex> lock;
-        if (store) lock = std::unique_lock<std::mutex>(store->mutex);
+        std::lock_guard<std::mutex> lock(store.mutex);
         for (RayContext& c : lc.layers) {
             if (!c.medium->absorbs() || !c.proportional) continue;  // the cache stores density integrals
             for (Light& l : c.lights) {
                 const bool directional = l.type == Light::Type::Directional;
                 const glm::dvec3 where = directional ? l.direction : l.position;
                 const ShadowCache* found = nullptr;
-                if (store)
-                    for (const ShadowCacheStore::Entry& e : store->entries)
-                        if (e.vol == c.vol && e.filter == c.filter && e.directional == directional && e.where == where &&
-                            e.stride == integ.shadowCacheStride && e.build == integ.shadowCacheBuild)
-                            found = e.cache.get();
+                for (const ShadowCacheStore::Entry& e : store.entries)
+                    if (e.vol == c.vol && e.filter == c.filter && e.directional == directional && e.where == where &&
+                        e.stride == integ.shadowCacheStride && e.build == integ.shadowCacheBuild)
+                        found = e.cache.get();
                 if (!found) {
                     builtAny = true;
                     auto made = std::make_unique<ShadowCache>(c, l, integ.shadowCacheStride, integ.shadowCacheBuild, built);
                     found = made.get();
-                    if (store)
-                        store->entries.push_back({c.vol, c.filter, directional, where, integ.shadowCacheStride, integ.shadowCacheBuild, std::move(made)});
-                    else
-                        caches.push_back(std::move(made));
+                    store.entries.push_back({c.vol, c.filter, directional, where, integ.shadowCacheStride, integ.shadowCacheBuild, std::move(made)});
                 }
                 l.cache = found;
             }
