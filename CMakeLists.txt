@@ -110,8 +110,13 @@ add_library(brume_render STATIC
   src/render/slices.cpp
   src/render/shading.cpp
   src/render/iso.cpp
-  src/render/reslice.cpp)
-target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json)
+  src/render/reslice.cpp
+  src/render/aov.cpp
+  src/render/surfaces.cpp
+  src/render/mesh_shading.cpp)
+# Meshes in a scene are traced with Embree 3 (libembree-dev); only src/render/surfaces.cpp sees it.
+find_package(embree 3 REQUIRED)
+target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json embree)
 
 # The GPU path (src/gpu): EGL and OpenGL through libepoxy; the shaders are built into the binary. Without
 # libepoxy-dev brume builds without it and `--device gpu` says so (CI must have it).
@@ -141,7 +146,7 @@ else()
   target_link_libraries(brume_gpu PUBLIC brume_render)
 endif()
 
-add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
+add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/scene_meshes.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
   apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/slice_cmd.cpp apps/brume/render_json.cpp apps/brume/cli.cpp)
 target_link_libraries(brume PRIVATE brume_render brume_gpu brume_convert nlohmann_json::nlohmann_json CLI11::CLI11)
 

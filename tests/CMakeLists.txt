@@ -10,6 +10,8 @@ set(BRUME_TEST_SOURCES
   render/renderer_test.cpp
   render/scattering_test.cpp
   render/shadow_cache_test.cpp
+  render/surfaces_test.cpp
+  render/aov_test.cpp
   render/blackbody_test.cpp
   render/pathtrace_test.cpp
   render/emission_test.cpp

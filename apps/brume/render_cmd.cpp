@@ -11,6 +11,7 @@
 #include "render_json.h"
 #include "frontier.h"
 #include "cli.h"
+#include "scene_meshes.h"
 
 #include <cstdio>
 #include <cstdlib>
@@ -97,9 +98,12 @@ const SceneOption kSceneOptions[] = {
          if (b.size() != 4) throw UsageError("--background: expected R,G,B,A");
          s.film.background = {b[0], b[1], b[2], b[3]};
      }},
-    {"--aov", "depth,normal,position", kOutput,
-     "extra EXR layers at each pixel's first isosurface (--iso): depth.Z (distance along the view direction; "
-     "infinite where there is none), N.X/Y/Z (world normal), P.X/Y/Z (world position)", "", false,
+    {"--aov", "LAYER,...", kOutput,
+     "extra EXR layers (docs/production.md): depth (depth.Z: along the view to where the transmittance falls to 1/2, "
+     "or the first surface; infinite where neither), normal (N.X/Y/Z at the first surface), position (P.X/Y/Z at the "
+     "depth point), transmittance, emission, direct (light scattered or reflected once), indirect (the random walks' "
+     "further bounces), albedo (.R/G/B each), samples (samples.Y: segments and samples per pixel); beauty and alpha "
+     "are the main R, G, B, A", "", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          s.film.aovs.clear();
          std::stringstream ss(v.back());
@@ -439,6 +443,7 @@ struct RenderArgs {
     int turntable = 0;
     std::string frames;  // --frames A-B
     bool resume = false;
+    std::string commandLine;  // as given, for the EXR header
     // One frame of a sequence (set by renderSequence): the frame number put into the files' patterns, the
     // box the camera frames (the whole sequence's), or where to put this frame's box instead of rendering.
     std::optional<int> frame;
@@ -933,6 +938,8 @@ int renderCommand(const std::vector<std::string>& args)
     setUpCommand(app);
     declareRenderOptions(app, ra);
     if (!parseCommand(app, "render", args)) return 0;
+    ra.commandLine = "brume render";
+    for (const std::string& a : args) ra.commandLine += " " + a;
     if (ra.dryRun) ra.explain = true;
     setLibraryWarnings(!ra.quiet);
     if (ra.json && !ra.explain) throw UsageError("--json goes with --explain or --dry-run");
@@ -943,6 +950,28 @@ int renderCommand(const std::vector<std::string>& args)
 }
 
 namespace {
+
+// The EXR header: brume's version, the command line, the plan's method lines, the camera (as text and as
+// Nuke's worldToCamera: OpenEXR's row-vector matrix, camera looking down -z).
+void stampImage(Image& img, const Camera& c, const std::string& commandLine, const RenderPlan& plan)
+{
+    img.attributes.emplace_back("brume/version", BRUME_VERSION);
+    img.attributes.emplace_back("brume/command", commandLine);
+    std::string settings;
+    for (const std::string& line : plan.explain) settings += (settings.empty() ? "" : "\n") + line;
+    img.attributes.emplace_back("brume/plan", settings);
+    char b[400];
+    std::snprintf(b, sizeof b, "%s eye %.9g,%.9g,%.9g look_at %.9g,%.9g,%.9g up %.9g,%.9g,%.9g fov_deg %.9g ortho_width %.9g",
+                  c.type == CameraType::Perspective ? "persp" : "ortho", c.eye.x, c.eye.y, c.eye.z, c.lookAt.x, c.lookAt.y, c.lookAt.z,
+                  c.up.x, c.up.y, c.up.z, c.fovDeg, c.orthoWidth);
+    img.attributes.emplace_back("brume/camera", b);
+    // Camera axes: right, up, back (= -forward); world -> camera is the transpose of that rotation after
+    // the translation by -eye; row-vector form: p_cam = p_world * M.
+    const glm::dvec3 r = c.right(), u = c.upVector(), k = -c.forward();
+    const glm::dvec3 t(-glm::dot(r, c.eye), -glm::dot(u, c.eye), -glm::dot(k, c.eye));
+    img.worldToCamera = {float(r.x), float(u.x), float(k.x), 0.f, float(r.y), float(u.y), float(k.y), 0.f,
+                         float(r.z), float(u.z), float(k.z), 0.f, float(t.x), float(t.y), float(t.z), 1.f};
+}
 
 int renderWith(const RenderArgs& ra)
 {
@@ -1016,8 +1045,6 @@ int renderWith(const RenderArgs& ra)
             first.coefficientsGiven = true;
         }
         medium = first;
-        if (!scene.film.aovs.empty() && first.isosurfaces.empty())
-            throw UsageError("--aov: depth, normal and position layers come from isosurface frames (--iso) for now");
         if (!ra.quiet) {
             for (const std::string& n : vol->notes) std::fprintf(stderr, "brume: %s\n", n.c_str());
             if (!vol->tree.hasDensity())
@@ -1048,6 +1075,13 @@ int renderWith(const RenderArgs& ra)
     if (ra.framing) {
         lo = ra.framing->first;
         hi = ra.framing->second;
+    }
+    // Meshes (and the ground): built once; the camera frames the meshes with the volumes.
+    const bool volumes = vol || !others.empty();
+    const LoadedSurfaces meshes = loadSurfaces(scene, ra.input, volumes ? std::make_optional(std::make_pair(lo, hi)) : std::nullopt);
+    if (meshes.meshBox) {
+        lo = volumes ? glm::min(lo, meshes.meshBox->first) : meshes.meshBox->first;
+        hi = volumes ? glm::max(hi, meshes.meshBox->second) : meshes.meshBox->second;
     }
     cam = frameBox(lo, hi, cd.type, cd.fovDeg, cd.width, cd.height);
     if (cd.lookAt) cam.lookAt = *cd.lookAt;
@@ -1123,6 +1157,7 @@ int renderWith(const RenderArgs& ra)
     loaded.lights = scene.lights;
     loaded.integrator = scene.integrator;
     loaded.slicePlane = scene.slicePlane;
+    loaded.surfaces = meshes.surfaces;
     std::deque<Volume> grids;
     std::deque<ColorGrid> colors;
     for (size_t i = 0; i < scene.volumes.size(); ++i) {
@@ -1198,7 +1233,9 @@ int renderWith(const RenderArgs& ra)
         }
     }
     auto frame = [&](const Camera& c, RenderStats& st) {
-        return gpuRenderer ? gpuRenderer->render(c, scene.film, st) : renderFrame(c, plan, scene.film, opts, st);
+        Image img = gpuRenderer ? gpuRenderer->render(c, scene.film, st) : renderFrame(c, plan, scene.film, opts, st);
+        stampImage(img, c, ra.commandLine, plan);
+        return img;
     };
     if (ra.turntable > 0) {
         double device = 0.0;  // the GPU's own time, dispatch to finished, without the readback

@@ -546,6 +546,13 @@ ConvertReport convertFile(const std::string& in, const std::string& out, const C
 
 namespace brume {
 
+void readTriangleMesh(const std::string& path, std::vector<glm::dvec3>& points, std::vector<glm::uvec3>& triangles)
+{
+    const TriMesh m = readMesh(path);
+    points.assign(m.points.begin(), m.points.end());
+    triangles = m.triangles;
+}
+
 Volume readVolume(const std::string& path, const std::string& gridName, const InputOptions& how)
 {
     initOpenVdb();

@@ -6,6 +6,8 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
+#include <ImfMatrixAttribute.h>
+#include <ImfStringAttribute.h>
 
 namespace brume {
 
@@ -17,6 +19,12 @@ void writeExr(const std::string& path, const Image& img)
         const char* names[4] = {"R", "G", "B", "A"};
         for (const char* n : names) header.channels().insert(n, Imf::Channel(Imf::FLOAT));
         for (const ImageChannel& c : img.channels) header.channels().insert(c.name.c_str(), Imf::Channel(Imf::FLOAT));
+        for (const auto& [k, v] : img.attributes) header.insert(k, Imf::StringAttribute(v));
+        if (img.worldToCamera.size() == 16) {
+            const float* m = img.worldToCamera.data();
+            header.insert("worldToCamera", Imf::M44fAttribute(Imath::M44f(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8], m[9], m[10],
+                                                                          m[11], m[12], m[13], m[14], m[15])));
+        }
         Imf::FrameBuffer fb;
         size_t xs = 4 * sizeof(float), ys = xs * size_t(img.width);
         for (int c = 0; c < 4; ++c)
@@ -71,6 +79,12 @@ Image readExr(const std::string& path)
         }
         in.setFrameBuffer(fb);
         in.readPixels(dw.min.y, dw.max.y);
+        for (auto it = in.header().begin(); it != in.header().end(); ++it) {
+            if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) img.attributes.emplace_back(it.name(), s->value());
+            if (const auto* m = dynamic_cast<const Imf::M44fAttribute*>(&it.attribute()); m && std::string(it.name()) == "worldToCamera")
+                for (int r = 0; r < 4; ++r)
+                    for (int c = 0; c < 4; ++c) img.worldToCamera.push_back(m->value()[r][c]);
+        }
         return img;
     } catch (const std::exception& e) {
         throw IoError(path + ": cannot read EXR: " + e.what());

@@ -1,4 +1,5 @@
 #include "brume/render/integrator.h"
+#include "brume/render/surfaces.h"
 #include "brume/render/layered.h"
 #include "cell_math.h"
 #include "inscatter.h"
@@ -288,7 +289,8 @@ RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dve
             lr.cellLight = c;
         }
     }
-    bool cachedOnly = Scatter && !Colored && ctx.filter == Filter::Trilinear && !ctx.lights.empty();
+    // (Meshes that block light take the general path: its lookups ask them point by point.)
+    bool cachedOnly = Scatter && !Colored && ctx.filter == Filter::Trilinear && !ctx.lights.empty() && !ctx.occluders;
     for (const Light& l : ctx.lights) cachedOnly = cachedOnly && l.cache && l.type == Light::Type::Directional;
     ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, &lights, albedo, {}, cachedOnly};
     TreeWalker<ExactVisitor<Emit, Scatter, Colored>> walker(ctx.vol->tree, tri, vis, counters);
@@ -464,6 +466,7 @@ bool lightGeometry(const Light& l, const glm::dvec3& x, glm::dvec3& toLight, dou
 glm::dvec3 lightTransmittance(const RayContext& ctx, const Light& l, const glm::dvec3& x, const glm::dvec3& indexPoint,
                               const glm::dvec3& toLight, double dist, WalkCounters& counters)
 {
+    if (ctx.occluders && ctx.occluders->occluded(x, toLight, ctx.occluders->epsilon, dist)) return glm::dvec3(0.0);
     if (l.cache) {
         double D = l.cache->densityIntegral(indexPoint);
         if (D >= 0.0) {

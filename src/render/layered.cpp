@@ -103,14 +103,14 @@ struct Walk {
     // cutAtKnots: add the t where a provider's knot value is crossed (the exact integrator's pieces); the
     // fixed-step methods sample and need no cuts. [from, to]: a window of the ray (the fixed-step kernels).
     void record(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, WalkCounters& counters, bool cutAtKnots,
-                double from = 0.0, double to = kInf)
+                double from = 0.0, double to = kInf, double tmax = kInf)
     {
         const size_t n = lc.layers.size();
         rays.resize(n);
         ts.clear();
         surfaces.clear();
         cellsPerT = 0.0;
-        tEnd = to;
+        tEnd = std::min(to, tmax);  // tmax: a surface ends the ray there
         const bool whole = from == 0.0 && to == kInf;  // a window's integrals start at its own start
         // Absorbing layers first: each stops once its own transmittance is below the threshold in every
         // channel, which bounds the product; the others are walked only that far.
@@ -381,7 +381,8 @@ Windows windowsFor(const LayeredContext& lc, const glm::dvec3& o, const glm::dve
 
 } // namespace
 
-RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters)
+RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters,
+                      double tmax)
 {
     kept.clear();
     Walk& w = scratch();
@@ -436,9 +437,9 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
         res.T *= Tp;
     };
     bool opaque = false;
-    for (double from = 0.0; !opaque; from += win.length) {
+    for (double from = 0.0; !opaque && from < tmax; from += win.length) {
         const double to = win.on ? from + win.length : kInf;
-        w.record(lc, o, d, counters, true, from, to);
+        w.record(lc, o, d, counters, true, from, to, tmax);
         bool shaped = false;
         for (const LayerRay& lr : w.rays) shaped = shaped || lr.shaped;
         const double nudge = 1e-6 / std::max(w.cellsPerT, 1e-300);
@@ -549,7 +550,7 @@ void closeStep(const SampleOptics& s, double h, glm::dvec3& own, glm::dvec3& Tp)
 
 
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
-                      bool scatter, WalkCounters& counters)
+                      bool scatter, WalkCounters& counters, double tmax)
 {
     kept.clear();
     Walk& w = scratch();
@@ -558,9 +559,9 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
     const size_t n = lc.layers.size();
     thread_local std::vector<double> values;
     values.resize(n);
-    for (double from = 0.0;; from += win.length) {
+    for (double from = 0.0; from < tmax; from += win.length) {
         const double to = win.on ? from + win.length : kInf;
-        w.record(lc, o, d, counters, false, from, to);
+        w.record(lc, o, d, counters, false, from, to, tmax);
         const double h = stepVoxels / w.cellsPerT;
         for (size_t k = 0; k + 1 < w.ts.size(); ++k) {
             const double a = w.ts[k], b = w.ts[k + 1], mid = 0.5 * (a + b);

@@ -146,11 +146,11 @@ glm::dvec3 ratioTracking(const RayContext& ctx, const glm::dvec3& o, const glm::
 }
 
 glm::dvec3 walkRadiance(const LayeredContext& lc, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d, Rng& rng,
-                        WalkCounters& counters)
+                        WalkCounters& counters, glm::dvec3* direct)
 {
     const bool env = ws.environment.x > 0 || ws.environment.y > 0 || ws.environment.z > 0;
     glm::dvec3 L(0.0), x = o, w = d;
-    glm::dvec3 beta(1.0);
+    glm::dvec3 beta(1.0), L0(0.0);
     bool lastDelta = false;
     for (int bounce = 0; bounce < ws.bounces; ++bounce) {
         // The first collision in a sum of independent media is the nearest of each medium's first collision.
@@ -202,6 +202,7 @@ glm::dvec3 walkRadiance(const LayeredContext& lc, const WalkSettings& ws, const 
             }
             L += beta * ws.environment * T;
         }
+        if (bounce == 0) L0 = L;
         // Continue: the new direction from the phase function around the current one.
         w = directionAround(w, hgSampleCos(g, rng.uniform()), rng.uniform());
         if (bounce >= 3) {  // Russian roulette on a path that carries little
@@ -210,10 +211,14 @@ glm::dvec3 walkRadiance(const LayeredContext& lc, const WalkSettings& ws, const 
             beta /= q;
         }
     }
-    if (ws.channel < 0) return L;
-    glm::dvec3 one(0.0);
-    one[ws.channel] = 3.0 * L[ws.channel];  // a path carries one channel chosen with probability 1/3
-    return one;
+    auto carried = [&](const glm::dvec3& v) {
+        if (ws.channel < 0) return v;
+        glm::dvec3 one(0.0);
+        one[ws.channel] = 3.0 * v[ws.channel];  // a path carries one channel chosen with probability 1/3
+        return one;
+    };
+    if (direct) *direct = carried(L0);
+    return carried(L);
 }
 
 } // namespace brume

@@ -2,7 +2,9 @@
 #include "describe.h"
 #include "brume/core/error.h"
 #include "brume/core/progress.h"
+#include "brume/render/aov.h"
 #include "brume/render/layered.h"
+#include "brume/render/surfaces.h"
 #include "brume/render/pathtrace.h"
 #include "brume/render/shadow_cache.h"
 
@@ -277,6 +279,17 @@ RenderPlan makePlan(const LoadedScene& scene)
     plan.scattering = scatters && !plan.lights.empty();
     plan.multipleScattering = scatters && integ.bounces > 0 && (!plan.lights.empty() || positive(plan.environment));
     plan.shadowCache = integ.shadowCache && plan.scattering;
+    if (scene.surfaces && scene.surfaces->triangles() > 0) {
+        std::string why;
+        if (plan.multipleScattering) why = "random walks (--bounces) do not bounce off surfaces yet: use --bounces 0";
+        else if (integ.type == IntegratorType::PreIntegrated || integ.type == IntegratorType::Slices)
+            why = "they are traced with the exact or march integrator (not preintegrated or slices)";
+        else if (integ.blend != Blend::Composite) why = "they take no --blend";
+        for (const SceneVolume& sv : scene.volumes)
+            if (!sv.medium.isosurfaces.empty()) why = "they are not composited with --iso";
+        if (!why.empty()) throw UsageError("meshes: " + why);
+        plan.surfaces = scene.surfaces;
+    }
     MediumCoeffs unusedCoeffs;
     // Back to front is the layered integrators' (they keep each piece).
     const bool oneProportional = plan.layers.size() == 1 && plan.layers[0].medium->proportional(unusedCoeffs) && !integ.backToFront &&
@@ -465,6 +478,18 @@ RenderPlan makePlan(const LoadedScene& scene)
                                                    : "; light scattered from it needs --bounces 1 or more")
                     : "environment: off (none): the film background is seen behind the volume");
     if (unused) x.push_back("lights: " + std::to_string(unused) + " with zero colour or intensity ignored");
+    if (plan.surfaces) {
+        const Surfaces& s = *plan.surfaces;
+        int holdouts = 0;
+        for (const SurfaceMaterial& m : s.materials) holdouts += m.holdout;
+        x.push_back("surfaces: " + std::to_string(s.meshes()) + " mesh(es), " + std::to_string(s.triangles()) +
+                    " triangles, traced with Embree 3: each camera ray's volume integral ends exactly at its first hit; "
+                    "diffuse + normalised Blinn-Phong, lit by " + std::to_string(plan.lights.size()) +
+                    " light(s) through the volumes (exact shadow rays) and the surfaces, plus the environment unoccluded" +
+                    (holdouts ? "; " + std::to_string(holdouts) + " holdout(s): what they hide shows neither colour nor alpha" : std::string()));
+        if (plan.scattering)
+            x.push_back("surfaces' shadows on the volumes: an Embree occlusion ray per in-scattering point (the cached cells' fast path is off)");
+    }
     return plan;
 }
 
@@ -489,6 +514,7 @@ LayeredContext frameContext(const RenderPlan& plan)
         c.shadowStep = integ.shadowStep;
         c.globalMajorant = integ.globalMajorant;
         c.lights = plan.lights;
+        c.occluders = plan.surfaces.get();
         lc.layers.push_back(c);
     }
     return lc;
@@ -530,25 +556,9 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         stats.cacheRays += built.shadowRays;
         if (builtAny) stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
-    if (!film.aovs.empty() && plan.kernel != RayKernel::Isosurface && plan.kernel != RayKernel::Background)
-        throw UsageError("--aov: depth, normal and position layers come from isosurface frames (--iso) for now");
     if (plan.kernel == RayKernel::Slices) return renderSlices(camera, plan, film, opts, stats);
-    // The extra layers (FilmDesc::aovs): each pixel writes its own entries.
-    std::vector<ImageChannel> aovs;
     const size_t nPixels = size_t(camera.width) * size_t(camera.height);
-    bool wantDepth = false, wantNormal = false, wantPosition = false;
-    for (const std::string& a : film.aovs) {
-        wantDepth = wantDepth || a == "depth";
-        wantNormal = wantNormal || a == "normal";
-        wantPosition = wantPosition || a == "position";
-    }
-    if (wantDepth) aovs.push_back({"depth.Z", std::vector<float>(nPixels, std::numeric_limits<float>::infinity())});
-    const size_t normalAt = aovs.size();
-    if (wantNormal)
-        for (const char* n : {"N.X", "N.Y", "N.Z"}) aovs.push_back({n, std::vector<float>(nPixels, 0.f)});
-    const size_t positionAt = aovs.size();
-    if (wantPosition)
-        for (const char* n : {"P.X", "P.Y", "P.Z"}) aovs.push_back({n, std::vector<float>(nPixels, 0.f)});
+    AovFrame aov(film.aovs, nPixels);
     const RayContext* one = lc.layers.size() == 1 ? &lc.layers[0] : nullptr;
     // Pre-integration: segments of a fixed world length, `step` of the layer's smallest voxel side.
     std::unique_ptr<PreIntegrationTable> table;
@@ -564,16 +574,18 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     const ExactKernel kernel = plan.kernel == RayKernel::ClosedForm
                                    ? chooseExactKernel(plan.emission, singleScatter, plan.colored)
                                    : nullptr;
+    // The same ray without in-scattering (the emission AOV).
+    const ExactKernel unlitKernel = plan.kernel == RayKernel::ClosedForm ? chooseExactKernel(plan.emission, false, false) : nullptr;
     const double inf = std::numeric_limits<double>::infinity();
-    // Emission, transmittance and (without random walks) single scattering along one camera ray.
-    auto camera1 = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, double jitter, WalkCounters& counters) {
+    // Emission, transmittance and (without random walks) single scattering along one camera ray, up to tmax.
+    auto camera1 = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, double jitter, double tmax, WalkCounters& counters) {
         switch (plan.kernel) {
         case RayKernel::Background: return RayResult{};
-        case RayKernel::ClosedForm: return kernel(*one, o, d, 0.0, inf, counters);
-        case RayKernel::Layered: return traceLayers(lc, o, d, scatter, counters);
+        case RayKernel::ClosedForm: return (scatter ? kernel : unlitKernel)(*one, o, d, 0.0, tmax, counters);
+        case RayKernel::Layered: return traceLayers(lc, o, d, scatter, counters, tmax);
         case RayKernel::March:
-            return integrateMarch(*one->vol, integ.filter, one->m, o, d, 0.0, inf, integ.threshold, integ.step, jitter, counters);
-        case RayKernel::LayeredMarch: return marchLayers(lc, o, d, integ.step, jitter, scatter, counters);
+            return integrateMarch(*one->vol, integ.filter, one->m, o, d, 0.0, tmax, integ.threshold, integ.step, jitter, counters);
+        case RayKernel::LayeredMarch: return marchLayers(lc, o, d, integ.step, jitter, scatter, counters, tmax);
         case RayKernel::Projection: return projectRay(*one->vol, integ.filter, plan.projection, o, d, counters);
         case RayKernel::PreIntegrated: return preintegratedMarch(lc, *table, o, d, jitter, counters);
         case RayKernel::Slices: break;  // object order: renderSlices
@@ -584,50 +596,122 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     // Multiple scattering: spp stratified samples per pixel; each takes the emission and the transmittance
     // from the camera kernel and the scattered light from one random walk.
     bool grey = true;
+    glm::dvec3 albedo(0.0);  // the absorbing layers' mean sigma_s / sigma_t (the albedo AOV of the volumes)
+    int absorbing = 0;
     for (const RayContext& c : lc.layers) {
         if (!c.medium->absorbs()) continue;
         const glm::dvec3 &t = c.m.sigmaT, &s = c.m.sigmaS;
         grey = grey && t.x == t.y && t.x == t.z && s.x == s.y && s.x == s.z;
+        if (c.proportional) albedo += glm::dvec3(t.x > 0 ? s.x / t.x : 0.0, t.y > 0 ? s.y / t.y : 0.0, t.z > 0 ? s.z / t.z : 0.0);
+        ++absorbing;
     }
+    if (absorbing) albedo /= double(absorbing);
     WalkSettings walk;
     walk.bounces = integ.bounces;
     walk.environment = plan.environment;
+    const Surfaces* surfaces = plan.surfaces.get();
+    LayeredContext exactLc = lc;  // the depth AOV's transmittance: exact shadow-style rays
+    for (RayContext& c : exactLc.layers) c.shadowStep = 0.0;
+    // One camera ray: the volumes up to the first surface, then the surface (its radiance, or a holdout);
+    // with `rng`, one random walk. Adds its share to the AOVs in `a`.
+    auto trace = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, double jitter, Rng* rng, WalkCounters& counters,
+                     AovSample* a) {
+        MeshHit hit;
+        if (surfaces) hit = surfaces->intersect(o, d, 0.0, inf);
+        RayResult r = camera1(o, d, scatter, jitter, hit.t, counters);
+        if (a) {
+            if (scatter && plan.emission && (aov.emission || aov.direct)) {
+                const RayResult e = camera1(o, d, false, jitter, hit.t, counters);
+                a->emission += e.L;
+                a->direct += r.L - e.L;
+            } else if (scatter) {
+                a->direct += r.L;
+            } else {
+                a->emission += r.L;
+            }
+        }
+        if (rng) {
+            WalkSettings ws = walk;
+            ws.channel = grey ? -1 : int(rng->next() % 3u);
+            glm::dvec3 first(0.0);
+            const glm::dvec3 w = walkRadiance(lc, ws, o, d, *rng, counters, a ? &first : nullptr);
+            r.L += w;
+            if (a) {
+                a->direct += first;
+                a->indirect += w - first;
+            }
+        }
+        if (a) {
+            a->T += r.T;
+            a->albedo += (1.0 - r.T) * albedo;
+        }
+        if (std::isfinite(hit.t)) {
+            const SurfaceMaterial& m = surfaces->materials[size_t(hit.material)];
+            if (m.holdout) {
+                r.H += r.T;
+            } else {
+                const glm::dvec3 S = r.T * meshRadiance(*surfaces, hit, lc, o + hit.t * d, d, plan.environment, counters);
+                r.L += S;
+                if (a) {
+                    a->direct += S;
+                    a->albedo += r.T * m.color;
+                }
+            }
+            r.T = glm::dvec3(0.0);
+        }
+        return r;
+    };
     Image img = renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
                             [&](int x, int y, WalkCounters& counters) {
         const bool marched = plan.kernel == RayKernel::March || plan.kernel == RayKernel::LayeredMarch ||
                              plan.kernel == RayKernel::PreIntegrated;
         const double jitter = marched ? pixelJitter(integ.seed, x, y) : 0.0;
-        if (plan.multipleScattering)
-            return stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& o, const glm::dvec3& d, Rng& rng) {
-                RayResult ea = camera1(o, d, false, jitter, counters);
-                WalkSettings ws = walk;
-                ws.channel = grey ? -1 : int(rng.next() % 3u);
-                ea.L += walkRadiance(lc, ws, o, d, rng, counters);
-                return ea;
-            });
+        const size_t i = size_t(y) * size_t(camera.width) + size_t(x);
+        const uint64_t before = counters.cells + counters.samples;
+        AovSample sum;
+        AovSample* a = aov.averaged() ? &sum : nullptr;
+        RayResult res;
         glm::dvec3 o, d;
         camera.ray(x + 0.5, y + 0.5, o, d);
-        if (plan.kernel == RayKernel::Isosurface) {
-            IsoHit hit;
+        IsoHit iso;
+        if (plan.multipleScattering) {
+            res = stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& so, const glm::dvec3& sd, Rng& rng) {
+                return trace(so, sd, false, jitter, &rng, counters, a);
+            });
+            if (a) sum.scale(1.0 / integ.spp);
+        } else if (plan.kernel == RayKernel::Isosurface) {
             const Volume& v = *one->vol;
             const double step = integ.type == IntegratorType::March
                                     ? integ.step * std::min(v.voxelSize.x, std::min(v.voxelSize.y, v.voxelSize.z))
                                     : 0.0;
-            const RayResult r = traceIsosurfaces(v, integ.filter, plan.isosurfaces, plan.shading, o, d, integ.threshold, counters,
-                                                 &hit, step, pixelJitter(integ.seed, x, y));
-            const size_t i = size_t(y) * size_t(camera.width) + size_t(x);
-            if (!aovs.empty() && std::isfinite(hit.t)) {
-                const glm::dvec3 p = o + hit.t * d;
-                if (wantDepth) aovs[0].values[i] = float(hit.t * glm::dot(d, camera.forward()));
-                for (int k = 0; k < 3 && wantNormal; ++k) aovs[normalAt + size_t(k)].values[i] = float(hit.normal[k]);
-                for (int k = 0; k < 3 && wantPosition; ++k) aovs[positionAt + size_t(k)].values[i] = float(p[k]);
+            res = traceIsosurfaces(v, integ.filter, plan.isosurfaces, plan.shading, o, d, integ.threshold, counters, &iso, step,
+                                   pixelJitter(integ.seed, x, y));
+            if (a) {
+                sum.T = res.T;
+                sum.direct = res.L;
             }
-            return r;
+        } else {
+            res = trace(o, d, singleScatter, jitter, nullptr, counters, a);
         }
-        return camera1(o, d, singleScatter, jitter, counters);
+        if (!aov.empty()) {
+            // Depth, normal and position from the pixel's centre ray.
+            double t = inf;
+            glm::dvec3 normal(0.0);
+            if (plan.kernel == RayKernel::Isosurface) {
+                t = iso.t;
+                normal = iso.normal;
+            } else if (aov.depth || aov.normal || aov.position) {
+                MeshHit hit;
+                if (surfaces) hit = surfaces->intersect(o, d, 0.0, inf);
+                t = volumeDepth(exactLc, o, d, hit.t, counters);
+                if (std::isfinite(hit.t) && t >= hit.t) normal = hit.normal;
+            }
+            aov.store(i, sum, t, t * glm::dot(d, camera.forward()), o + t * d, normal, double(counters.cells + counters.samples - before));
+        }
+        return res;
     });
     stats.seconds += stats.cacheSeconds + tableSeconds;
-    img.channels = std::move(aovs);
+    img.channels = aov.take();
     return img;
 }
 
@@ -645,9 +729,11 @@ RayResult stratifiedPixel(const Camera& camera, const IntegratorDesc& integ, int
         RayResult r = sample(o, d, rng);
         sum.L += r.L;
         sum.T += r.T;
+        sum.H += r.H;
     }
     sum.L /= double(spp);
     sum.T /= double(spp);
+    sum.H /= double(spp);
     return sum;
 }
 
@@ -673,9 +759,10 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
                         if (step > 1 && x % step != step / 2) continue;
                         RayResult res = pixel(x, y, counters);
                         float* p = img.pixel(x, y);
-                        double tAvg = (res.T.x + res.T.y + res.T.z) / 3.0;
+                        // What a holdout hides (H) shows neither the background nor alpha.
+                        const double tAvg = (res.T.x + res.T.y + res.T.z) / 3.0, hAvg = (res.H.x + res.H.y + res.H.z) / 3.0;
                         for (int c = 0; c < 3; ++c) p[c] = float(res.L[c] + res.T[c] * (environment[c] + bg[c] * bg.w));
-                        p[3] = float(1.0 - tAvg + tAvg * bg.w);
+                        p[3] = float(1.0 - tAvg - hAvg + tAvg * bg.w);
                     }
                 }
                 progress.advance();

@@ -159,7 +159,62 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
     }
     Reader rd(file);
     SceneDesc s;
-    rd.checkKeys(root, "", {"camera", "film", "volumes", "lights", "integrator", "slice_plane"});
+    rd.checkKeys(root, "", {"camera", "film", "volumes", "lights", "integrator", "slice_plane", "meshes", "ground", "motion_blur"});
+    auto material = [&](const json& m, const std::string& mp, SurfaceMaterial& out) {
+        rd.checkKeys(m, mp, {"color", "specular", "shininess", "holdout"});
+        if (m.contains("color")) out.color = rd.color(m["color"], mp + ".color");
+        if (m.contains("specular")) out.specular = rd.number(m["specular"], mp + ".specular");
+        if (m.contains("shininess")) out.shininess = rd.number(m["shininess"], mp + ".shininess");
+        if (m.contains("holdout")) {
+            if (!m["holdout"].is_boolean()) rd.fail(mp + ".holdout", "expected true or false");
+            out.holdout = m["holdout"].get<bool>();
+        }
+    };
+    if (root.contains("meshes")) {
+        const json& ms = root["meshes"];
+        if (!ms.is_array()) rd.fail("meshes", "expected an array");
+        for (size_t i = 0; i < ms.size(); ++i) {
+            const std::string p = "meshes[" + std::to_string(i) + "]";
+            const json& m = ms[i];
+            rd.checkKeys(m, p, {"file", "scale", "rotate_deg", "translate", "material", "normals"});
+            MeshDesc md;
+            if (!m.contains("file")) rd.fail(p + ".file", "missing");
+            md.file = rd.string(m["file"], p + ".file");
+            if (!md.file.empty() && md.file[0] != '/') md.file = folderOf(file) + md.file;
+            if (m.contains("scale")) md.scale = rd.color(m["scale"], p + ".scale");
+            if (m.contains("rotate_deg")) md.rotateDeg = rd.vec3(m["rotate_deg"], p + ".rotate_deg");
+            if (m.contains("translate")) md.translate = rd.vec3(m["translate"], p + ".translate");
+            if (m.contains("material")) material(m["material"], p + ".material", md.material);
+            if (m.contains("normals")) {
+                const std::string n = rd.string(m["normals"], p + ".normals");
+                if (n != "smooth" && n != "flat") rd.fail(p + ".normals", "expected \"smooth\" or \"flat\", got \"" + n + "\"");
+                md.flat = n == "flat";
+            }
+            s.meshes.push_back(md);
+        }
+    }
+    if (root.contains("ground")) {
+        const json& g = root["ground"];
+        rd.checkKeys(g, "ground", {"height", "material"});
+        GroundDesc gd;
+        if (g.contains("height")) gd.height = rd.number(g["height"], "ground.height");
+        if (g.contains("material")) material(g["material"], "ground.material", gd.material);
+        s.ground = gd;
+    }
+    if (root.contains("motion_blur")) {
+        const json& b = root["motion_blur"];
+        rd.checkKeys(b, "motion_blur", {"shutter", "fps", "samples"});
+        MotionBlurDesc mb;
+        if (b.contains("shutter")) {
+            const json& sh = b["shutter"];
+            if (!sh.is_array() || sh.size() != 2) rd.fail("motion_blur.shutter", "expected [open, close] in frames");
+            mb.open = rd.number(sh[0], "motion_blur.shutter");
+            mb.close = rd.number(sh[1], "motion_blur.shutter");
+        }
+        if (b.contains("fps")) mb.fps = rd.number(b["fps"], "motion_blur.fps");
+        if (b.contains("samples")) mb.samples = int(rd.integer(b["samples"], "motion_blur.samples", 1, 4096));
+        s.motionBlur = mb;
+    }
     if (root.contains("slice_plane")) {
         const json& p = root["slice_plane"];
         rd.checkKeys(p, "slice_plane", {"point", "normal", "opacity"});
@@ -213,7 +268,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
         if (f.contains("output")) s.film.output = rd.string(f["output"], "film.output");
         if (f.contains("background")) s.film.background = rd.vec4(f["background"], "film.background");
         if (f.contains("aovs")) {
-            if (!f["aovs"].is_array()) rd.fail("film.aovs", "expected an array of \"depth\", \"normal\", \"position\"");
+            if (!f["aovs"].is_array()) rd.fail("film.aovs", "expected an array of layer names");
             for (size_t i = 0; i < f["aovs"].size(); ++i) s.film.aovs.push_back(rd.string(f["aovs"][i], "film.aovs"));
         }
     }
@@ -234,7 +289,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                 const json& m = v["medium"];
                 std::string mp = p + ".medium";
                 rd.checkKeys(m, mp, {"sigma_a", "sigma_s", "g", "emission", "density_scale", "emission_grid", "emission_scale",
-                                     "temperature_grid", "temperature_scale", "temperature_offset", "color_grid",
+                                     "temperature_grid", "temperature_scale", "temperature_offset", "color_grid", "velocity_grid",
                                      "transfer_function", "classification", "shading", "gradient_opacity", "isosurfaces"});
                 vd.medium.coefficientsGiven = m.contains("sigma_a") || m.contains("sigma_s") || m.contains("emission") ||
                                               m.contains("density_scale");
@@ -303,6 +358,7 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file)
                     vd.medium.preClassify = c == "pre";
                 }
                 if (m.contains("color_grid")) vd.medium.colorGrid = rd.string(m["color_grid"], mp + ".color_grid");
+                if (m.contains("velocity_grid")) vd.medium.velocityGrid = rd.string(m["velocity_grid"], mp + ".velocity_grid");
                 if (m.contains("emission_grid")) vd.medium.emissionGrid = rd.string(m["emission_grid"], mp + ".emission_grid");
                 if (m.contains("temperature_grid")) vd.medium.temperatureGrid = rd.string(m["temperature_grid"], mp + ".temperature_grid");
                 if (m.contains("emission_scale")) vd.medium.emissionScale = rd.number(m["emission_scale"], mp + ".emission_scale");
@@ -453,8 +509,24 @@ void validateScene(const SceneDesc& s)
     if (long(s.camera.width) * long(s.camera.height) > 268435456L)
         throw ValueError("film: " + std::to_string(s.camera.width) + "x" + std::to_string(s.camera.height) + " is larger than 256 megapixels");
     for (const std::string& a : s.film.aovs)
-        if (a != "depth" && a != "normal" && a != "position")
-            throw ValueError("film.aovs: expected depth, normal or position, got '" + a + "'");
+        if (!knownAov(a)) throw ValueError("film.aovs: expected one of " + std::string(kAovNames) + ", got '" + a + "'");
+    auto checkMaterial = [&](const SurfaceMaterial& m, const std::string& p) {
+        if (!nonNegative(m.color)) throw ValueError(p + ".color must not be negative");
+        if (!(m.specular >= 0.0 && m.specular <= 1.0)) throw ValueError(p + ".specular must be in [0, 1]");
+        if (!(m.shininess >= 1.0 && m.shininess <= 1e4)) throw ValueError(p + ".shininess must be in [1, 10000]");
+    };
+    for (size_t i = 0; i < s.meshes.size(); ++i) {
+        const MeshDesc& m = s.meshes[i];
+        const std::string p = "meshes[" + std::to_string(i) + "]";
+        checkMaterial(m.material, p + ".material");
+        if (!(m.scale.x != 0.0 && m.scale.y != 0.0 && m.scale.z != 0.0)) throw ValueError(p + ".scale must not be zero");
+    }
+    if (s.ground) checkMaterial(s.ground->material, "ground.material");
+    if (s.motionBlur) {
+        const MotionBlurDesc& b = *s.motionBlur;
+        if (!(b.close >= b.open) || !(b.close - b.open <= 100.0)) throw ValueError("motion_blur.shutter: close must not be before open (and at most 100 frames later)");
+        if (!(b.fps > 0.0)) throw ValueError("motion_blur.fps must be positive");
+    }
     if (s.slicePlane) {
         if (!(glm::length(s.slicePlane->normal) > 0.0)) throw ValueError("slice_plane.normal must be a non-zero vector");
         if (!(s.slicePlane->opacity > 0.0 && s.slicePlane->opacity <= 1.0)) throw ValueError("slice_plane.opacity must be in (0, 1]");

@@ -55,6 +55,10 @@ std::vector<std::string> describeInput(const std::string& path, const ConvertOpt
 // readers with the same guards. What reading did is in the volume's notes.
 Volume readVolume(const std::string& path, const std::string& gridName, const InputOptions& how);
 
+// A triangle mesh for a scene (render's meshes): vertices and triangles as the converter reads them
+// (assimp, welded by position, degenerate triangles dropped). Throws IoError naming the file.
+void readTriangleMesh(const std::string& path, std::vector<glm::dvec3>& points, std::vector<glm::uvec3>& triangles);
+
 // The input format, `from` when given, else a folder (DICOM), else by extension, else by content: "vdb",
 // "nvdb", "nifti", "nrrd", "mrc", "dicom", "metaimage", "vtk", "vti", "cube", "raw", "mesh". Throws
 // UsageError when none says.

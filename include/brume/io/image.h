@@ -1,6 +1,7 @@
 // Images in memory and on disk: linear, premultiplied RGBA floats; EXR (float) and PNG (8-bit sRGB) files.
 #pragma once
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace brume {
@@ -16,6 +17,10 @@ struct Image {
     int width = 0, height = 0;
     std::vector<float> rgba;  // row-major from the top-left pixel, 4 floats a pixel, premultiplied alpha
     std::vector<ImageChannel> channels;  // written after R, G, B, A in an EXR
+    // EXR header attributes: strings (brume's version, command line, settings), and the camera as Nuke
+    // reads it ("worldToCamera", 16 floats row-major, a row-vector matrix as OpenEXR stores it; empty: none).
+    std::vector<std::pair<std::string, std::string>> attributes;
+    std::vector<float> worldToCamera;
     Image() = default;
     Image(int w, int h) : width(w), height(h), rgba(size_t(w) * size_t(h) * 4, 0.f) {}
     float* pixel(int x, int y) { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }

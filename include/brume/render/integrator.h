@@ -24,6 +24,8 @@
 
 namespace brume {
 
+class Surfaces;
+
 // What a frame's rays count, per thread, summed at the end: the walk's own counts and the integrators'.
 struct WalkCounters : TraversalCounters {
     uint64_t samples = 0;     // density samples taken by a marching visitor (not by the walk)
@@ -49,7 +51,8 @@ struct WalkCounters : TraversalCounters {
 
 struct RayResult {
     glm::dvec3 L{0.0};  // radiance added by the medium (associated colour)
-    glm::dvec3 T{1.0};  // transmittance through the medium
+    glm::dvec3 T{1.0};  // transmittance through the medium: how much of the background shows
+    glm::dvec3 H{0.0};  // how much a holdout hides (the transmittance up to it): neither background nor alpha
 };
 
 // How finely single scattering refines a piece of a camera ray where its closed form does not hold
@@ -76,6 +79,7 @@ struct RayContext {
     double threshold = 1e-6;
     double shadowStep = 0.0;  // voxels: shadow rays by a jittered fixed-step march; 0: exact
     bool globalMajorant = false;  // random walks: one majorant over the grid's box (an ablation)
+    const Surfaces* occluders = nullptr;  // meshes that block light on its way to a point (render/surfaces.h)
     InscatterSettings inscatter;
 };
 
@@ -108,8 +112,9 @@ glm::dvec3 transmittance(const RayContext& ctx, const glm::dvec3& o, const glm::
 // for directional lights) and what arrives before attenuation (irradiance, or intensity / r^2). False when
 // x is on a point light.
 bool lightGeometry(const Light& l, const glm::dvec3& x, glm::dvec3& toLight, double& dist, glm::dvec3& radiance);
-// The transmittance from x to light `l`: from its transmittance cache where it has one and x (indexPoint in
-// index space) lies in a leaf, otherwise by an exact shadow ray. Counts either.
+// The transmittance from x to light `l`: 0 where ctx.occluders has a surface on the way; else from its
+// transmittance cache where it has one and x (indexPoint in index space) lies in a leaf, otherwise by an
+// exact shadow ray. Counts either.
 glm::dvec3 lightTransmittance(const RayContext& ctx, const Light& l, const glm::dvec3& x, const glm::dvec3& indexPoint,
                               const glm::dvec3& toLight, double dist, WalkCounters& counters);
 // A marched shadow ray's jitter in [0, 1), from its origin: the same for any thread count or tile order.

@@ -20,6 +20,7 @@
 #include "brume/render/shading.h"
 
 #include <algorithm>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -48,12 +49,15 @@ struct LayeredContext {
     const SlicePaint* slice = nullptr;  // a slice plane drawn inside the frame
 };
 
-// The exact composite of every layer along o + t d, t >= 0; in-scattering only when `scatter`.
-RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters);
+// The exact composite of every layer along o + t d, 0 <= t <= tmax (a surface there ends it); in-scattering
+// only when `scatter`.
+RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters,
+                      double tmax = std::numeric_limits<double>::infinity());
 
-// The fixed-step march through every layer, step `stepVoxels` cells of the finest layer, jitter in [0, 1).
+// The fixed-step march through every layer, step `stepVoxels` cells of the finest layer, jitter in [0, 1),
+// over 0 <= t <= tmax.
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
-                      bool scatter, WalkCounters& counters);
+                      bool scatter, WalkCounters& counters, double tmax = std::numeric_limits<double>::infinity());
 
 // Pre-integrated march through one layer: segments of the table's length h from t = jitter h, each read
 // from the table at its two ends' values (preintegrate.h).

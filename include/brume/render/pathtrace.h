@@ -29,9 +29,10 @@ struct WalkSettings {
 // `bounces` scattering events, the first collision the nearest of each layer's own, each with next-event
 // estimation to the lights (through each layer's cache or shadow rays) and the environment. What is seen
 // through the medium (the background times the transmittance) is not included: the caller adds it from
-// the exact transmittance.
+// the exact transmittance. `direct`, when given, receives the part that scattered once (the first
+// collision's next-event estimates): the rest is indirect light.
 glm::dvec3 walkRadiance(const LayeredContext& lc, const WalkSettings& ws, const glm::dvec3& o, const glm::dvec3& d, Rng& rng,
-                        WalkCounters& counters);
+                        WalkCounters& counters, glm::dvec3* direct = nullptr);
 
 // Delta tracking: samples the distance to the first real collision along o + t d, t in [0, tmax], in
 // `channel` of the provider's extinction (-1: a grey medium, the first), and the grid value there. Returns

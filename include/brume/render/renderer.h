@@ -45,6 +45,7 @@ struct LoadedScene {
     std::vector<LightDesc> lights;
     IntegratorDesc integrator;
     std::optional<SlicePlaneDesc> slicePlane;
+    std::shared_ptr<const Surfaces> surfaces;  // the scene's meshes and ground, built (none: no surfaces)
     // One density volume, its medium and lights: what tests and tools build most.
     static LoadedScene single(const Volume* vol, const MediumDesc& medium, const std::vector<LightDesc>& lights,
                               const IntegratorDesc& integ);
@@ -69,6 +70,7 @@ enum class RayKernel {
 // over one volume): a cache depends only on its layer's grid, filter, light direction, stride and build,
 // none of which a frame's camera changes. Shared by copies of the plan.
 struct ShadowCacheStore;
+class Surfaces;
 
 struct RenderPlan {
     IntegratorDesc integrator;
@@ -88,6 +90,7 @@ struct RenderPlan {
     std::optional<SlicePaint> slice;      // a slice plane inside the frame (the layered kernel)
     std::vector<std::shared_ptr<const Volume>> owned;  // grids the plan derived (pre-classification)
     std::shared_ptr<ShadowCacheStore> shadowCaches;     // made by makePlan
+    std::shared_ptr<const Surfaces> surfaces;  // meshes: the camera's volume segments end at their first hit
 };
 
 // Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with

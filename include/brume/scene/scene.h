@@ -41,6 +41,7 @@ struct MediumDesc {
     std::string temperatureGrid;  // e = blackbody(value * temperature_scale + temperature_offset) * emission_scale
     double emissionScale = 1.0, temperatureScale = 1.0, temperatureOffset = 0.0;
     std::string colorGrid;  // a vec3 grid whose value multiplies sigma_s (the scattering colour)
+    std::string velocityGrid;  // a vec3 grid of velocities (world units per second): motion blur
     // Direct volume rendering: colour and opacity from the grid's value (then sigma_a, sigma_s, emission and
     // density_scale are unused).
     std::optional<TransferFunction> transfer;
@@ -62,6 +63,41 @@ struct LightDesc {
     glm::dvec3 position{0.0};        // point
     glm::dvec3 color{1.0};
     double intensity = 1.0;
+};
+
+// How a mesh's surface looks (render/surfaces.h, docs/scene-format.md "meshes"): Lambertian `color` plus a
+// normalised Blinn-Phong lobe of weight `specular` and exponent `shininess`; a holdout hides what lies
+// behind it and adds neither colour nor alpha (a matte), yet still casts shadows.
+struct SurfaceMaterial {
+    glm::dvec3 color{0.8};
+    double specular = 0.0;
+    double shininess = 32.0;
+    bool holdout = false;
+};
+
+// A triangle mesh in the scene (OBJ, PLY, STL, OFF, glTF: whatever the converter's assimp reader takes),
+// placed by scale, then rotation about x, y and z in that order (degrees), then translation.
+struct MeshDesc {
+    std::string file;  // resolved against the scene file's folder
+    glm::dvec3 scale{1.0}, rotateDeg{0.0}, translate{0.0};
+    SurfaceMaterial material;
+    bool flat = false;  // facet normals (default: vertex normals averaged over the faces around each vertex)
+};
+
+// A ground plane y = height (the scene's up is +y) under everything: a square 100 times the scene's size.
+struct GroundDesc {
+    std::optional<double> height;  // default: the bottom of the volumes' and meshes' box
+    SurfaceMaterial material;
+};
+
+// Motion blur (render/motion.h): every pixel averages `samples` times spread over the shutter, in frames
+// relative to the frame (open -0.25, close 0.25: a 180 degree shutter centred on the frame); a volume with
+// a velocity grid is sampled at x - v(x) t / fps (t in frames, v in world units per second), and a
+// keyframed camera moves over the shutter.
+struct MotionBlurDesc {
+    double open = -0.25, close = 0.25;
+    double fps = 24.0;
+    int samples = 16;
 };
 
 struct VolumeDesc {
@@ -129,8 +165,8 @@ struct IntegratorDesc {
 struct FilmDesc {
     std::string output;
     glm::dvec4 background{0.0};  // straight (not premultiplied) colour and alpha
-    // Extra EXR layers: "depth" (depth.Z), "normal" (N.X, N.Y, N.Z), "position" (P.X, P.Y, P.Z): for now
-    // from isosurface frames, at each pixel's first surface.
+    // Extra EXR layers (render/aov.h, docs/production.md): beauty, alpha, depth, transmittance, emission,
+    // direct, indirect, albedo, normal, position, samples.
     std::vector<std::string> aovs;
 };
 
@@ -148,7 +184,14 @@ struct SceneDesc {
     std::vector<LightDesc> lights;
     IntegratorDesc integrator;
     std::optional<SlicePlaneDesc> slicePlane;
+    std::vector<MeshDesc> meshes;
+    std::optional<GroundDesc> ground;
+    std::optional<MotionBlurDesc> motionBlur;
 };
+
+// The AOV layer names --aov and film.aovs take, and whether `name` is one.
+constexpr const char* kAovNames = "beauty, alpha, depth, transmittance, emission, direct, indirect, albedo, normal, position, samples";
+bool knownAov(const std::string& name);
 
 // Parses a JSON scene file. Unknown keys, wrong types and out-of-range values throw IoError naming the file
 // and the key (for example "scene.json: camera.fov_deg: expected a number").
