@@ -113,7 +113,8 @@ add_library(brume_render STATIC
   src/render/reslice.cpp
   src/render/aov.cpp
   src/render/surfaces.cpp
-  src/render/mesh_shading.cpp)
+  src/render/mesh_shading.cpp
+  src/render/motion.cpp)
 # Meshes in a scene are traced with Embree 3 (libembree-dev); only src/render/surfaces.cpp sees it.
 find_package(embree 3 REQUIRED)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json embree)

@@ -12,6 +12,7 @@ set(BRUME_TEST_SOURCES
   render/shadow_cache_test.cpp
   render/surfaces_test.cpp
   render/aov_test.cpp
+  render/motion_test.cpp
   render/blackbody_test.cpp
   render/pathtrace_test.cpp
   render/emission_test.cpp

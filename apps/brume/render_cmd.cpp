@@ -2,6 +2,7 @@
 #include "brume/core/error.h"
 #include "brume/core/parse.h"
 #include "brume/io/image.h"
+#include "brume/render/motion.h"
 #include "brume/render/renderer.h"
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
@@ -86,6 +87,8 @@ const SceneOption kSceneOptions[] = {
      [](const std::vector<std::string>& v, SceneDesc& s) { s.film.output = v.back(); }},
     {"--grid", "NAME", kOutput, "grid to render", "the first float grid", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { for (VolumeDesc& d : volumesFor(s, "--grid")) d.grid = v.back(); }},
+    {"--velocity", "NAME", kOutput, "vec3 grid of velocities (world units per second) that moves the volume under --motion-blur", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) { for (VolumeDesc& d : volumesFor(s, "--velocity")) d.medium.velocityGrid = v.back(); }},
     {"--res", "WxH", kOutput, "image size in pixels", "1280x720", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
          auto r = parseResolution(v.back(), "--res");
@@ -390,6 +393,29 @@ const SceneOption kSceneOptions[] = {
      }},
     {"--spp", "N", kIntegration, "samples per pixel of the random walks, stratified", "1", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.integrator.spp = int(parseInteger(v.back(), "--spp", 1, 1 << 20)); }},
+    {"--motion-blur", "OPEN,CLOSE", kIntegration,
+     "motion blur over the shutter from OPEN to CLOSE frames around the frame (-0.25,0.25: 180 degrees): velocity grids "
+     "(--velocity) move the volume, a keyframed camera moves along its keys", "", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         auto b = parseList(v.back(), "--motion-blur");
+         if (b.size() != 2) throw UsageError("--motion-blur: expected OPEN,CLOSE in frames");
+         MotionBlurDesc mb = s.motionBlur.value_or(MotionBlurDesc{});
+         mb.open = b[0];
+         mb.close = b[1];
+         s.motionBlur = mb;
+     }},
+    {"--motion-samples", "N", kIntegration, "times per pixel spread over the shutter (with --motion-blur)", "16", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         MotionBlurDesc mb = s.motionBlur.value_or(MotionBlurDesc{});
+         mb.samples = int(parseInteger(v.back(), "--motion-samples", 1, 4096));
+         s.motionBlur = mb;
+     }},
+    {"--fps", "F", kIntegration, "frames per second: velocities are per second, the shutter in frames (with --motion-blur)", "24", false,
+     [](const std::vector<std::string>& v, SceneDesc& s) {
+         MotionBlurDesc mb = s.motionBlur.value_or(MotionBlurDesc{});
+         mb.fps = parseNumber(v.back(), "--fps");
+         s.motionBlur = mb;
+     }},
     {"--shadow-cache-stride", "S", kIntegration,
      "the transmittance cache holds every S-th voxel (1, 2, 4 or 8), S^3 times cheaper to build, interpolated between (implies --shadow-cache)",
      "1", false,
@@ -986,8 +1012,9 @@ int renderWith(const RenderArgs& ra)
     const int threads = ra.threads;
     const std::optional<GpuOptions> gpu = gpuOptions(ra);
     // A keyframed camera at this frame (the first key's without --frames); options given override it.
-    if (!scene.camera.keys.empty())
-        scene.camera = scene.camera.atFrame(ra.frame ? double(*ra.frame) : scene.camera.keys.front().frame);
+    const CameraDesc keyed = scene.camera;
+    const double frameNumber = ra.frame ? double(*ra.frame) : keyed.keys.empty() ? 0.0 : keyed.keys.front().frame;
+    if (!scene.camera.keys.empty()) scene.camera = scene.camera.atFrame(frameNumber);
     applyOverrides(ra, scene);
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
     if (ra.frame) {
@@ -1152,6 +1179,18 @@ int renderWith(const RenderArgs& ra)
     RenderOptions opts;
     opts.threads = threads;
     opts.progress = !ra.quiet;
+    // Motion blur with a keyframed camera: the camera at each sample's time, unless the command line placed it.
+    if (scene.motionBlur && !keyed.keys.empty() && !ra.given("--eye") && !ra.given("--look-at") && !ra.given("--fov"))
+        opts.cameraAt = [keyed, frameNumber, cam](double tf) {
+            const CameraDesc k = keyed.atFrame(frameNumber + tf);
+            Camera c = cam;
+            c.eye = *k.eye;
+            c.lookAt = *k.lookAt;
+            c.up = k.up;
+            c.fovDeg = k.fovDeg;
+            c.prepare();
+            return c;
+        };
     // The grids each medium names live in that volume's file; each keeps its own tree and transform.
     LoadedScene loaded;
     loaded.lights = scene.lights;
@@ -1160,11 +1199,13 @@ int renderWith(const RenderArgs& ra)
     loaded.surfaces = meshes.surfaces;
     std::deque<Volume> grids;
     std::deque<ColorGrid> colors;
+    std::deque<VelocityGrid> velocities;
+    loaded.motionBlur = scene.motionBlur;
     for (size_t i = 0; i < scene.volumes.size(); ++i) {
         const VolumeDesc& vd = scene.volumes[i];
         const MediumDesc& md = vd.medium;
         SceneVolume sv{i == 0 ? &*vol : &others[i - 1], md};
-        const bool named = !md.emissionGrid.empty() || !md.temperatureGrid.empty() || !md.colorGrid.empty();
+        const bool named = !md.emissionGrid.empty() || !md.temperatureGrid.empty() || !md.colorGrid.empty() || !md.velocityGrid.empty();
         if (named && inputFormat(vd.file, vd.read.from) != "vdb")
             throw UsageError("emission, temperature and colour grids are further grids of a .vdb file; " + vd.file + " is not one");
         if (!md.emissionGrid.empty()) sv.emission = &grids.emplace_back(load(i, md.emissionGrid));
@@ -1175,6 +1216,12 @@ int renderWith(const RenderArgs& ra)
             int k = 0;
             for (Volume& c : loadVectorComponents(vd.file, md.colorGrid)) cg.component[k++] = &grids.emplace_back(screen(std::move(c)));
             sv.color = &cg;
+        }
+        if (!md.velocityGrid.empty() && scene.motionBlur) {
+            VelocityGrid& vg = velocities.emplace_back();
+            int k = 0;
+            for (Volume& c : loadVectorComponents(vd.file, md.velocityGrid, true)) vg.part[k++] = &grids.emplace_back(screen(std::move(c)));
+            sv.velocity = &vg;
         }
         loaded.volumes.push_back(sv);
     }

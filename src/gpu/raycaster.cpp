@@ -61,8 +61,11 @@ Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, cons
     case RayKernel::Isosurface: refuse("isosurfaces (--iso)");
     case RayKernel::PreIntegrated: refuse("pre-integration (--integrator preintegrated)");
     case RayKernel::Slices: refuse("object order (--integrator slices)");
+    case RayKernel::MotionMarch: refuse("motion blur from velocity grids");
     default: break;
     }
+    if (plan.motionBlur) refuse("motion blur");
+    if (plan.surfaces) refuse("meshes");
     if (plan.multipleScattering) refuse("multiple scattering (--bounces)");
     if (plan.scattering) {
         for (const Light& l : plan.lights)

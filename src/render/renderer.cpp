@@ -4,6 +4,7 @@
 #include "brume/core/progress.h"
 #include "brume/render/aov.h"
 #include "brume/render/layered.h"
+#include "brume/render/motion.h"
 #include "brume/render/surfaces.h"
 #include "brume/render/pathtrace.h"
 #include "brume/render/shadow_cache.h"
@@ -166,10 +167,12 @@ RenderPlan makePlan(const LoadedScene& scene)
     const size_t nVolumes = scene.volumes.size();
     if (nVolumes > 1) x.push_back("volumes: " + std::to_string(nVolumes) + ", each walked with its own DDA, composited exactly over the merged intervals");
     bool scatters = false;
+    bool moving = false;  // a layer moves with a velocity grid (motion blur)
     for (size_t i = 0; i < nVolumes; ++i) {
         const SceneVolume& sv = scene.volumes[i];
         const MediumDesc& md = sv.medium;
         const std::string tag = nVolumes > 1 ? "volume[" + std::to_string(i) + "] " : "";
+        const size_t firstLayer = plan.layers.size();
         const bool density = sv.density && sv.density->tree.hasDensity() && md.densityScale > 0.0;
         const bool fromGrids = !md.emissionGrid.empty() || !md.temperatureGrid.empty();
         const bool layerScatters = density && positive(md.sigmaS);
@@ -274,11 +277,37 @@ RenderPlan makePlan(const LoadedScene& scene)
         if (!md.colorGrid.empty())
             perVolume.push_back(tag + "colour: sigma_s multiplied by vec3 grid '" + md.colorGrid + "'" + (color ? "" : " (unused: nothing scatters)"));
         plan.colored = plan.colored || color;
+        if (!md.velocityGrid.empty() && scene.motionBlur) {
+            if (!sv.velocity) throw UsageError(tag + "velocity grid '" + md.velocityGrid + "' was not loaded");
+            for (size_t k = firstLayer; k < plan.layers.size(); ++k) plan.layers[k].velocity = sv.velocity;
+            moving = moving || plan.layers.size() > firstLayer;
+            perVolume.push_back(tag + "motion: its layers move with vec3 grid '" + md.velocityGrid + "' (largest speed " +
+                                std::to_string(sv.velocity->maxSpeed()) + " world units per second)");
+        }
     }
     for (const Layer& l : plan.layers) plan.emission = plan.emission || l.medium->emits();
     plan.scattering = scatters && !plan.lights.empty();
     plan.multipleScattering = scatters && integ.bounces > 0 && (!plan.lights.empty() || positive(plan.environment));
     plan.shadowCache = integ.shadowCache && plan.scattering;
+    if (scene.motionBlur) {
+        const MotionBlurDesc& mb = *scene.motionBlur;
+        std::string why;
+        if (plan.multipleScattering) why = "random walks (--bounces) are not blurred yet: use --bounces 0";
+        else if (integ.type == IntegratorType::PreIntegrated || integ.type == IntegratorType::Slices) why = "it needs the exact or march integrator";
+        else if (integ.blend != Blend::Composite) why = "it takes no --blend";
+        else if (integ.backToFront) why = "it composites front to back";
+        for (const SceneVolume& sv : scene.volumes)
+            if (!sv.medium.isosurfaces.empty()) why = "it does not blur --iso";
+        if (!why.empty()) throw UsageError("motion blur: " + why);
+        plan.motionBlur = mb;
+        char b[300];
+        std::snprintf(b, sizeof b,
+                      "motion blur: %d samples per pixel over the shutter [%g, %g] frames at %g fps (stratified, shifted per pixel); "
+                      "%s; the camera moves along its keys where it has them",
+                      mb.samples, mb.open, mb.close, mb.fps,
+                      moving ? "layers with a velocity grid are read at x - v(x) dt" : "no velocity grid: nothing in the volume moves");
+        x.push_back(b);
+    }
     if (scene.surfaces && scene.surfaces->triangles() > 0) {
         std::string why;
         if (plan.multipleScattering) why = "random walks (--bounces) do not bounce off surfaces yet: use --bounces 0";
@@ -406,6 +435,10 @@ RenderPlan makePlan(const LoadedScene& scene)
     else if (integ.type == IntegratorType::Slices) plan.kernel = RayKernel::Slices;
     else if (march) plan.kernel = oneProportional && !plan.scattering && !plan.multipleScattering ? RayKernel::March : RayKernel::LayeredMarch;
     else plan.kernel = oneProportional ? RayKernel::ClosedForm : RayKernel::Layered;
+    if (moving) {
+        plan.kernel = RayKernel::MotionMarch;
+        for (const Layer& l : plan.layers) plan.velocities.push_back(l.velocity);
+    }
 
     for (size_t i = 0; i < plan.layers.size(); ++i)
         x.push_back("layer[" + std::to_string(i) + "]: " + plan.layers[i].name + ": " + plan.layers[i].medium->describe());
@@ -433,6 +466,12 @@ RenderPlan makePlan(const LoadedScene& scene)
         x.push_back("volume: on, object order, " + filter + " filter: view-aligned slices every " + std::to_string(integ.step) +
                     " voxels of the finest of " + std::to_string(plan.layers.size()) +
                     " layer(s), every provider sampled on each slice, composited into the image back to front");
+        break;
+    case RayKernel::MotionMarch:
+        x.push_back("volume: on, motion-blurred march (velocity grids move the data, which no cell's closed form follows), " + filter +
+                    " filter, step " + std::to_string(integ.step) + " voxels of the finest of " + std::to_string(plan.layers.size()) +
+                    " layer(s) over each ray's crossing of the boxes grown by the farthest motion, every layer read at its moved point" +
+                    (plan.scattering ? ", in-scattered light per sample from the moved point" : ""));
         break;
     case RayKernel::LayeredMarch:
         x.push_back("volume: on, march integrator, " + filter + " filter, step " + std::to_string(integ.step) + " voxels of the finest of " +
@@ -578,7 +617,8 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     const ExactKernel unlitKernel = plan.kernel == RayKernel::ClosedForm ? chooseExactKernel(plan.emission, false, false) : nullptr;
     const double inf = std::numeric_limits<double>::infinity();
     // Emission, transmittance and (without random walks) single scattering along one camera ray, up to tmax.
-    auto camera1 = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, double jitter, double tmax, WalkCounters& counters) {
+    auto camera1 = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, double jitter, double tmax, double dt,
+                       WalkCounters& counters) {
         switch (plan.kernel) {
         case RayKernel::Background: return RayResult{};
         case RayKernel::ClosedForm: return (scatter ? kernel : unlitKernel)(*one, o, d, 0.0, tmax, counters);
@@ -588,6 +628,8 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         case RayKernel::LayeredMarch: return marchLayers(lc, o, d, integ.step, jitter, scatter, counters, tmax);
         case RayKernel::Projection: return projectRay(*one->vol, integ.filter, plan.projection, o, d, counters);
         case RayKernel::PreIntegrated: return preintegratedMarch(lc, *table, o, d, jitter, counters);
+        case RayKernel::MotionMarch:
+            return marchMoving(lc, plan.velocities, o, d, integ.step, jitter, dt, scatter, counters, tmax);
         case RayKernel::Slices: break;  // object order: renderSlices
         case RayKernel::Isosurface: break;  // with its layers, below
         }
@@ -615,13 +657,13 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     // One camera ray: the volumes up to the first surface, then the surface (its radiance, or a holdout);
     // with `rng`, one random walk. Adds its share to the AOVs in `a`.
     auto trace = [&](const glm::dvec3& o, const glm::dvec3& d, bool scatter, double jitter, Rng* rng, WalkCounters& counters,
-                     AovSample* a) {
+                     AovSample* a, double dt) {
         MeshHit hit;
         if (surfaces) hit = surfaces->intersect(o, d, 0.0, inf);
-        RayResult r = camera1(o, d, scatter, jitter, hit.t, counters);
+        RayResult r = camera1(o, d, scatter, jitter, hit.t, dt, counters);
         if (a) {
             if (scatter && plan.emission && (aov.emission || aov.direct)) {
-                const RayResult e = camera1(o, d, false, jitter, hit.t, counters);
+                const RayResult e = camera1(o, d, false, jitter, hit.t, dt, counters);
                 a->emission += e.L;
                 a->direct += r.L - e.L;
             } else if (scatter) {
@@ -664,7 +706,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     Image img = renderTiles(camera.width, camera.height, plan.environment, film, opts, stats,
                             [&](int x, int y, WalkCounters& counters) {
         const bool marched = plan.kernel == RayKernel::March || plan.kernel == RayKernel::LayeredMarch ||
-                             plan.kernel == RayKernel::PreIntegrated;
+                             plan.kernel == RayKernel::PreIntegrated || plan.kernel == RayKernel::MotionMarch;
         const double jitter = marched ? pixelJitter(integ.seed, x, y) : 0.0;
         const size_t i = size_t(y) * size_t(camera.width) + size_t(x);
         const uint64_t before = counters.cells + counters.samples;
@@ -676,7 +718,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         IsoHit iso;
         if (plan.multipleScattering) {
             res = stratifiedPixel(camera, integ, x, y, [&](const glm::dvec3& so, const glm::dvec3& sd, Rng& rng) {
-                return trace(so, sd, false, jitter, &rng, counters, a);
+                return trace(so, sd, false, jitter, &rng, counters, a, 0.0);
             });
             if (a) sum.scale(1.0 / integ.spp);
         } else if (plan.kernel == RayKernel::Isosurface) {
@@ -690,8 +732,27 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
                 sum.T = res.T;
                 sum.direct = res.L;
             }
+        } else if (plan.motionBlur) {
+            // Times stratified over the shutter, shifted per pixel (one shift for all strata); each sample
+            // with the camera and the volumes at its time.
+            const MotionBlurDesc& mb = *plan.motionBlur;
+            const double shift = pixelJitter(integ.seed ^ 0x6d6f74696f6eull, x, y);
+            res.T = glm::dvec3(0.0);
+            for (int s = 0; s < mb.samples; ++s) {
+                const double tf = mb.open + (s + shift) / mb.samples * (mb.close - mb.open);  // frames
+                glm::dvec3 so = o, sd = d;
+                if (opts.cameraAt) opts.cameraAt(tf).ray(x + 0.5, y + 0.5, so, sd);
+                const RayResult r = trace(so, sd, singleScatter, jitter, nullptr, counters, a, tf / mb.fps);
+                res.L += r.L;
+                res.T += r.T;
+                res.H += r.H;
+            }
+            res.L /= double(mb.samples);
+            res.T /= double(mb.samples);
+            res.H /= double(mb.samples);
+            if (a) sum.scale(1.0 / mb.samples);
         } else {
-            res = trace(o, d, singleScatter, jitter, nullptr, counters, a);
+            res = trace(o, d, singleScatter, jitter, nullptr, counters, a, 0.0);
         }
         if (!aov.empty()) {
             // Depth, normal and position from the pixel's centre ray.

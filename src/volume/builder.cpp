@@ -82,12 +82,31 @@ Volume GridBuilder::build(const std::string& name) const
 
 void GridBuilder::write(const std::string& path, const std::string& name) const { writeGrids(path, {{name, this}}); }
 
-void GridBuilder::writeGrids(const std::string& path, const std::vector<std::pair<std::string, const GridBuilder*>>& grids)
+void GridBuilder::writeGrids(const std::string& path, const std::vector<std::pair<std::string, const GridBuilder*>>& grids,
+                             const std::vector<std::pair<std::string, Components>>& vectors)
 {
     openvdb::GridPtrVec out;
     for (const auto& [name, builder] : grids) {
         builder->mImpl->grid->setName(name);
         out.push_back(builder->mImpl->grid);
+    }
+    for (const auto& [name, parts] : vectors) {
+        auto vec = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
+        vec->setTransform(parts[0]->mImpl->grid->transform().copy());
+        vec->setName(name);
+        auto acc = vec->getAccessor();
+        for (int k = 0; k < 3; ++k) {
+            const openvdb::FloatGrid& g = *parts[size_t(k)]->mImpl->grid;
+            for (auto it = g.cbeginValueOn(); it; ++it) {
+                const openvdb::CoordBBox box = it.getBoundingBox();
+                for (auto c = box.begin(); c; ++c) {
+                    openvdb::Vec3s v = acc.getValue(*c);
+                    v[k] = *it;
+                    acc.setValue(*c, v);
+                }
+            }
+        }
+        out.push_back(vec);
     }
     std::string tmp = path + ".tmp";
     try {

@@ -16,7 +16,7 @@ namespace {
 // The memfd: a directory page at offset 0, then for each volume its description and its tree, each
 // starting on a page.
 constexpr uint32_t kMagic = 0x564d5242u;  // "BRMV"
-constexpr size_t kMaxVolumes = 3;
+constexpr size_t kMaxVolumes = 6;  // a vec3 grid's signed parts
 struct DirEntry {
     uint64_t metaOffset, metaBytes, treeOffset, treeBytes;
 };
@@ -211,7 +211,7 @@ int loadFileMain(const std::vector<std::string>& a)
         if (a[1] == "density") {
             out.add(loadVolumeHere(path, a[3], o, out.allocator()));
         } else {
-            for (const Volume& v : loadComponentsHere(path, a[3], out.allocator())) out.add(v);
+            for (const Volume& v : loadComponentsHere(path, a[3], out.allocator(), a[1] == "signed-components")) out.add(v);
         }
         out.close();
     } catch (const Error& e) {
@@ -234,7 +234,7 @@ std::vector<Volume> loadInChildProcess(const std::string& exe, HandoffKind kind,
         ~Closer() { ::close(fd); }
     } closer{fd};
     runIsolated(exe,
-                {"__load-vdb", std::to_string(fd), kind == HandoffKind::Density ? "density" : "components", path, gridName,
+                {"__load-vdb", std::to_string(fd), kind == HandoffKind::Density ? "density" : kind == HandoffKind::Components ? "components" : "signed-components", path, gridName,
                  num(o.voxelSize), num(o.pointRadius), num(o.pointDensity), libraryWarnings() ? "warn" : "quiet"},
                 path);
     struct stat st{};

@@ -9,8 +9,9 @@
 
 namespace brume {
 
-// What the child reads: the density grid (loadVolume's choice) or a vec3 grid's three components.
-enum class HandoffKind { Density, Components };
+// What the child reads: the density grid (loadVolume's choice), a vec3 grid's three components, or its
+// six signed parts (loadVectorComponents).
+enum class HandoffKind { Density, Components, SignedComponents };
 
 // The parent's side: runs `exe __load-vdb ...` under runIsolated's limits and maps what it wrote.
 std::vector<Volume> loadInChildProcess(const std::string& exe, HandoffKind kind, const std::string& path,
@@ -24,6 +25,6 @@ int loadFileMain(const std::vector<std::string>& args);
 Volume loadVolumeHere(const std::string& path, const std::string& gridName, const InputOptions& options,
                       const TreeBuilder::Allocate& allocate);
 std::vector<Volume> loadComponentsHere(const std::string& path, const std::string& gridName,
-                                       const TreeBuilder::Allocate& allocate);
+                                       const TreeBuilder::Allocate& allocate, bool signedParts = false);
 
 } // namespace brume

@@ -157,14 +157,16 @@ Volume loadVolume(const std::string& path, const std::string& gridName, const In
     return loadVolumeHere(path, gridName, options, TreeBuffer::onHeap);
 }
 
-std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName)
+std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName, bool signedParts)
 {
     if (!gIsolationExe.empty()) {
-        std::vector<Volume> parts = loadInChildProcess(gIsolationExe, HandoffKind::Components, path, gridName, {});
-        if (parts.size() != 3) throw IoError(path + ": the reading process handed over " + std::to_string(parts.size()) + " components");
+        std::vector<Volume> parts = loadInChildProcess(gIsolationExe, signedParts ? HandoffKind::SignedComponents : HandoffKind::Components,
+                                                       path, gridName, {});
+        if (parts.size() != (signedParts ? 6u : 3u))
+            throw IoError(path + ": the reading process handed over " + std::to_string(parts.size()) + " components");
         return parts;
     }
-    return loadComponentsHere(path, gridName, TreeBuffer::onHeap);
+    return loadComponentsHere(path, gridName, TreeBuffer::onHeap, signedParts);
 }
 
 Volume loadVolumeHere(const std::string& path, const std::string& gridName, const InputOptions& options,
@@ -187,24 +189,29 @@ Volume loadVolumeHere(const std::string& path, const std::string& gridName, cons
 }
 
 std::vector<Volume> loadComponentsHere(const std::string& path, const std::string& gridName,
-                                       const TreeBuilder::Allocate& allocate)
+                                       const TreeBuilder::Allocate& allocate, bool signedParts)
 {
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
     openvdb::GridBase::Ptr chosen;
     if (grids)
         for (const auto& g : *grids)
             if (!chosen && g->getName() == gridName) chosen = g;
-    if (!chosen) throw IoError(path + ": no grid named '" + gridName + "' for the colour");
+    const char* what = signedParts ? "velocity" : "colour";
+    if (!chosen) throw IoError(path + ": no grid named '" + gridName + "' for the " + what);
     auto vec = openvdb::gridPtrCast<openvdb::Vec3SGrid>(chosen);
-    if (!vec) throw IoError(path + ": grid '" + gridName + "' holds " + chosen->valueType() + " values, not vec3s colours");
+    if (!vec) throw IoError(path + ": grid '" + gridName + "' holds " + chosen->valueType() + " values, not vec3s " + (signedParts ? "velocities" : "colours"));
     std::vector<Volume> out;
-    for (int k = 0; k < 3; ++k) {
+    // Signed: the positive parts of x, y, z, then the negative parts negated (a tree holds no negative values).
+    for (int part = 0; part < (signedParts ? 6 : 3); ++part) {
+        const int k = part % 3;
+        const float sign = part < 3 ? 1.f : -1.f;
         auto comp = openvdb::FloatGrid::create(0.f);
         comp->setTransform(vec->transform().copy());
-        comp->setName(gridName + "[" + std::to_string(k) + "]");
+        comp->setName(gridName + "[" + std::to_string(k) + "]" + (signedParts ? (part < 3 ? "+" : "-") : ""));
         auto acc = comp->getAccessor();
         for (auto it = vec->cbeginValueOn(); it; ++it) {
             float v = (*it)[k];
+            if (signedParts) v = std::max(0.f, sign * v);
             if (it.isVoxelValue()) acc.setValue(it.getCoord(), v);
             else comp->tree().fill(it.getBoundingBox(), v, true);
         }

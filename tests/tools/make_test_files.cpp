@@ -1,5 +1,6 @@
 // Writes small .vdb files with content no sample has, for the CLI test: nan.vdb holds NaN, infinite and
-// negative voxels beside good ones; nan_temperature.vdb a good density and a temperature grid with a NaN.
+// negative voxels beside good ones; nan_temperature.vdb a good density and a temperature grid with a NaN;
+// moving.vdb a density and a velocity grid.
 #include "brume/core/error.h"
 #include "brume/volume/builder.h"
 
@@ -26,6 +27,14 @@ int main(int argc, char** argv)
         t.fillBox({0, 0, 0}, {15, 15, 15}, 1500.f);
         t.setVoxel({7, 7, 7}, std::numeric_limits<float>::quiet_NaN());
         brume::GridBuilder::writeGrids(std::string(argv[1]) + "/nan_temperature.vdb", {{"density", &d}, {"temperature", &t}});
+        // moving.vdb: a box of density 0.5 and a velocity grid 'vel' of (-2, 0, 0.5) world units a second
+        // over a larger box (the motion blur's CLI test).
+        brume::GridBuilder m(0.1), vx(0.1), vy(0.1), vz(0.1);
+        m.fillBox({0, 0, 0}, {15, 15, 15}, 0.5f);
+        vx.fillBox({-24, -8, -8}, {23, 23, 23}, -2.0f);
+        vy.fillBox({-24, -8, -8}, {23, 23, 23}, 0.0f);
+        vz.fillBox({-24, -8, -8}, {23, 23, 23}, 0.5f);
+        brume::GridBuilder::writeGrids(std::string(argv[1]) + "/moving.vdb", {{"density", &m}}, {{"vel", {&vx, &vy, &vz}}});
     } catch (const brume::Error& e) {
         std::fprintf(stderr, "make_test_files: %s\n", e.what());
         return 1;

@@ -80,6 +80,8 @@ std::shared_ptr<const Medium> blackbodyMedium(double scale, double offset, const
 std::shared_ptr<const Medium> transferMedium(const TransferFunction& tf);
 
 // One grid a ray walks and what its values mean.
+struct VelocityGrid;
+
 struct Layer {
     const Volume* vol = nullptr;
     std::shared_ptr<const Medium> medium;
@@ -87,6 +89,7 @@ struct Layer {
     bool shaded = false;  // its emission is shaded by the plan's DVR shading (render/shading.h)
     std::shared_ptr<const GradientOpacity> gradientOpacity = nullptr;  // multiplies extinction and emission per sample
     std::shared_ptr<const std::vector<IsoSurface>> isosurfaces = nullptr;  // surfaces inside the layer (exact kernel)
+    const VelocityGrid* velocity = nullptr;  // motion blur: the layer moves with it (render/motion.h)
 };
 
 } // namespace brume

@@ -27,6 +27,9 @@ struct RenderOptions {
     // k > 1: only the pixels (x, y) with x % k == k / 2 and y % k == k / 2 are rendered (the others stay 0):
     // a sparse sample of the frame's own pixels, for estimating its error and time (--error).
     int pixelStep = 1;
+    // Motion blur (RenderPlan::motionBlur): the camera at a time within the shutter, in frames from this
+    // frame (a keyframed camera's path); empty: the camera does not move.
+    std::function<Camera(double)> cameraAt = nullptr;
 };
 
 // One volume of a scene, loaded: its density grid and the further grids its medium names (each with its
@@ -37,6 +40,7 @@ struct SceneVolume {
     const Volume* emission = nullptr;     // medium.emissionGrid
     const Volume* temperature = nullptr;  // medium.temperatureGrid
     const ColorGrid* color = nullptr;     // medium.colorGrid
+    const VelocityGrid* velocity = nullptr;  // medium.velocityGrid (used with LoadedScene::motionBlur)
 };
 
 // What makePlan takes: the scene with every grid loaded.
@@ -46,6 +50,7 @@ struct LoadedScene {
     IntegratorDesc integrator;
     std::optional<SlicePlaneDesc> slicePlane;
     std::shared_ptr<const Surfaces> surfaces;  // the scene's meshes and ground, built (none: no surfaces)
+    std::optional<MotionBlurDesc> motionBlur;
     // One density volume, its medium and lights: what tests and tools build most.
     static LoadedScene single(const Volume* vol, const MediumDesc& medium, const std::vector<LightDesc>& lights,
                               const IntegratorDesc& integ);
@@ -61,6 +66,7 @@ enum class RayKernel {
     Projection,  // maximum, minimum or average along each ray of one grid, exact (mip.h)
     PreIntegrated, // one layer, fixed segments read from a pre-integration table (preintegrate.h)
     Slices,      // object order: view-aligned slices composited back to front (slices.h)
+    MotionMarch, // motion blur from velocity grids: the march with every layer read at its moved point (motion.h)
     Isosurface   // one grid's isosurfaces, exact crossings, shaded (iso.h)
 };
 
@@ -91,6 +97,8 @@ struct RenderPlan {
     std::vector<std::shared_ptr<const Volume>> owned;  // grids the plan derived (pre-classification)
     std::shared_ptr<ShadowCacheStore> shadowCaches;     // made by makePlan
     std::shared_ptr<const Surfaces> surfaces;  // meshes: the camera's volume segments end at their first hit
+    std::optional<MotionBlurDesc> motionBlur;  // samples spread over the shutter (RenderOptions::cameraAt moves the camera)
+    std::vector<const VelocityGrid*> velocities;  // per layer (RayKernel::MotionMarch; null: static)
 };
 
 // Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with

@@ -4,6 +4,7 @@
 #include "brume/core/types.h"
 #include "brume/volume/volume.h"
 
+#include <array>
 #include <memory>
 #include <string>
 #include <utility>
@@ -32,8 +33,11 @@ public:
 
     Volume build(const std::string& name = "density") const;
     void write(const std::string& path, const std::string& name = "density") const;
-    // Several grids in one file, each with its name.
-    static void writeGrids(const std::string& path, const std::vector<std::pair<std::string, const GridBuilder*>>& grids);
+    // Several grids in one file, each with its name; `vectors`: vec3s grids, each from three builders' values
+    // (x, y, z; the union of their active voxels, the first builder's transform).
+    using Components = std::array<const GridBuilder*, 3>;
+    static void writeGrids(const std::string& path, const std::vector<std::pair<std::string, const GridBuilder*>>& grids,
+                           const std::vector<std::pair<std::string, Components>>& vectors = {});
 
 private:
     struct Impl;

@@ -50,9 +50,10 @@ struct Volume {
 // IoError naming the file for unreadable files, missing grids and grids that hold no scalar values.
 Volume loadVolume(const std::string& path, const std::string& gridName, const InputOptions& how = {});
 
-// The three components of the vec3 grid `gridName` as float volumes (active values and tiles), for colour.
+// The three components of the vec3 grid `gridName` as float volumes (active values and tiles), for colour;
+// `signedParts`: six, the positive parts of x, y, z and then the negative parts negated (velocities).
 // Throws IoError naming the file when the grid is missing or not a vec3 grid.
-std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName);
+std::vector<Volume> loadVectorComponents(const std::string& path, const std::string& gridName, bool signedParts = false);
 
 // From now on each .vdb is read in a child process with limits on time and memory, so that a file that
 // crashes OpenVDB, hangs it or makes it allocate without bound fails with a clear error instead:
