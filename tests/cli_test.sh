@@ -190,7 +190,7 @@ check slice-missing-file 1 "$brume" slice "$dir/none.vdb" -o "$dir/b.png"
 # brume render --iso: a frame, and the refusals.
 check iso-render 0 "$brume" render "$dir/cloud.vdb" -o "$dir/iso.png" --res 64x36 --iso 0.3 --quiet
 check iso-bad-value 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0
-check aov-without-iso 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth
+check aov-unknown 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth,glow
 check iso-with-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --integrator slices
 # The GPU path's flags, and what it refuses (the refusal is found before any context is made).
 check device-bad 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --device gpx
@@ -234,6 +234,45 @@ check frames-bad 2 "$brume" render "$dir/seq.####.vdb" --frames 3-1 -o "$dir/f.e
 check frames-word 2 "$brume" render "$dir/seq.####.vdb" --frames one-three -o "$dir/f.exr"
 check resume-alone 2 "$brume" render "$dir/cloud.vdb" --resume -o "$dir/f.exr"
 check frames-missing 1 "$brume" render "$dir/seq.####.vdb" --frames 1-4 --res 16x16 --sigma-a 1 -o "$dir/g.####.exr"
+# AOV layers of a volume frame, with their names and brume's header attributes in the EXR.
+check aov-layers 0 "$brume" render "$dir/cloud.vdb" -o "$dir/aov.exr" --res 32x18 --quiet \
+    --aov beauty,alpha,depth,transmittance,emission,direct,albedo,normal,position,samples
+for name in depth.Z transmittance.R emission.G direct.B albedo.R N.X P.Z samples.Y brume/version brume/command brume/camera worldToCamera; do
+    grep -aq "$name" "$dir/aov.exr" || { echo "FAIL aov-layers: no $name in the EXR header"; fails=$((fails + 1)); }
+done
+# Meshes: a quad (OBJ) as a holdout in front of the cloud, a ground plane, a missing mesh, refusals.
+cat >"$dir/quad.obj" <<'OBJ'
+v -0.3 -0.3 0.2
+v 0.3 -0.3 0.2
+v 0.3 0.3 0.2
+v -0.3 0.3 0.2
+f 1 2 3 4
+OBJ
+cat >"$dir/mesh.json" <<JSON
+{"film": {"width": 48, "height": 27},
+ "volumes": [{"file": "cloud.vdb", "medium": {"sigma_a": 2, "sigma_s": 6}}],
+ "lights": [{"type": "directional", "direction": [-1, -1, -1], "intensity": 3}],
+ "meshes": [{"file": "quad.obj", "translate": [0, 0, 0.3], "material": {"holdout": true}},
+            {"file": "quad.obj", "scale": 0.5, "rotate_deg": [0, 90, 0], "material": {"color": [0.8, 0.2, 0.1], "specular": 0.4}}],
+ "ground": {"material": {"color": 0.5}}}
+JSON
+check mesh-render 0 "$brume" render "$dir/mesh.json" -o "$dir/mesh.png" --explain
+grep -q '^plan: surfaces: 3 mesh(es), 6 triangles' "$dir/out" || { echo "FAIL mesh-render: no surfaces line"; grep surfaces "$dir/out"; fails=$((fails + 1)); }
+check mesh-frame 0 "$brume" render "$dir/mesh.json" -o "$dir/mesh.png" --quiet
+[ -s "$dir/mesh.png" ] || { echo "FAIL mesh-frame: no image"; fails=$((fails + 1)); }
+sed 's/quad.obj", "translate/none.obj", "translate/' "$dir/mesh.json" >"$dir/mesh-missing.json"
+check mesh-missing 1 "$brume" render "$dir/mesh-missing.json" -o "$dir/m.png"
+grep -q 'meshes\[0\]' "$dir/err" || { echo "FAIL mesh-missing: the error does not name the entry"; cat "$dir/err"; fails=$((fails + 1)); }
+check mesh-with-bounces 2 "$brume" render "$dir/mesh.json" -o "$dir/m.png" --bounces 2
+sed 's/"specular": 0.4/"specular": 4/' "$dir/mesh.json" >"$dir/mesh-bad.json"
+check mesh-bad-material 1 "$brume" render "$dir/mesh-bad.json" -o "$dir/m.png"
+[ -e "$dir/m.png" ] && { echo "FAIL: a refused mesh scene left an image"; fails=$((fails + 1)); }
+# Motion blur: a box with a velocity grid, a missing velocity grid, a backwards shutter.
+check motion-blur 0 "$brume" render "$dir/moving.vdb" -o "$dir/mb.exr" --res 24x16 --sigma-a 2 --velocity vel --motion-blur -0.5,0.5 --fps 1 --motion-samples 4 --explain
+grep -q '^plan: volume: on, motion-blurred march' "$dir/out" || { echo "FAIL motion-blur: not the motion march"; fails=$((fails + 1)); }
+check motion-blur-frame 0 "$brume" render "$dir/moving.vdb" -o "$dir/mb.exr" --res 24x16 --sigma-a 2 --velocity vel --motion-blur -0.5,0.5 --fps 1 --motion-samples 4 --quiet
+check motion-no-velocity-grid 1 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --velocity speed --motion-blur 0,1
+check motion-backwards 2 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --velocity vel --motion-blur 1,0
 
 echo "$pass passed, $fails failed"
 [ "$fails" = 0 ]
