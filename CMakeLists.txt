@@ -147,7 +147,7 @@ else()
   target_link_libraries(brume_gpu PUBLIC brume_render)
 endif()
 
-add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/scene_meshes.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
+add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/scene_meshes.cpp apps/brume/frames.cpp apps/brume/merge_cmd.cpp apps/brume/farm_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
   apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/slice_cmd.cpp apps/brume/render_json.cpp apps/brume/cli.cpp)
 target_link_libraries(brume PRIVATE brume_render brume_gpu brume_convert nlohmann_json::nlohmann_json CLI11::CLI11)
 

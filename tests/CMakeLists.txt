@@ -53,6 +53,14 @@ target_link_libraries(make_bad_files PRIVATE OpenVDB::openvdb)
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
                                $<TARGET_FILE:make_test_files>)
 set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
+# Tiles and merges (no scheduler), then the farm end to end on a single-node Slurm the test starts (skips
+# without Slurm, fails under CI=true).
+add_test(NAME merge_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/merge_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
+                                  $<TARGET_FILE:exr_diff> ${CMAKE_SOURCE_DIR}/samples/cloud_lit.json)
+set_tests_properties(merge_test PROPERTIES TIMEOUT 300)
+add_test(NAME farm_slurm_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/farm_slurm_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
+                                       $<TARGET_FILE:exr_diff>)
+set_tests_properties(farm_slurm_test PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 add_test(NAME bench_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh $<TARGET_FILE:brume> $<TARGET_FILE:brume_samples>
                                   $<TARGET_FILE:exr_diff>)
 set_tests_properties(bench_test PROPERTIES TIMEOUT 300)

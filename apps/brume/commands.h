@@ -10,5 +10,7 @@ int infoCommand(const std::vector<std::string>& args);
 int benchCommand(const std::vector<std::string>& args);
 int convertCommand(const std::vector<std::string>& args);
 int sliceCommand(const std::vector<std::string>& args);
+int mergeCommand(const std::vector<std::string>& args);
+int farmCommand(const std::vector<std::string>& args);
 
 } // namespace brume

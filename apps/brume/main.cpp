@@ -19,6 +19,8 @@ const char* kHelp =
     "  brume bench FILE.vdb|SCENE.json [--out DIR] [--peer] [--scaling] [render options]\n"
     "  brume convert IN OUT.vdb|OUT.nvdb [options] [operations]\n"
     "  brume slice FILE -o OUT.png|OUT.exr [--axis x|y|z --at W | --plane P,N | --ortho3] [options]\n"
+    "  brume merge PARTS.exr... -o OUT.exr [--frame F]\n"
+    "  brume farm submit SCENE --frames A-B [--tiles N] [--partition P] [--dry-run] -o OUT | status DIR | resubmit DIR\n"
     "  brume --help | --version\n"
     "\n"
     "Commands:\n"
@@ -27,6 +29,8 @@ const char* kHelp =
     "  bench    measure error against time for every quality setting (or --scaling)\n"
     "  convert  NIfTI, NRRD, MRC/CCP4, raw arrays, meshes, .vdb, .nvdb in; sparse .vdb or .nvdb out\n"
     "  slice    the field on a plane (multi-planar reformatting): windowed PNG or raw-value EXR\n"
+    "  merge    the parts of a frame (render --tile I/N) into one EXR, bit for bit the whole frame\n"
+    "  farm     render a sequence on Slurm: frames x tiles as a job array, then a merge job\n"
     "\n"
     "Run 'brume COMMAND --help' for a command's options. Exit status: 0 success, 1 run-time failure,\n"
     "2 usage error.\n";
@@ -57,6 +61,8 @@ int main(int argc, char** argv)
         if (cmd == "bench") return brume::benchCommand(rest);
         if (cmd == "convert") return brume::convertCommand(rest);
         if (cmd == "slice") return brume::sliceCommand(rest);
+        if (cmd == "merge") return brume::mergeCommand(rest);
+        if (cmd == "farm") return brume::farmCommand(rest);
         throw brume::UsageError("unknown command '" + cmd + "' (try 'brume --help')");
     } catch (const brume::UsageError& e) {
         std::fprintf(stderr, "brume: %s\n", e.what());

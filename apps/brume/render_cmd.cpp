@@ -12,9 +12,13 @@
 #include "render_json.h"
 #include "frontier.h"
 #include "cli.h"
+#include "frames.h"
 #include "scene_meshes.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
+#include <fstream>
 #include <cstdlib>
 #include <filesystem>
 #include <deque>
@@ -470,6 +474,10 @@ struct RenderArgs {
     std::string frames;  // --frames A-B
     bool resume = false;
     std::string commandLine;  // as given, for the EXR header
+    std::string tile;         // --tile I/N
+    std::optional<int> onlyFrame;  // --frame F: one frame of the --frames sequence
+    std::string sequenceFile;      // --sequence-file: the sequence's first pass, stored
+    int tileIndex = 0, tileCount = 0;  // tileCount 0: the whole frame
     // One frame of a sequence (set by renderSequence): the frame number put into the files' patterns, the
     // box the camera frames (the whole sequence's), or where to put this frame's box instead of rendering.
     std::optional<int> frame;
@@ -548,6 +556,18 @@ void declareRenderOptions(CLI::App& app, RenderArgs& ra)
                    "(docs/cli.md)")
         ->type_name("A-B");
     app.add_flag("--resume", ra.resume, "with --frames: skip the frames whose output file exists (outputs are whole or absent)");
+    app.add_option("--frame", ra.onlyFrame,
+                   "with --frames A-B: render frame F only, framed and with the medium chosen as for the whole sequence "
+                   "(a farm's task)")
+        ->type_name("F");
+    app.add_option("--sequence-file", ra.sequenceFile,
+                   "with --frames: read the sequence's first pass (its box, the medium chosen for it) from FILE, or make it "
+                   "and write it there when FILE does not exist, so that tasks of one sequence frame it once (docs/farm.md)")
+        ->type_name("FILE");
+    app.add_option("--tile", ra.tile,
+                   "render part I (0 to N-1) of N bands of rows into an EXR holding that data window of the frame; "
+                   "brume merge assembles the parts, equal bit for bit to the whole frame (docs/farm.md)")
+        ->type_name("I/N");
     app.add_option("--turntable", ra.turntable,
                    "render N frames around the volume (the camera turned about its up axis through the look-at point, "
                    "360/N degrees apart) to OUT with the frame number before the extension, or in place of a run of #")
@@ -594,44 +614,6 @@ std::optional<GpuOptions> gpuOptions(const RenderArgs& ra)
     g.format = ra.gpuFormat == "r16f" ? GpuFormat::R16F : GpuFormat::R32F;
     g.fetch = ra.gpuFilter == "hardware" ? GpuFetch::Hardware : GpuFetch::Exact;
     return g;
-}
-
-// `path` with frame f in place of its last run of '#' (zero-padded to the run's length) or its last $F / $Fn
-// (Houdini's: padded to n digits); `had` says whether it has either.
-std::string framePattern(const std::string& path, int f, bool& had)
-{
-    char num[32];
-    const size_t hash = path.rfind('#'), dollar = path.rfind("$F");
-    had = hash != std::string::npos || dollar != std::string::npos;
-    if (!had) return path;
-    if (dollar != std::string::npos && (hash == std::string::npos || dollar > hash)) {
-        size_t end = dollar + 2;
-        int width = 0;
-        while (end < path.size() && std::isdigit(static_cast<unsigned char>(path[end]))) width = width * 10 + (path[end++] - '0');
-        std::snprintf(num, sizeof num, "%0*d", std::min(width, 12), f);
-        return path.substr(0, dollar) + num + path.substr(end);
-    }
-    size_t first = hash;
-    while (first > 0 && path[first - 1] == '#') --first;
-    std::snprintf(num, sizeof num, "%0*d", int(hash - first + 1), f);
-    return path.substr(0, first) + num + path.substr(hash + 1);
-}
-
-// Frame k of a turntable: `path` with the frame number in place of its last run of '#', or before its
-// extension (4 digits at least).
-std::string framePath(const std::string& path, int k)
-{
-    char num[16];
-    const size_t hash = path.rfind('#');
-    if (hash != std::string::npos) {
-        size_t first = hash;
-        while (first > 0 && path[first - 1] == '#') --first;
-        std::snprintf(num, sizeof num, "%0*d", int(hash - first + 1), k);
-        return path.substr(0, first) + num + path.substr(hash + 1);
-    }
-    std::snprintf(num, sizeof num, ".%04d", k);
-    const size_t dot = path.rfind('.');
-    return path.substr(0, dot) + num + path.substr(dot);
 }
 
 // The camera turned by `turn` (a share of a full turn) about its up axis through its look-at point.
@@ -882,6 +864,59 @@ namespace {
 // --frames A-B: each frame rendered as its own render (its files' patterns filled in), after a first pass
 // that loads every frame for the box of its density, so that an automatic camera frames the whole sequence
 // and does not jump; --resume skips the frames whose output exists.
+// A sequence's first pass in a file (--sequence-file): its frames, the union of their boxes and the medium
+// chosen for it, every number to 17 digits (read back bit for bit).
+void writeSequenceFile(const std::string& path, int a, int b, const std::optional<std::pair<glm::dvec3, glm::dvec3>>& box,
+                       const std::optional<ChosenCoefficients>& chosen, int chosenFrame)
+{
+    nlohmann::json j;
+    j["frames"] = {a, b};
+    if (box) j["box"] = {{box->first.x, box->first.y, box->first.z}, {box->second.x, box->second.y, box->second.z}};
+    if (chosen)
+        j["chosen"] = {{"frame", chosenFrame}, {"sigma_t", chosen->sigmaT}, {"sigma_a", chosen->sigmaA}, {"sigma_s", chosen->sigmaS},
+                       {"mean_density", chosen->meanDensity}, {"extent", chosen->extent}};
+    const std::string tmp = path + ".tmp" + std::to_string(getpid());
+    {
+        std::ofstream out(tmp);
+        out << j.dump(1) << "\n";
+        if (!out) throw IoError(path + ": cannot write the sequence file");
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        std::remove(tmp.c_str());
+        throw IoError(path + ": cannot write the sequence file");
+    }
+}
+
+void readSequenceFile(const std::string& path, int a, int b, std::optional<std::pair<glm::dvec3, glm::dvec3>>& box,
+                      std::optional<ChosenCoefficients>& chosen, int& chosenFrame)
+{
+    try {
+        std::ifstream in(path);
+        const nlohmann::json j = nlohmann::json::parse(in);
+        if (j.at("frames").at(0).get<int>() != a || j.at("frames").at(1).get<int>() != b)
+            throw IoError(path + ": a sequence file for frames " + std::to_string(j["frames"][0].get<int>()) + "-" +
+                          std::to_string(j["frames"][1].get<int>()) + ", not " + std::to_string(a) + "-" + std::to_string(b));
+        if (j.contains("box")) {
+            const auto& x = j["box"];
+            box = std::make_pair(glm::dvec3(x[0][0].get<double>(), x[0][1].get<double>(), x[0][2].get<double>()),
+                                 glm::dvec3(x[1][0].get<double>(), x[1][1].get<double>(), x[1][2].get<double>()));
+        }
+        if (j.contains("chosen")) {
+            const auto& c = j["chosen"];
+            ChosenCoefficients cc;
+            cc.sigmaT = c.at("sigma_t").get<double>();
+            cc.sigmaA = c.at("sigma_a").get<double>();
+            cc.sigmaS = c.at("sigma_s").get<double>();
+            cc.meanDensity = c.at("mean_density").get<double>();
+            cc.extent = c.at("extent").get<double>();
+            chosen = cc;
+            chosenFrame = c.at("frame").get<int>();
+        }
+    } catch (const nlohmann::json::exception& e) {
+        throw IoError(path + ": not a sequence file (" + std::string(e.what()) + ")");
+    }
+}
+
 int renderSequence(const RenderArgs& ra)
 {
     int a = 0, b = 0;
@@ -897,14 +932,18 @@ int renderSequence(const RenderArgs& ra)
     }
     if (ra.turntable > 0) throw UsageError("--frames and --turntable both make a sequence of frames; give one");
     if (!ra.error.empty()) throw UsageError("--error chooses for one frame: it does not go with --frames");
+    if (ra.onlyFrame && (*ra.onlyFrame < a || *ra.onlyFrame > b))
+        throw UsageError("--frame " + std::to_string(*ra.onlyFrame) + " is not in --frames " + ra.frames);
     const bool framed = !(ra.given("--eye") && ra.given("--look-at"));
     // The first pass: every frame's box, and the medium chosen from the frame with the largest box where
-    // no coefficient is given.
+    // no coefficient is given (or both from --sequence-file).
     std::optional<std::pair<glm::dvec3, glm::dvec3>> box;
     std::optional<ChosenCoefficients> chosen;
     double largest = -1.0;
     int chosenFrame = -1;
-    for (int f = a; f <= b; ++f) {
+    const bool stored = !ra.sequenceFile.empty() && std::filesystem::exists(ra.sequenceFile);
+    if (stored) readSequenceFile(ra.sequenceFile, a, b, box, chosen, chosenFrame);
+    for (int f = a; f <= b && !stored; ++f) {
         RenderArgs p = ra;
         p.frame = f;
         p.quiet = true;
@@ -922,11 +961,12 @@ int renderSequence(const RenderArgs& ra)
             chosenFrame = f;
         }
     }
+    if (!ra.sequenceFile.empty() && !stored) writeSequenceFile(ra.sequenceFile, a, b, box, chosen, chosenFrame);
     if (chosen && !ra.quiet)
         std::fprintf(stderr, "brume: note: --frames: the medium is chosen once, from frame %d (the largest box), for every frame\n",
                      chosenFrame);
     int rendered = 0, skipped = 0;
-    for (int f = a; f <= b; ++f) {
+    for (int f = ra.onlyFrame.value_or(a); f <= (ra.onlyFrame ? *ra.onlyFrame : b); ++f) {
         RenderArgs fr = ra;
         fr.frame = f;
         if (box && framed) fr.framing = box;
@@ -937,9 +977,7 @@ int renderSequence(const RenderArgs& ra)
             for (const auto& [o, v] : ra.values)
                 if (o == findSceneOption("-o")) out = v.back();
             if (out.empty() && endsWith(ra.input, ".json")) out = parseSceneFile(ra.input).film.output;
-            bool had = false;
-            const std::string path = framePattern(out, f, had);
-            const std::string file = had ? path : framePath(out, f);
+            const std::string file = frameFile(out, f);
             if (!out.empty() && std::filesystem::exists(file)) {
                 ++skipped;
                 if (!ra.quiet) std::fprintf(stderr, "brume: frame %d: %s exists, skipped (--resume)\n", f, file.c_str());
@@ -970,17 +1008,42 @@ int renderCommand(const std::vector<std::string>& args)
     setLibraryWarnings(!ra.quiet);
     if (ra.json && !ra.explain) throw UsageError("--json goes with --explain or --dry-run");
     if (!ra.error.empty() && ra.device != "cpu") throw UsageError("--error chooses among the CPU's methods: it does not go with --device gpu");
+    if (!ra.tile.empty()) {
+        const size_t slash = ra.tile.find('/');
+        if (slash == std::string::npos) throw UsageError("--tile: expected I/N, got '" + ra.tile + "'");
+        ra.tileCount = int(parseInteger(ra.tile.substr(slash + 1), "--tile", 1, 1 << 20));
+        ra.tileIndex = int(parseInteger(ra.tile.substr(0, slash), "--tile", 0, ra.tileCount - 1));
+        if (ra.turntable > 0) throw UsageError("--tile renders part of one frame: not with --turntable");
+        if (!ra.error.empty()) throw UsageError("--tile: --error chooses from timings, which differ between tasks: give the setting instead");
+        if (ra.device != "cpu") throw UsageError("--tile renders on the CPU");
+    }
     if (!ra.frames.empty()) return renderSequence(ra);
     if (ra.resume) throw UsageError("--resume goes with --frames");
+    if (ra.onlyFrame || !ra.sequenceFile.empty()) throw UsageError("--frame and --sequence-file go with --frames");
     return renderWith(ra);
 }
 
 namespace {
 
-// The EXR header: brume's version, the command line, the plan's method lines, the camera (as text and as
+// The EXR header: the frame's counters (brume/stats/...), brume's version, the command line, the plan's method lines, the camera (as text and as
 // Nuke's worldToCamera: OpenEXR's row-vector matrix, camera looking down -z).
-void stampImage(Image& img, const Camera& c, const std::string& commandLine, const RenderPlan& plan)
+void stampImage(Image& img, const Camera& c, const std::string& commandLine, const RenderPlan& plan, const RenderStats& st)
 {
+    // The frame's counters and times, which brume merge sums over a frame's parts.
+    auto stat = [&](const char* name, double v) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%.17g", v);
+        img.attributes.emplace_back(std::string(kStatsPrefix) + name, b);
+    };
+    stat("rays", double(st.rays));
+    stat("cells", double(st.cells));
+    stat("samples", double(st.samples));
+    stat("shadow_rays", double(st.shadowRays));
+    stat("inscatter", double(st.inscatter));
+    stat("cache_rays", double(st.cacheRays));
+    stat("seconds", st.seconds);
+    stat("cache_seconds", st.cacheSeconds);
+    stat("pixel_seconds", st.pixelSeconds);
     img.attributes.emplace_back("brume/version", BRUME_VERSION);
     img.attributes.emplace_back("brume/command", commandLine);
     std::string settings;
@@ -1017,11 +1080,12 @@ int renderWith(const RenderArgs& ra)
     if (!scene.camera.keys.empty()) scene.camera = scene.camera.atFrame(frameNumber);
     applyOverrides(ra, scene);
     if (scene.film.output.empty()) throw UsageError("render: missing -o OUT.exr|OUT.png");
+    if (ra.tileCount > 0 && !endsWith(scene.film.output, ".exr"))
+        throw UsageError("--tile writes a part of the frame as an EXR data window: the output must be .exr");
     if (ra.frame) {
-        bool had = false;
-        for (VolumeDesc& v : scene.volumes) v.file = framePattern(v.file, *ra.frame, had);
-        const std::string out = framePattern(scene.film.output, *ra.frame, had);
-        scene.film.output = had ? out : framePath(scene.film.output, *ra.frame);
+        for (VolumeDesc& v : scene.volumes)
+            if (hasFramePattern(v.file)) v.file = frameFile(v.file, *ra.frame);
+        scene.film.output = frameFile(scene.film.output, *ra.frame);
     }
     checkWritable(scene.film.output);
 
@@ -1179,6 +1243,11 @@ int renderWith(const RenderArgs& ra)
     RenderOptions opts;
     opts.threads = threads;
     opts.progress = !ra.quiet;
+    if (ra.tileCount > 0) {
+        if (ra.tileCount > cam.height)
+            throw UsageError("--tile: " + std::to_string(ra.tileCount) + " parts of a frame " + std::to_string(cam.height) + " rows high");
+        std::tie(opts.rowBegin, opts.rowEnd) = tileRows(ra.tileIndex, ra.tileCount, cam.height);
+    }
     // Motion blur with a keyframed camera: the camera at each sample's time, unless the command line placed it.
     if (scene.motionBlur && !keyed.keys.empty() && !ra.given("--eye") && !ra.given("--look-at") && !ra.given("--fov"))
         opts.cameraAt = [keyed, frameNumber, cam](double tf) {
@@ -1281,14 +1350,15 @@ int renderWith(const RenderArgs& ra)
     }
     auto frame = [&](const Camera& c, RenderStats& st) {
         Image img = gpuRenderer ? gpuRenderer->render(c, scene.film, st) : renderFrame(c, plan, scene.film, opts, st);
-        stampImage(img, c, ra.commandLine, plan);
+        stampImage(img, c, ra.commandLine, plan, st);
+        if (ra.tileCount > 0) img.attributes.emplace_back("brume/tile", std::to_string(ra.tileIndex) + "/" + std::to_string(ra.tileCount));
         return img;
     };
     if (ra.turntable > 0) {
         double device = 0.0;  // the GPU's own time, dispatch to finished, without the readback
         for (int k = 0; k < ra.turntable; ++k) {
             RenderStats st;
-            const std::string out = framePath(scene.film.output, k);
+            const std::string out = frameFile(scene.film.output, k);
             writeImage(out, frame(turned(cam, double(k) / ra.turntable), st));
             stats.rays += st.rays;
             stats.seconds += st.seconds;
@@ -1301,7 +1371,7 @@ int renderWith(const RenderArgs& ra)
         if (!ra.quiet) {
             std::fprintf(stderr, "brume: turntable of %d frames %dx%d in %.3f s (%.2f ms a frame, %.1f frames/s) -> %s\n", ra.turntable,
                          cam.width, cam.height, stats.seconds, 1e3 * stats.seconds / ra.turntable, ra.turntable / std::max(stats.seconds, 1e-9),
-                         framePath(scene.film.output, 0).c_str());
+                         frameFile(scene.film.output, 0).c_str());
             if (stats.cacheSeconds > 0.0)
                 std::fprintf(stderr, "brume: transmittance caches: %s rays in %.3f s of that, built for the first frame and reused by the others\n",
                              human(stats.cacheRays).c_str(), stats.cacheSeconds);

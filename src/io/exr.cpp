@@ -14,7 +14,12 @@ namespace brume {
 void writeExr(const std::string& path, const Image& img)
 {
     try {
-        Imf::Header header(img.width, img.height);
+        const bool part = img.displayWidth > 0;
+        const Imath::Box2i display(Imath::V2i(0, 0), Imath::V2i((part ? img.displayWidth : img.width) - 1,
+                                                                (part ? img.displayHeight : img.height) - 1));
+        const Imath::Box2i data(Imath::V2i(img.originX, img.originY),
+                                Imath::V2i(img.originX + img.width - 1, img.originY + img.height - 1));
+        Imf::Header header(display, part ? data : display);
         header.compression() = Imf::ZIP_COMPRESSION;
         const char* names[4] = {"R", "G", "B", "A"};
         for (const char* n : names) header.channels().insert(n, Imf::Channel(Imf::FLOAT));
@@ -26,11 +31,14 @@ void writeExr(const std::string& path, const Image& img)
                                                                           m[11], m[12], m[13], m[14], m[15])));
         }
         Imf::FrameBuffer fb;
-        size_t xs = 4 * sizeof(float), ys = xs * size_t(img.width);
+        // Slices address pixels by their position in the display window: the data window's corner first.
+        const ptrdiff_t xs = 4 * sizeof(float), ys = xs * img.width;
+        const ptrdiff_t first = part ? ptrdiff_t(img.originX) * xs + ptrdiff_t(img.originY) * ys : 0;
         for (int c = 0; c < 4; ++c)
-            fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(img.rgba.data() + c), xs, ys));
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(img.rgba.data() + c) - first, size_t(xs), size_t(ys)));
+        const ptrdiff_t cfirst = part ? (ptrdiff_t(img.originX) + ptrdiff_t(img.originY) * img.width) * ptrdiff_t(sizeof(float)) : 0;
         for (const ImageChannel& c : img.channels)
-            fb.insert(c.name.c_str(), Imf::Slice(Imf::FLOAT, (char*)c.values.data(), sizeof(float), sizeof(float) * size_t(img.width)));
+            fb.insert(c.name.c_str(), Imf::Slice(Imf::FLOAT, (char*)c.values.data() - cfirst, sizeof(float), sizeof(float) * size_t(img.width)));
         Imf::OutputFile out(path.c_str(), header);
         out.setFrameBuffer(fb);
         out.writePixels(img.height);
@@ -60,7 +68,14 @@ Image readExr(const std::string& path)
     try {
         Imf::InputFile in(path.c_str());
         Imath::Box2i dw = in.header().dataWindow();
+        const Imath::Box2i disp = in.header().displayWindow();
         Image img(dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1);
+        if (dw != disp) {  // a part of a frame (frames are written with their display window at 0, 0)
+            img.displayWidth = disp.max.x - disp.min.x + 1;
+            img.displayHeight = disp.max.y - disp.min.y + 1;
+            img.originX = dw.min.x - disp.min.x;
+            img.originY = dw.min.y - disp.min.y;
+        }
         const char* names[4] = {"R", "G", "B", "A"};
         size_t xs = 4 * sizeof(float), ys = xs * size_t(img.width);
         char* base = (char*)img.rgba.data() - (size_t(dw.min.x) * xs + size_t(dw.min.y) * ys);

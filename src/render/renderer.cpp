@@ -595,8 +595,12 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         stats.cacheRays += built.shadowRays;
         if (builtAny) stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
-    if (plan.kernel == RayKernel::Slices) return renderSlices(camera, plan, film, opts, stats);
-    const size_t nPixels = size_t(camera.width) * size_t(camera.height);
+    const int y0 = std::max(0, opts.rowBegin), y1 = opts.rowEnd < 0 ? camera.height : std::min(opts.rowEnd, camera.height);
+    if (plan.kernel == RayKernel::Slices) {  // object order: the whole frame, then the rows asked for
+        Image whole = renderSlices(camera, plan, film, opts, stats);
+        return y0 == 0 && y1 == camera.height ? whole : cropRows(whole, y0, y1);
+    }
+    const size_t nPixels = size_t(camera.width) * size_t(std::max(0, y1 - y0));
     AovFrame aov(film.aovs, nPixels);
     const RayContext* one = lc.layers.size() == 1 ? &lc.layers[0] : nullptr;
     // Pre-integration: segments of a fixed world length, `step` of the layer's smallest voxel side.
@@ -708,7 +712,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         const bool marched = plan.kernel == RayKernel::March || plan.kernel == RayKernel::LayeredMarch ||
                              plan.kernel == RayKernel::PreIntegrated || plan.kernel == RayKernel::MotionMarch;
         const double jitter = marched ? pixelJitter(integ.seed, x, y) : 0.0;
-        const size_t i = size_t(y) * size_t(camera.width) + size_t(x);
+        const size_t i = size_t(y - y0) * size_t(camera.width) + size_t(x);
         const uint64_t before = counters.cells + counters.samples;
         AovSample sum;
         AovSample* a = aov.averaged() ? &sum : nullptr;
@@ -776,6 +780,21 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     return img;
 }
 
+Image cropRows(const Image& frame, int y0, int y1)
+{
+    Image part(frame.width, y1 - y0);
+    part.displayWidth = frame.width;
+    part.displayHeight = frame.height;
+    part.originY = y0;
+    const size_t row = size_t(frame.width);
+    std::copy(frame.rgba.begin() + ptrdiff_t(4 * row * size_t(y0)), frame.rgba.begin() + ptrdiff_t(4 * row * size_t(y1)), part.rgba.begin());
+    for (const ImageChannel& c : frame.channels)
+        part.channels.push_back({c.name, std::vector<float>(c.values.begin() + ptrdiff_t(row * size_t(y0)), c.values.begin() + ptrdiff_t(row * size_t(y1)))});
+    part.attributes = frame.attributes;
+    part.worldToCamera = frame.worldToCamera;
+    return part;
+}
+
 RayResult stratifiedPixel(const Camera& camera, const IntegratorDesc& integ, int x, int y, const SampleFn& sample)
 {
     const int spp = integ.spp, n = int(std::ceil(std::sqrt(double(spp))));
@@ -802,11 +821,17 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
                   RenderStats& stats, const PixelFn& pixel)
 {
     auto start = std::chrono::steady_clock::now();
-    Image img(width, height);
+    const int y0 = std::max(0, opts.rowBegin), y1 = opts.rowEnd < 0 ? height : std::min(opts.rowEnd, height);
+    Image img(width, std::max(0, y1 - y0));
+    if (y0 != 0 || y1 != height) {
+        img.displayWidth = width;
+        img.displayHeight = height;
+        img.originY = y0;
+    }
     const glm::dvec4& bg = film.background;
     const int tile = 16;
-    const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
-    Progress progress("rendering", long(tilesX) * tilesY, opts.progress);
+    const int tilesX = (width + tile - 1) / tile, tileY0 = y0 / tile, tilesY = (y1 + tile - 1) / tile;
+    Progress progress("rendering", long(tilesX) * std::max(0, tilesY - tileY0), opts.progress);
     const int step = std::max(1, opts.pixelStep);
     WalkCounters total;
     std::mutex totalMutex;
@@ -814,12 +839,12 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
         WalkCounters counters;
         for (int ty = r.rows().begin(); ty < r.rows().end(); ++ty) {
             for (int tx = r.cols().begin(); tx < r.cols().end(); ++tx) {
-                for (int y = ty * tile; y < std::min(height, (ty + 1) * tile); ++y) {
+                for (int y = std::max(y0, ty * tile); y < std::min(y1, (ty + 1) * tile); ++y) {
                     if (step > 1 && y % step != step / 2) continue;
                     for (int x = tx * tile; x < std::min(width, (tx + 1) * tile); ++x) {
                         if (step > 1 && x % step != step / 2) continue;
                         RayResult res = pixel(x, y, counters);
-                        float* p = img.pixel(x, y);
+                        float* p = img.pixel(x, y - y0);
                         // What a holdout hides (H) shows neither the background nor alpha.
                         const double tAvg = (res.T.x + res.T.y + res.T.z) / 3.0, hAvg = (res.H.x + res.H.y + res.H.z) / 3.0;
                         for (int c = 0; c < 3; ++c) p[c] = float(res.L[c] + res.T[c] * (environment[c] + bg[c] * bg.w));
@@ -834,11 +859,11 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
     };
     const auto pixelStart = std::chrono::steady_clock::now();
     tbb::task_arena arena(opts.threads > 0 ? opts.threads : tbb::task_arena::automatic);
-    arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1), body); });
+    if (y1 > y0) arena.execute([&] { tbb::parallel_for(tbb::blocked_range2d<int>(tileY0, tilesY, 1, 0, tilesX, 1), body); });
     stats.pixelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - pixelStart).count();
     progress.finish();
     stats.rays += step > 1 ? uint64_t((width - step / 2 + step - 1) / step) * uint64_t((height - step / 2 + step - 1) / step)
-                           : uint64_t(width) * uint64_t(height);
+                           : uint64_t(width) * uint64_t(std::max(0, y1 - y0));
     stats.cells += total.cells;
     stats.nodes += total.nodes;
     stats.samples += total.samples;

@@ -1,5 +1,6 @@
 // exr_diff A.exr B.exr: RMSE and largest absolute difference of RGBA and of alpha alone, and the share of
-// pixels differing by more than 1/255 in any channel. exr_diff --finite A.exr: status 1 on a NaN or
+// pixels differing by more than 1/255 in any channel, and identical=yes when every channel (RGBA and extra layers) is equal bit
+// for bit. exr_diff --finite A.exr: status 1 on a NaN or
 // infinite pixel (the bad-input tests use it). exr_diff --alpha-max A.exr, --rgb-max A.exr: the largest alpha, the largest colour. exr_diff --channel=NAME A.exr: that channel's values. A benchmarking and test aid, not part of brume.
 #include "brume/core/error.h"
 #include "brume/io/image.h"
@@ -7,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 int main(int argc, char** argv)
@@ -48,9 +50,19 @@ int main(int argc, char** argv)
             return 0;
         }
         brume::Image a = brume::readExr(argv[1]), b = brume::readExr(argv[2]);
+        // Whether every channel (RGBA and the extra layers, by name and order) is the same, bit for bit.
+        bool same = a.width == b.width && a.height == b.height && a.channels.size() == b.channels.size() &&
+                    std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+        for (size_t c = 0; same && c < a.channels.size(); ++c)
+            same = a.channels[c].name == b.channels[c].name &&
+                   std::memcmp(a.channels[c].values.data(), b.channels[c].values.data(), a.channels[c].values.size() * sizeof(float)) == 0;
+        if (a.width != b.width || a.height != b.height) {
+            std::printf("sizes differ: %dx%d and %dx%d identical=no\n", a.width, a.height, b.width, b.height);
+            return 0;
+        }
         brume::ImageError e = brume::compareImages(a, b);
-        std::printf("rmse_rgba=%.3g max_rgba=%.3g rmse_alpha=%.3g max_alpha=%.3g over_1/255=%.2f%%\n", e.rmse, e.maxAbs,
-                    e.rmseAlpha, e.maxAlpha, 100.0 * e.over255);
+        std::printf("rmse_rgba=%.3g max_rgba=%.3g rmse_alpha=%.3g max_alpha=%.3g over_1/255=%.2f%% identical=%s\n", e.rmse, e.maxAbs,
+                    e.rmseAlpha, e.maxAlpha, 100.0 * e.over255, same ? "yes" : "no");
     } catch (const brume::Error& e) {
         std::fprintf(stderr, "exr_diff: %s\n", e.what());
         return 1;

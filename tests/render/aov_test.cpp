@@ -93,8 +93,8 @@ TEST(Aov, EmissionLayerIsTheEmissionOnlyRender)
     }
 }
 
-// Random walks: emission + direct + indirect is the beauty, sample by sample (to float rounding), and the
-// indirect part is not 0 with several bounces.
+// Random walks: emission + direct + indirect is the beauty, sample by sample (to float rounding), the
+// indirect part is not 0 with several bounces and is 0 with one.
 TEST(Aov, WalkPartsSumToTheBeauty)
 {
     const Volume box = zBox(0, 19, 1.0f);
@@ -120,6 +120,17 @@ TEST(Aov, WalkPartsSumToTheBeauty)
             indirect += img.channels[6 + size_t(c)].values[size_t(p)];
         }
     EXPECT_GT(indirect, 0.0);
+    // One bounce: everything the walks bring scattered once, so it is all direct and none indirect.
+    integ.bounces = 1;
+    const Image one = renderFrame(orthoAlongZ(), LoadedScene::single(&box, m, {sun}, integ), film, {1, false}, stats);
+    double direct1 = 0, indirect1 = 0;
+    for (int p = 0; p < 4; ++p)
+        for (int c = 0; c < 3; ++c) {
+            direct1 += one.channels[3 + size_t(c)].values[size_t(p)];
+            indirect1 += one.channels[6 + size_t(c)].values[size_t(p)];
+        }
+    EXPECT_GT(direct1, 0.0);
+    EXPECT_EQ(indirect1, 0.0);
 }
 
 TEST(Aov, LayersAndHeaderReadBackFromAnExr)

@@ -15,6 +15,10 @@ struct ImageChannel {
 
 struct Image {
     int width = 0, height = 0;
+    // A part of a larger frame (a tile, `brume render --tile`): its rows and columns start at (originX,
+    // originY) of a displayWidth x displayHeight frame, written as the EXR's data window inside its display
+    // window. displayWidth 0: the image is the whole frame.
+    int displayWidth = 0, displayHeight = 0, originX = 0, originY = 0;
     std::vector<float> rgba;  // row-major from the top-left pixel, 4 floats a pixel, premultiplied alpha
     std::vector<ImageChannel> channels;  // written after R, G, B, A in an EXR
     // EXR header attributes: strings (brume's version, command line, settings), and the camera as Nuke

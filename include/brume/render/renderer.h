@@ -30,7 +30,19 @@ struct RenderOptions {
     // Motion blur (RenderPlan::motionBlur): the camera at a time within the shutter, in frames from this
     // frame (a keyframed camera's path); empty: the camera does not move.
     std::function<Camera(double)> cameraAt = nullptr;
+    // Rows [rowBegin, rowEnd) only (a tile of the frame, `brume render --tile`): the image holds those rows
+    // as a part of the frame (Image::originY); rowEnd < 0: every row. A pixel does not depend on which
+    // rows are rendered with it.
+    int rowBegin = 0, rowEnd = -1;
 };
+
+// The rows of tile `index` of `count` of a frame `height` rows high: bands of equal height (to a row).
+inline std::pair<int, int> tileRows(int index, int count, int height)
+{
+    return {int(int64_t(index) * height / count), int(int64_t(index + 1) * height / count)};
+}
+// The rows [y0, y1) of a whole frame, as a part of it.
+Image cropRows(const Image& frame, int y0, int y1);
 
 // One volume of a scene, loaded: its density grid and the further grids its medium names (each with its
 // own tree and transform), which outlive the plan.

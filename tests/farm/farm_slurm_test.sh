@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# brume farm end to end on a single-node Slurm started here (tests/farm/slurm_local.sh): a 3-frame x
+# 4-tile sequence through sbatch (prepass, render array, merge array), one render task cancelled while it
+# waits, `farm status` naming it, `farm resubmit` rerunning it alone with the merges; every merged frame
+# equals the single-node render of the sequence bit for bit. Without Slurm it skips (77), except under
+# CI=true, where it fails.
+set -u
+brume=$(realpath "$1") samples=$(realpath "$2") exrdiff=$(realpath "$3") here=$(cd "$(dirname "$0")" && pwd)
+dir=$(mktemp -d)
+slurm=$dir/slurm
+cleanup() { "$here/slurm_local.sh" stop "$slurm" >/dev/null 2>&1; rm -rf "$dir"; }
+trap cleanup EXIT
+# Ports of our own, so that a test Slurm does not meet another one on this machine.
+export SLURMCTLD_PORT=$((20000 + RANDOM % 20000)) SLURMD_PORT=$((40001 + RANDOM % 20000))
+if ! why=$("$here/slurm_local.sh" start "$slurm"); then
+    if [ "${CI:-}" = true ]; then echo "FAIL: Slurm cannot start: $why"; exit 1; fi
+    echo "SKIP: Slurm cannot start here: $why"; exit 77
+fi
+eval "$why"
+fails=0
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+wait_queue() {  # until squeue lists nothing (or 240 s)
+    for _ in $(seq 480); do [ -z "$(squeue -h 2>/dev/null)" ] && return 0; sleep 0.5; done
+    fail "the queue is not empty after 240 s: $(squeue -h | head -3)"; return 1
+}
+cd "$dir"
+"$samples" "$dir" --cloud-size 48 >/dev/null || { echo "FAIL: samples"; exit 1; }
+cp cloud.vdb seq.0001.vdb; cp sphere.vdb seq.0002.vdb; cp blobs.vdb seq.0003.vdb
+args=(--res 48x32 --light -1,-1,-1,3,3,3)
+"$brume" render 'seq.####.vdb' --frames 1-3 "${args[@]}" -o "$dir/single.####.exr" --quiet || fail "the single-node render"
+out=$("$brume" farm submit 'seq.####.vdb' --frames 1-3 --tiles 4 -o "$dir/out/f.####.exr" --dir farm -- "${args[@]}") || fail "submit: $out"
+render=$(echo "$out" | sed -n 's/.* render \([0-9]*\) .*/\1/p')
+[ -n "$render" ] || fail "submit did not say its render job: $out"
+# Kill the last task while it waits for the prepass (the tasks depend on it): it never runs.
+scancel "${render}_11" || fail "scancel ${render}_11"
+wait_queue
+status=$("$brume" farm status --dir farm); st=$?
+[ "$st" = 1 ] || fail "status after the cancel: exit $st, expected 1: $status"
+echo "$status" | grep -q '^failed: task 11 (frame 3, tile 3/4)' || fail "status does not name task 11: $status"
+echo "$status" | grep -q '^render: 12 tasks: 11 done' || fail "status does not count 11 done: $status"
+out=$("$brume" farm resubmit --dir farm) || fail "resubmit: $out"
+echo "$out" | grep -q 'resubmitted 1 render task(s) (11) and 3 merge(s)' || fail "resubmit: $out"
+wait_queue
+status=$("$brume" farm status --dir farm) || fail "status after the resubmit: $status"
+echo "$status" | grep -q '^frames: 3 of 3 merged' || fail "not every frame merged: $status"
+for f in 1 2 3; do
+    d=$("$exrdiff" "$dir/single.000$f.exr" "$dir/out/f.000$f.exr" 2>&1)
+    echo "$d" | grep -q "identical=yes" || fail "frame $f differs from the single-node render: $d"
+done
+out=$("$brume" farm resubmit --dir farm)
+echo "$out" | grep -q '^nothing to resubmit' || fail "a second resubmit found work: $out"
+[ "$fails" = 0 ] || { echo "logs:"; tail -n 3 farm/logs/* 2>/dev/null | head -40; }
+echo "farm test: $fails failed"
+[ "$fails" = 0 ]
