@@ -4,8 +4,8 @@
 brume=$1
 docs=$2
 fails=0
-for cmd in render info bench convert slice; do
-    help_opts=$("$brume" "$cmd" --help | grep -oE '^  (-[a-zA-Z],)?--[a-z0-9-]+' | grep -oE -- '--[a-z0-9-]+' | sort -u)
+for cmd in render info bench convert slice merge "farm submit" "farm status" "farm resubmit"; do
+    help_opts=$("$brume" $cmd --help | grep -oE '^  (-[a-zA-Z],)?--[a-z0-9-]+' | grep -oE -- '--[a-z0-9-]+' | sort -u)
     doc_opts=$(awk -v h="## brume $cmd" '$0 == h {on = 1; next} /^## / {on = 0} on' "$docs" |
                grep -E '^\| `' | cut -d'|' -f2 | grep -oE -- '--[a-z0-9-]+' | sort -u)
     missing=$(comm -23 <(echo "$help_opts") <(echo "$doc_opts"))

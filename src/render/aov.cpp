@@ -7,13 +7,6 @@
 
 namespace brume {
 
-bool knownAov(const std::string& n)
-{
-    for (const char* k : {"beauty", "alpha", "depth", "transmittance", "emission", "direct", "indirect", "albedo", "normal", "position", "samples"})
-        if (n == k) return true;
-    return false;
-}
-
 AovFrame::AovFrame(const std::vector<std::string>& names, size_t pixels)
 {
     const float inf = std::numeric_limits<float>::infinity();

@@ -535,6 +535,13 @@ void validateScene(const SceneDesc& s)
     if (!(b.x >= 0 && b.y >= 0 && b.z >= 0 && b.w >= 0 && b.w <= 1)) throw ValueError("film.background: colour must not be negative and alpha must be in [0, 1]");
 }
 
+bool knownAov(const std::string& n)
+{
+    for (const char* k : {"beauty", "alpha", "depth", "transmittance", "emission", "direct", "indirect", "albedo", "normal", "position", "samples"})
+        if (n == k) return true;
+    return false;
+}
+
 CameraDesc CameraDesc::atFrame(double frame) const
 {
     if (keys.empty()) return *this;
