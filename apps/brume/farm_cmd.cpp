@@ -83,8 +83,10 @@ struct Job {
 
     int frames() const { return last - first + 1; }
     int tasks() const { return frames() * tiles; }
+    // One tile: the task writes the frame itself, and there is no merge.
     fs::path part(int frame, int tile) const
     {
+        if (tiles == 1) return frameFile(output, frame);
         char t[32];
         std::snprintf(t, sizeof t, "tile%03d", tile);
         return dir / "parts" / t / fs::path(frameFile("######.exr", frame));
@@ -157,6 +159,7 @@ void writeScripts(const Job& job, const SlurmOptions& so)
 {
     fs::create_directories(job.dir / "logs");
     for (int t = 0; t < job.tiles; ++t) fs::create_directories(job.part(job.first, t).parent_path());
+    const bool tiled = job.tiles > 1;
     std::string common = quoted(job.brume) + " render " + quoted(job.scene) + " --frames " + std::to_string(job.first) + "-" +
                          std::to_string(job.last) + " --sequence-file " + quoted((job.dir / "sequence.json").string());
     for (const std::string& a : job.renderArgs) common += " " + quoted(a);
@@ -170,11 +173,14 @@ void writeScripts(const Job& job, const SlurmOptions& so)
     std::string render = head + "#SBATCH --job-name=brume-render\n#SBATCH --output=" + (job.dir / "logs" / "render-%A_%a.log").string() +
                          "\n#SBATCH --array=0-" + std::to_string(job.tasks() - 1) + "\n" + so.headers() + "set -eu\n" + threads +
                          "k=$SLURM_ARRAY_TASK_ID\nframe=$((" + std::to_string(job.first) + " + k / " + std::to_string(job.tiles) +
-                         "))\ntile=$((k % " + std::to_string(job.tiles) + "))\n" + "part=" +
-                         quoted((job.dir / "parts").string()) + "/$(printf tile%03d \"$tile\")/######.exr\n" + "exec " + common +
-                         " --frame \"$frame\" --tile \"$tile/" + std::to_string(job.tiles) +
-                         "\" --resume --quiet --threads \"$threads\" -o \"$part\"\n";
+                         "))\ntile=$((k % " + std::to_string(job.tiles) + "))\n" +
+                         (tiled ? "part=" + quoted((job.dir / "parts").string()) + "/$(printf tile%03d \"$tile\")/######.exr\n"
+                                : "part=" + quoted(job.output) + "\n") +
+                         "exec " + common + " --frame \"$frame\"" +
+                         (tiled ? " --tile \"$tile/" + std::to_string(job.tiles) + "\"" : std::string()) +
+                         " --resume --quiet --threads \"$threads\" -o \"$part\"\n";
     writeScript(job.dir / "render.sbatch", render);
+    if (!tiled) return;  // each task writes its frame
     std::string parts;
     for (int t = 0; t < job.tiles; ++t) {
         char d[32];
@@ -293,7 +299,7 @@ Status status(const Job& job)
                         queued = queued || q.count(m) || q.count(m + "_" + std::to_string(f - job.first));
                     }
         for (int t = 0; t < job.tiles; ++t) parts = parts && s.task[size_t((f - job.first) * job.tiles + t)] == "done";
-        const std::string st = fs::exists(frameFile(job.output, f)) ? "merged" : queued ? "queued" : parts ? "failed" : "waiting";
+        const std::string st = fs::exists(frameFile(job.output, f)) ? "merged" : queued ? "queued" : parts && job.tiles > 1 ? "failed" : "waiting";
         s.frame.push_back(st);
         s.mergedFrames += st == "merged";
         s.failedMerges += st == "failed";
@@ -359,13 +365,16 @@ int submitCommand(const std::vector<std::string>& args)
     writeScripts(job, so);
     std::vector<int> all, everyFrame;
     for (int k = 0; k < job.tasks(); ++k) all.push_back(k);
-    for (int f = job.first; f <= job.last; ++f) everyFrame.push_back(f);
+    if (job.tiles > 1)
+        for (int f = job.first; f <= job.last; ++f) everyFrame.push_back(f);
     submit(job, all, everyFrame, true, dryRun);
     if (!dryRun) {
         const json& s = job.submissions.back();
-        std::printf("submitted: prepass %s, render %s (%d tasks: %d frames x %d tiles), merge %s (%d frames); brume farm status --dir %s\n",
+        std::printf("submitted: prepass %s, render %s (%d tasks: %d frames x %d tiles), %s; brume farm status --dir %s\n",
                     s["prepass"].get<std::string>().c_str(), s["render"].get<std::string>().c_str(), job.tasks(), job.frames(), job.tiles,
-                    s["merge"].get<std::string>().c_str(), job.frames(), dir.c_str());
+                    s.contains("merge") ? ("merge " + s["merge"].get<std::string>() + " (" + std::to_string(job.frames()) + " frames)").c_str()
+                                        : "no merge (one tile: each task writes its frame)",
+                    dir.c_str());
     }
     return 0;
 }
@@ -384,7 +393,7 @@ int statusCommand(const std::vector<std::string>& args, bool resubmit)
     if (!resubmit) {
         if (s.prepassFailed) std::printf("prepass: failed (see %s/logs/prepass-*.log): brume farm resubmit --dir %s\n", dir.c_str(), dir.c_str());
         std::printf("render: %d tasks: %d done, %d running, %d queued, %d failed\n", job.tasks(), s.done, s.running, s.queued, s.failed);
-        std::printf("frames: %d of %d merged, %d merges failed\n", s.mergedFrames, job.frames(), s.failedMerges);
+        std::printf("frames: %d of %d written, %d merges failed\n", s.mergedFrames, job.frames(), s.failedMerges);
         for (int k = 0; k < job.tasks(); ++k)
             if (s.task[size_t(k)] == "failed")
                 std::printf("failed: task %d (frame %d, tile %d/%d): brume farm resubmit --dir %s\n", k, job.first + k / job.tiles,
@@ -399,7 +408,7 @@ int statusCommand(const std::vector<std::string>& args, bool resubmit)
     for (int k = 0; k < job.tasks(); ++k)
         if (s.task[size_t(k)] == "failed") {
             tasks.push_back(k);
-            frames.insert(job.first + k / job.tiles);
+            if (job.tiles > 1) frames.insert(job.first + k / job.tiles);
         }
     // Frames whose merge failed (or was cancelled with its dependency), and those whose missing parts are
     // resubmitted: merged again after them. A frame whose merge is queued is left to it.

@@ -943,7 +943,12 @@ int renderSequence(const RenderArgs& ra)
     int chosenFrame = -1;
     const bool stored = !ra.sequenceFile.empty() && std::filesystem::exists(ra.sequenceFile);
     if (stored) readSequenceFile(ra.sequenceFile, a, b, box, chosen, chosenFrame);
-    for (int f = a; f <= b && !stored; ++f) {
+    // Where no file name has a frame number, every frame holds the same volumes: one frame says it all
+    // (a keyframed camera around a still volume loads it once here, not once a frame).
+    bool moving = hasFramePattern(ra.input);
+    if (endsWith(ra.input, ".json"))
+        for (const VolumeDesc& v : parseSceneFile(ra.input).volumes) moving = moving || hasFramePattern(v.file);
+    for (int f = a; f <= (moving ? b : a) && !stored; ++f) {
         RenderArgs p = ra;
         p.frame = f;
         p.quiet = true;

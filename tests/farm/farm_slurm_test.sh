@@ -2,7 +2,7 @@
 # brume farm end to end on a single-node Slurm started here (tests/farm/slurm_local.sh): a 3-frame x
 # 4-tile sequence through sbatch (prepass, render array, merge array), one render task cancelled while it
 # waits, `farm status` naming it, `farm resubmit` rerunning it alone with the merges; every merged frame
-# equals the single-node render of the sequence bit for bit. Without Slurm it skips (77), except under
+# equals the single-node render of the sequence bit for bit; and the same sequence as one task a frame. Without Slurm it skips (77), except under
 # CI=true, where it fails.
 set -u
 brume=$(realpath "$1") samples=$(realpath "$2") exrdiff=$(realpath "$3") here=$(cd "$(dirname "$0")" && pwd)
@@ -42,13 +42,22 @@ out=$("$brume" farm resubmit --dir farm) || fail "resubmit: $out"
 echo "$out" | grep -q 'resubmitted 1 render task(s) (11) and 3 merge(s)' || fail "resubmit: $out"
 wait_queue
 status=$("$brume" farm status --dir farm) || fail "status after the resubmit: $status"
-echo "$status" | grep -q '^frames: 3 of 3 merged' || fail "not every frame merged: $status"
+echo "$status" | grep -q '^frames: 3 of 3 written' || fail "not every frame merged: $status"
 for f in 1 2 3; do
     d=$("$exrdiff" "$dir/single.000$f.exr" "$dir/out/f.000$f.exr" 2>&1)
     echo "$d" | grep -q "identical=yes" || fail "frame $f differs from the single-node render: $d"
 done
 out=$("$brume" farm resubmit --dir farm)
 echo "$out" | grep -q '^nothing to resubmit' || fail "a second resubmit found work: $out"
+# One tile a frame: each task writes its frame, no merge.
+out=$("$brume" farm submit 'seq.####.vdb' --frames 1-3 -o "$dir/whole/f.\$F4.exr" --dir farm1 -- "${args[@]}") || fail "submit one tile: $out"
+echo "$out" | grep -q 'no merge' || fail "one tile: $out"
+wait_queue
+status=$("$brume" farm status --dir farm1) || fail "status, one tile: $status"
+for f in 1 2 3; do
+    d=$("$exrdiff" "$dir/single.000$f.exr" "$dir/whole/f.000$f.exr" 2>&1)
+    echo "$d" | grep -q "identical=yes" || fail "one tile: frame $f differs from the single-node render: $d"
+done
 [ "$fails" = 0 ] || { echo "logs:"; tail -n 3 farm/logs/* 2>/dev/null | head -40; }
 echo "farm test: $fails failed"
 [ "$fails" = 0 ]
