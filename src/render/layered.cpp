@@ -362,17 +362,7 @@ Windows windowsFor(const LayeredContext& lc, const glm::dvec3& o, const glm::dve
         glm::dvec3 lo, hi;
         c.vol->densityBoundsWorld(c.filter == Filter::Trilinear, lo, hi);
         double t0 = 0.0, t1 = kInf;
-        for (int k = 0; k < 3; ++k) {
-            if (d[k] == 0.0) {
-                if (o[k] < lo[k] || o[k] > hi[k]) t1 = -1.0;
-                continue;
-            }
-            double ta = (lo[k] - o[k]) / d[k], tb = (hi[k] - o[k]) / d[k];
-            if (ta > tb) std::swap(ta, tb);
-            t0 = std::max(t0, ta);
-            t1 = std::min(t1, tb);
-        }
-        if (t1 >= t0) end = std::max(end, t1);
+        if (clipToBox(o, d, lo, hi, t0, t1)) end = std::max(end, t1);
     }
     w.length = kWindowCells / std::max(cellsPerT, 1e-300);
     w.end = end;

@@ -45,17 +45,7 @@ RayResult marchMoving(const LayeredContext& lc, const std::vector<const Velocity
         lo -= grow;
         hi += grow;
         double t0 = 0.0, t1 = tmax;
-        for (int k = 0; k < 3; ++k) {
-            if (d[k] == 0.0) {
-                if (o[k] < lo[k] || o[k] > hi[k]) t1 = -1.0;
-                continue;
-            }
-            double a = (lo[k] - o[k]) / d[k], b = (hi[k] - o[k]) / d[k];
-            if (a > b) std::swap(a, b);
-            t0 = std::max(t0, a);
-            t1 = std::min(t1, b);
-        }
-        if (t1 > t0) {
+        if (clipToBox(o, d, lo, hi, t0, t1) && t1 > t0) {
             ta = std::min(ta, t0);
             tb = std::max(tb, t1);
         }

@@ -36,6 +36,17 @@ Volume boxOf(const Coord& lo, const Coord& hi, float v)
     return b.build();
 }
 
+// The shutter open over the first second (frames at 1 fps), 32 times a pixel.
+MotionBlurDesc oneSecond()
+{
+    MotionBlurDesc mb;
+    mb.open = 0.0;
+    mb.close = 1.0;
+    mb.fps = 1.0;
+    mb.samples = 32;
+    return mb;
+}
+
 // The shutter's average transmittance at pixel x of a box whose right face (x = 19.5 at dt = 0) moves to
 // 19.5 + 4 dt for dt in [0, 1]: inside for the share f of the shutter, T_in there, 1 elsewhere.
 double predicted(double x, double Tin)
@@ -68,11 +79,7 @@ TEST(MotionBlur, ConstantVelocityBlursAnEdgeAsABoxFilter)
     integ.threshold = 0.0;
     LoadedScene scene = LoadedScene::single(&box, m, {}, integ);
     scene.volumes[0].velocity = &vel;
-    MotionBlurDesc mb;
-    mb.open = 0.0;
-    mb.close = 1.0;
-    mb.fps = 1.0;
-    mb.samples = 32;
+    const MotionBlurDesc mb = oneSecond();
     scene.motionBlur = mb;
     const RenderPlan plan = makePlan(scene);
     ASSERT_EQ(plan.kernel, RayKernel::MotionMarch);
@@ -113,11 +120,7 @@ TEST(MotionBlur, MovingCameraBlursAStillEdge)
     integ.filter = Filter::Nearest;
     integ.threshold = 0.0;
     LoadedScene scene = LoadedScene::single(&box, m, {}, integ);
-    MotionBlurDesc mb;
-    mb.open = 0.0;
-    mb.close = 1.0;
-    mb.fps = 1.0;
-    mb.samples = 32;
+    const MotionBlurDesc mb = oneSecond();
     scene.motionBlur = mb;
     const RenderPlan plan = makePlan(scene);
     EXPECT_EQ(plan.kernel, RayKernel::ClosedForm);
