@@ -190,6 +190,8 @@ check slice-missing-file 1 "$brume" slice "$dir/none.vdb" -o "$dir/b.png"
 # brume render --iso: a frame, and the refusals.
 check iso-render 0 "$brume" render "$dir/cloud.vdb" -o "$dir/iso.png" --res 64x36 --iso 0.3 --quiet
 check iso-bad-value 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0
+check aov-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth --integrator slices
+check aov-gpu 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth --device gpu
 check aov-unknown 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth,glow
 check iso-with-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --integrator slices
 # The GPU path's flags, and what it refuses (the refusal is found before any context is made).

@@ -1306,6 +1306,7 @@ int renderWith(const RenderArgs& ra)
         throw UsageError(e.what());
     }
     if (!ra.error.empty() && !ra.dryRun) plan = chooseForError(ra, scene, loaded, plan, cam, opts);
+    if (gpu && !scene.film.aovs.empty()) throw UsageError("--aov: the layers are written by the CPU path (no --device gpu)");
     // What the GPU does with the plan, or its refusal, before any note.
     const std::vector<std::string> gpuLines = gpu ? gpuExplain(plan, *gpu) : std::vector<std::string>{};
     if (!ra.quiet && !ra.explain)

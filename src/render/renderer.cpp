@@ -596,6 +596,8 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         if (builtAny) stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
     const int y0 = std::max(0, opts.rowBegin), y1 = opts.rowEnd < 0 ? camera.height : std::min(opts.rowEnd, camera.height);
+    if (plan.kernel == RayKernel::Slices && !film.aovs.empty())
+        throw UsageError("--aov: the layers come from camera rays; --integrator slices composites in object order (use exact or march)");
     if (plan.kernel == RayKernel::Slices) {  // object order: the whole frame, then the rows asked for
         Image whole = renderSlices(camera, plan, film, opts, stats);
         return y0 == 0 && y1 == camera.height ? whole : cropRows(whole, y0, y1);
