@@ -289,8 +289,9 @@ RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dve
             lr.cellLight = c;
         }
     }
-    // (Meshes that block light take the general path: its lookups ask them point by point.)
-    bool cachedOnly = Scatter && !Colored && ctx.filter == Filter::Trilinear && !ctx.lights.empty() && !ctx.occluders;
+    // (Cells whose light a mesh may block take the general path, whose lookups ask the meshes point by
+    // point: their cache says so, ShadowCache::dualCellCorners.)
+    bool cachedOnly = Scatter && !Colored && ctx.filter == Filter::Trilinear && !ctx.lights.empty();
     for (const Light& l : ctx.lights) cachedOnly = cachedOnly && l.cache && l.type == Light::Type::Directional;
     ExactVisitor<Emit, Scatter, Colored> vis{ctx, r, o, d, glm::length(r.d), counters, &lights, albedo, {}, cachedOnly};
     TreeWalker<ExactVisitor<Emit, Scatter, Colored>> walker(ctx.vol->tree, tri, vis, counters);

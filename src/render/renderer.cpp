@@ -133,6 +133,7 @@ LoadedScene LoadedScene::single(const Volume* vol, const MediumDesc& medium, con
 struct ShadowCacheStore {
     struct Entry {
         const Volume* vol;
+        const Surfaces* occluders;  // its leaves' "a surface may block" flags
         Filter filter;
         bool directional;
         glm::dvec3 where;  // directional: the direction; point: the position
@@ -527,7 +528,8 @@ RenderPlan makePlan(const LoadedScene& scene)
                     " light(s) through the volumes (exact shadow rays) and the surfaces, plus the environment unoccluded" +
                     (holdouts ? "; " + std::to_string(holdouts) + " holdout(s): what they hide shows neither colour nor alpha" : std::string()));
         if (plan.scattering)
-            x.push_back("surfaces' shadows on the volumes: an Embree occlusion ray per in-scattering point (the cached cells' fast path is off)");
+            x.push_back("surfaces' shadows on the volumes: an Embree occlusion ray per in-scattering point, except in a cache's cells "
+                        "whose leaf, swept towards the light, meets no mesh's box (nothing can block them)");
     }
     return plan;
 }
@@ -580,14 +582,15 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
                 const glm::dvec3 where = directional ? l.direction : l.position;
                 const ShadowCache* found = nullptr;
                 for (const ShadowCacheStore::Entry& e : store.entries)
-                    if (e.vol == c.vol && e.filter == c.filter && e.directional == directional && e.where == where &&
+                    if (e.vol == c.vol && e.occluders == c.occluders && e.filter == c.filter && e.directional == directional && e.where == where &&
                         e.stride == integ.shadowCacheStride && e.build == integ.shadowCacheBuild)
                         found = e.cache.get();
                 if (!found) {
                     builtAny = true;
                     auto made = std::make_unique<ShadowCache>(c, l, integ.shadowCacheStride, integ.shadowCacheBuild, built);
                     found = made.get();
-                    store.entries.push_back({c.vol, c.filter, directional, where, integ.shadowCacheStride, integ.shadowCacheBuild, std::move(made)});
+                    store.entries.push_back({c.vol, c.occluders, c.filter, directional, where, integ.shadowCacheStride, integ.shadowCacheBuild,
+                                             std::move(made)});
                 }
                 l.cache = found;
             }

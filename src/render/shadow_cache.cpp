@@ -1,4 +1,5 @@
 #include "brume/render/shadow_cache.h"
+#include "brume/render/surfaces.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -69,6 +70,22 @@ ShadowCache::ShadowCache(const RayContext& ctx, const Light& light, int stride, 
                     mValues[i * perLeaf + at(x, y, z)] = latticeValue({leaf.origin.x + s * x, leaf.origin.y + s * y, leaf.origin.z + s * z}, c);
                 }
     });
+    // Leaves whose light a surface may block (their box, the 8 voxels and the trilinear dual cells that start in
+    // them, swept towards a directional light): their cells ask the surfaces point by point.
+    if (ctx.occluders && ctx.occluders->meshes() > 0 && directional) {
+        mBlocked.assign(tree.leaves.size(), 0);
+        tbb::parallel_for(size_t(0), tree.leaves.size(), [&](size_t i) {
+            const LeafNode& leaf = tree.leaves[i];
+            glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+            for (int k = 0; k < 8; ++k) {
+                const glm::dvec3 corner(leaf.origin.x + ((k >> 2) ? 8 : 0), leaf.origin.y + (((k >> 1) & 1) ? 8 : 0), leaf.origin.z + ((k & 1) ? 8 : 0));
+                const glm::dvec3 w(ctx.vol->worldFromIndex * glm::dvec4(corner, 1.0));
+                lo = glm::min(lo, w);
+                hi = glm::max(hi, w);
+            }
+            mBlocked[i] = ctx.occluders->mayBlock(lo, hi, toLight) ? 1 : 0;
+        });
+    }
     for (const WalkCounters& c : local) {
         counters.cells += c.cells;
         counters.nodes += c.nodes;
@@ -164,6 +181,7 @@ bool ShadowCache::dualCellCorners(const Coord& ijk, float out[8]) const
     if (mNearest) return false;
     const LeafNode* leaf = mTree->leafAt(ijk);
     if (!leaf) return false;
+    if (!mBlocked.empty() && mBlocked[size_t(leaf - mTree->leaves.data())]) return false;
     const float* v = &mValues[size_t(leaf - mTree->leaves.data()) * size_t(mDim * mDim * mDim)];
     const int lx = ijk.x - leaf->origin.x, ly = ijk.y - leaf->origin.y, lz = ijk.z - leaf->origin.z;
     if (mStride == 1) {

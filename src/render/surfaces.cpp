@@ -2,6 +2,7 @@
 // geometry per mesh, robust and high-quality build (offline frames trace many rays per build).
 #include "brume/render/surfaces.h"
 #include "brume/core/error.h"
+#include "brume/render/integrator.h"
 
 #include <embree3/rtcore.h>
 
@@ -52,11 +53,16 @@ void Surfaces::add(const std::vector<glm::dvec3>& points, const std::vector<glm:
     for (const glm::uvec3& t : triangles)
         if (t.x >= points.size() || t.y >= points.size() || t.z >= points.size())
             throw ValueError(name + ": a triangle names a vertex the mesh does not have");
+    const double inf = std::numeric_limits<double>::infinity();
+    std::pair<glm::dvec3, glm::dvec3> box{glm::dvec3(inf), glm::dvec3(-inf)};
     for (const glm::dvec3& p : points) {
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) throw ValueError(name + ": a vertex is NaN or infinite");
-        lo = glm::min(lo, p);
-        hi = glm::max(hi, p);
+        box.first = glm::min(box.first, p);
+        box.second = glm::max(box.second, p);
     }
+    lo = glm::min(lo, box.first);
+    hi = glm::max(hi, box.second);
+    mBoxes.push_back(box);
     if (!flat) {
         m.normals.assign(points.size(), glm::dvec3(0.0));
         for (const glm::uvec3& t : triangles) {
@@ -132,6 +138,18 @@ MeshHit Surfaces::intersect(const glm::dvec3& o, const glm::dvec3& d, double tmi
     }
     hit.material = m.material;
     return hit;
+}
+
+bool Surfaces::mayBlock(const glm::dvec3& lo, const glm::dvec3& hi, const glm::dvec3& toLight) const
+{
+    // Some p in [lo, hi] and t >= 0 with p + t toLight in a mesh box M, if and only if the centre's ray
+    // meets M grown by the half size (plus the shadow rays' offset, so that touching counts).
+    const glm::dvec3 c = 0.5 * (lo + hi), h = 0.5 * (hi - lo) + epsilon;
+    for (const auto& [mlo, mhi] : mBoxes) {
+        double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+        if (clipToBox(c, toLight, mlo - h, mhi + h, t0, t1)) return true;
+    }
+    return false;
 }
 
 bool Surfaces::occluded(const glm::dvec3& o, const glm::dvec3& d, double tmin, double tmax) const

@@ -200,3 +200,30 @@ TEST(Surfaces, SurfacesShadowTheVolume)
             }
     }
 }
+
+// A mesh that no leaf's light can reach (below a volume lit from above and the side) leaves a cached frame
+// bit for bit as it is without the mesh: its leaves keep the cached cells, their shadows need no occlusion
+// ray. With an oblique light, where the cached cells and the general path differ in their last digits.
+TEST(Surfaces, MeshesOutOfTheLightsWayCostTheCacheNothing)
+{
+    const Volume box = zBox(0, 19, 1.0f);
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.05);
+    m.sigmaS = glm::dvec3(0.2);
+    LightDesc sun;
+    sun.direction = glm::normalize(glm::dvec3(-1, -0.3, -0.2));
+    IntegratorDesc integ;
+    integ.shadowCache = true;
+    LoadedScene scene = LoadedScene::single(&box, m, {sun}, integ);
+    RenderStats bare, with;
+    const Image a = renderFrame(orthoAlongZ(), scene, FilmDesc{}, {1, false}, bare);
+    auto floor = std::make_shared<Surfaces>();
+    floor->materials.push_back(SurfaceMaterial{});
+    floor->add({{-100, -50, -100}, {100, -50, -100}, {100, -50, 100}, {-100, -50, 100}}, {{0, 2, 1}, {0, 3, 2}}, 0, true, "floor");
+    floor->commit();
+    scene.surfaces = floor;
+    const Image b = renderFrame(orthoAlongZ(), scene, FilmDesc{}, {1, false}, with);
+    EXPECT_EQ(a.rgba, b.rgba);
+    EXPECT_EQ(bare.cacheLookups, with.cacheLookups);
+    EXPECT_EQ(bare.shadowRays, with.shadowRays);
+}

@@ -41,8 +41,9 @@ public:
     // D at index-space point p, or -1 where p's dual cell has no leaf.
     double densityIntegral(const glm::dvec3& indexPoint) const;
     // D at the eight corners of the dual cell whose lowest corner is voxel ijk (index dx*4 + dy*2 + dz), which
-    // is trilinear inside it (the cell lies in one lattice cell): false where ijk is in no leaf, or with the
-    // nearest filter (whose D is not trilinear).
+    // is trilinear inside it (the cell lies in one lattice cell): false where ijk is in no leaf, with the
+    // nearest filter (whose D is not trilinear), or where a surface of ctx.occluders may block the light
+    // of some point of ijk's leaf (a directional light's cache: the caller then asks point by point).
     bool dualCellCorners(const Coord& ijk, float out[8]) const;
 
 private:
@@ -55,6 +56,7 @@ private:
     int mStride, mDim;  // lattice points every mStride voxels, mDim = 8 / mStride + 1 per leaf and axis
     glm::dvec3 mGradient;  // d(path length to the light) / d(index position) is -mGradient
     std::vector<float> mValues;  // mDim^3 per leaf, in the leaves' order, the far faces from the neighbours
+    std::vector<unsigned char> mBlocked;  // per leaf: a surface may block the light (empty: no surfaces)
 };
 
 } // namespace brume

@@ -37,6 +37,10 @@ public:
     MeshHit intersect(const glm::dvec3& o, const glm::dvec3& d, double tmin, double tmax) const;
     // Whether anything lies on o + t d for t in (tmin, tmax).
     bool occluded(const glm::dvec3& o, const glm::dvec3& d, double tmin, double tmax) const;
+    // Whether some mesh's bounding box meets the box [lo, hi] swept along `toLight` to infinity: false
+    // means no light ray in direction toLight from any point of the box can reach a surface (exact: the
+    // sweep against each box, by the Minkowski sum of the two).
+    bool mayBlock(const glm::dvec3& lo, const glm::dvec3& hi, const glm::dvec3& toLight) const;
 
     std::vector<SurfaceMaterial> materials;
     // How far a ray leaving a surface starts from it: Embree's float hits are good to about 1e-7 of the
@@ -56,6 +60,7 @@ private:
     struct Embree;
     std::unique_ptr<Embree> mEmbree;
     std::vector<Mesh> mMeshes;  // by Embree geometry id
+    std::vector<std::pair<glm::dvec3, glm::dvec3>> mBoxes;  // each mesh's world box
     std::vector<std::string> mNames;
     size_t mTriangles = 0;
 };
