@@ -2,7 +2,8 @@
 # brume farm end to end on a single-node Slurm started here (tests/farm/slurm_local.sh): a 3-frame x
 # 4-tile sequence through sbatch (prepass, render array, merge array), one render task cancelled while it
 # waits, `farm status` naming it, `farm resubmit` rerunning it alone with the merges; every merged frame
-# equals the single-node render of the sequence bit for bit; and the same sequence as one task a frame. Without Slurm it skips (77), except under
+# equals the single-node render of the sequence bit for bit; the same sequence as one task a frame; and a
+# render array killed while it runs, resubmitted. Without Slurm it skips (77), except under
 # CI=true, where it fails.
 set -u
 brume=$(realpath "$1") samples=$(realpath "$2") exrdiff=$(realpath "$3") here=$(cd "$(dirname "$0")" && pwd)
@@ -58,6 +59,29 @@ for f in 1 2 3; do
     d=$("$exrdiff" "$dir/single.000$f.exr" "$dir/whole/f.000$f.exr" 2>&1)
     echo "$d" | grep -q "identical=yes" || fail "one tile: frame $f differs from the single-node render: $d"
 done
+# Kill the render array while its tasks run (whichever run or wait then): the parts are whole or absent, so
+# resubmit reruns what was killed and the frames are still the single-node ones.
+"$brume" render 'seq.####.vdb' --frames 1-3 --res 192x128 --light -1,-1,-1,3,3,3 -o "$dir/big.####.exr" --quiet || fail "big single"
+out=$("$brume" farm submit 'seq.####.vdb' --frames 1-3 --tiles 4 -o "$dir/killed/f.####.exr" --dir farm2 -- --res 192x128 --light -1,-1,-1,3,3,3) ||
+    fail "submit farm2: $out"
+render=$(echo "$out" | sed -n 's/.* render \([0-9]*\) .*/\1/p')
+seen="no task seen running"
+for _ in $(seq 400); do
+    running=$(squeue -h -r -t RUNNING -o %i | grep "^${render}_" | tr '\n' ' ')
+    [ -n "$running" ] && { seen="killed while running: $running"; break; }
+    sleep 0.05
+done
+scancel --full --signal=KILL "$render"; scancel "$render"
+wait_queue
+"$brume" farm status --dir farm2 >"$dir/status2"
+out=$("$brume" farm resubmit --dir farm2) || fail "resubmit farm2: $out"
+wait_queue
+status=$("$brume" farm status --dir farm2) || fail "status after the killed array's resubmit: $status"
+for f in 1 2 3; do
+    d=$("$exrdiff" "$dir/big.000$f.exr" "$dir/killed/f.000$f.exr" 2>&1)
+    echo "$d" | grep -q "identical=yes" || fail "killed array: frame $f differs from the single-node render: $d"
+done
+echo "killed array ($seen): $(head -1 "$dir/status2"), then $out"
 [ "$fails" = 0 ] || { echo "logs:"; tail -n 3 farm/logs/* 2>/dev/null | head -40; }
 echo "farm test: $fails failed"
 [ "$fails" = 0 ]

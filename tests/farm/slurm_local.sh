@@ -63,10 +63,19 @@ CONF
     exit 1
     ;;
 stop)
+    # Each daemon is stopped and waited for (up to 10 s), so that its folder can go.
+    pids=()
     for p in slurmd slurmctld; do
-        [ -s "$dir/$p.pid" ] && kill "$(cat "$dir/$p.pid")" 2>/dev/null
+        [ -s "$dir/$p.pid" ] && pids+=("$(cat "$dir/$p.pid")")
     done
-    if [ -e "$dir/started-munged" ] && [ -s /run/munge/munged.pid ]; then kill "$(cat /run/munge/munged.pid)" 2>/dev/null; fi
+    if [ -e "$dir/started-munged" ] && [ -s /run/munge/munged.pid ]; then pids+=("$(cat /run/munge/munged.pid)"); fi
+    for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null; done
+    for _ in $(seq 100); do
+        alive=0
+        for pid in "${pids[@]}"; do [ -d "/proc/$pid" ] && [ "$(cut -d' ' -f3 "/proc/$pid/stat" 2>/dev/null)" != Z ] && alive=1; done
+        [ "$alive" = 0 ] && break
+        sleep 0.1
+    done
     exit 0
     ;;
 esac
