@@ -274,6 +274,7 @@ check motion-blur 0 "$brume" render "$dir/moving.vdb" -o "$dir/mb.exr" --res 24x
 grep -q '^plan: volume: on, motion-blurred march' "$dir/out" || { echo "FAIL motion-blur: not the motion march"; fails=$((fails + 1)); }
 check motion-blur-frame 0 "$brume" render "$dir/moving.vdb" -o "$dir/mb.exr" --res 24x16 --sigma-a 2 --velocity vel --motion-blur -0.5,0.5 --fps 1 --motion-samples 4 --quiet
 check motion-no-velocity-grid 1 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --velocity speed --motion-blur 0,1
+check motion-fps-alone 2 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --fps 30
 check motion-backwards 2 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --velocity vel --motion-blur 1,0
 
 echo "$pass passed, $fails failed"

@@ -403,22 +403,19 @@ const SceneOption kSceneOptions[] = {
      [](const std::vector<std::string>& v, SceneDesc& s) {
          auto b = parseList(v.back(), "--motion-blur");
          if (b.size() != 2) throw UsageError("--motion-blur: expected OPEN,CLOSE in frames");
-         MotionBlurDesc mb = s.motionBlur.value_or(MotionBlurDesc{});
+         MotionBlurDesc& mb = s.motionBlur ? *s.motionBlur : s.motionBlur.emplace();  // over the scene's fps and samples
          mb.open = b[0];
          mb.close = b[1];
-         s.motionBlur = mb;
      }},
     {"--motion-samples", "N", kIntegration, "times per pixel spread over the shutter (with --motion-blur)", "16", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
-         MotionBlurDesc mb = s.motionBlur.value_or(MotionBlurDesc{});
-         mb.samples = int(parseInteger(v.back(), "--motion-samples", 1, 4096));
-         s.motionBlur = mb;
+         if (!s.motionBlur) throw UsageError("--motion-samples goes with --motion-blur (or a scene's motion_blur)");
+         s.motionBlur->samples = int(parseInteger(v.back(), "--motion-samples", 1, 4096));
      }},
     {"--fps", "F", kIntegration, "frames per second: velocities are per second, the shutter in frames (with --motion-blur)", "24", false,
      [](const std::vector<std::string>& v, SceneDesc& s) {
-         MotionBlurDesc mb = s.motionBlur.value_or(MotionBlurDesc{});
-         mb.fps = parseNumber(v.back(), "--fps");
-         s.motionBlur = mb;
+         if (!s.motionBlur) throw UsageError("--fps goes with --motion-blur (or a scene's motion_blur)");
+         s.motionBlur->fps = parseNumber(v.back(), "--fps");
      }},
     {"--shadow-cache-stride", "S", kIntegration,
      "the transmittance cache holds every S-th voxel (1, 2, 4 or 8), S^3 times cheaper to build, interpolated between (implies --shadow-cache)",
@@ -1256,12 +1253,12 @@ int renderWith(const RenderArgs& ra)
     // Motion blur with a keyframed camera: the camera at each sample's time, unless the command line placed it.
     if (scene.motionBlur && !keyed.keys.empty() && !ra.given("--eye") && !ra.given("--look-at") && !ra.given("--fov"))
         opts.cameraAt = [keyed, frameNumber, cam](double tf) {
-            const CameraDesc k = keyed.atFrame(frameNumber + tf);
+            const CameraKey k = keyed.poseAt(frameNumber + tf);
             Camera c = cam;
-            c.eye = *k.eye;
-            c.lookAt = *k.lookAt;
-            c.up = k.up;
-            c.fovDeg = k.fovDeg;
+            c.eye = k.eye;
+            c.lookAt = k.lookAt;
+            c.up = *k.up;
+            c.fovDeg = *k.fovDeg;
             c.prepare();
             return c;
         };

@@ -45,7 +45,7 @@ RayResult marchMoving(const LayeredContext& lc, const std::vector<const Velocity
         lo -= grow;
         hi += grow;
         double t0 = 0.0, t1 = tmax;
-        if (clipToBox(o, d, lo, hi, t0, t1) && t1 > t0) {
+        if (clipToBox(o, d, lo, hi, t0, t1)) {
             ta = std::min(ta, t0);
             tb = std::max(tb, t1);
         }

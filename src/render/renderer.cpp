@@ -290,16 +290,21 @@ RenderPlan makePlan(const LoadedScene& scene)
     plan.scattering = scatters && !plan.lights.empty();
     plan.multipleScattering = scatters && integ.bounces > 0 && (!plan.lights.empty() || positive(plan.environment));
     plan.shadowCache = integ.shadowCache && plan.scattering;
+    // What motion blur and meshes, which work on each camera ray, do not go with (empty: nothing).
+    auto perRayConflict = [&]() -> std::string {
+        if (plan.multipleScattering) return "random walks (--bounces)";
+        if (integ.type == IntegratorType::PreIntegrated || integ.type == IntegratorType::Slices)
+            return "--integrator preintegrated or slices";
+        if (integ.blend != Blend::Composite) return "--blend";
+        for (const SceneVolume& sv : scene.volumes)
+            if (!sv.medium.isosurfaces.empty()) return "--iso";
+        return "";
+    };
     if (scene.motionBlur) {
         const MotionBlurDesc& mb = *scene.motionBlur;
-        std::string why;
-        if (plan.multipleScattering) why = "random walks (--bounces) are not blurred yet: use --bounces 0";
-        else if (integ.type == IntegratorType::PreIntegrated || integ.type == IntegratorType::Slices) why = "it needs the exact or march integrator";
-        else if (integ.blend != Blend::Composite) why = "it takes no --blend";
-        else if (integ.backToFront) why = "it composites front to back";
-        for (const SceneVolume& sv : scene.volumes)
-            if (!sv.medium.isosurfaces.empty()) why = "it does not blur --iso";
-        if (!why.empty()) throw UsageError("motion blur: " + why);
+        std::string why = perRayConflict();
+        if (why.empty() && integ.backToFront) why = "--order back-to-front";
+        if (!why.empty()) throw UsageError("motion blur does not go with " + why + " yet");
         plan.motionBlur = mb;
         char b[300];
         std::snprintf(b, sizeof b,
@@ -310,14 +315,8 @@ RenderPlan makePlan(const LoadedScene& scene)
         x.push_back(b);
     }
     if (scene.surfaces && scene.surfaces->triangles() > 0) {
-        std::string why;
-        if (plan.multipleScattering) why = "random walks (--bounces) do not bounce off surfaces yet: use --bounces 0";
-        else if (integ.type == IntegratorType::PreIntegrated || integ.type == IntegratorType::Slices)
-            why = "they are traced with the exact or march integrator (not preintegrated or slices)";
-        else if (integ.blend != Blend::Composite) why = "they take no --blend";
-        for (const SceneVolume& sv : scene.volumes)
-            if (!sv.medium.isosurfaces.empty()) why = "they are not composited with --iso";
-        if (!why.empty()) throw UsageError("meshes: " + why);
+        const std::string why = perRayConflict();
+        if (!why.empty()) throw UsageError("meshes do not go with " + why + " yet");
         plan.surfaces = scene.surfaces;
     }
     MediumCoeffs unusedCoeffs;
@@ -598,7 +597,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         stats.cacheRays += built.shadowRays;
         if (builtAny) stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
     }
-    const int y0 = std::max(0, opts.rowBegin), y1 = opts.rowEnd < 0 ? camera.height : std::min(opts.rowEnd, camera.height);
+    const auto [y0, y1] = opts.rows(camera.height);
     if (plan.kernel == RayKernel::Slices && !film.aovs.empty())
         throw UsageError("--aov: the layers come from camera rays; --integrator slices composites in object order (use exact or march)");
     if (plan.kernel == RayKernel::Slices) {  // object order: the whole frame, then the rows asked for
@@ -826,7 +825,7 @@ Image renderTiles(int width, int height, const glm::dvec3& environment, const Fi
                   RenderStats& stats, const PixelFn& pixel)
 {
     auto start = std::chrono::steady_clock::now();
-    const int y0 = std::max(0, opts.rowBegin), y1 = opts.rowEnd < 0 ? height : std::min(opts.rowEnd, height);
+    const auto [y0, y1] = opts.rows(height);
     Image img(width, std::max(0, y1 - y0));
     if (y0 != 0 || y1 != height) {
         img.displayWidth = width;

@@ -546,6 +546,18 @@ CameraDesc CameraDesc::atFrame(double frame) const
 {
     if (keys.empty()) return *this;
     CameraDesc c = *this;
+    const CameraKey k = poseAt(frame);
+    c.eye = k.eye;
+    c.lookAt = k.lookAt;
+    c.up = *k.up;
+    c.fovDeg = *k.fovDeg;
+    return c;
+}
+
+CameraKey CameraDesc::poseAt(double frame) const
+{
+    CameraKey c;
+    c.frame = frame;
     size_t hi = 0;
     while (hi < keys.size() && keys[hi].frame < frame) ++hi;
     const CameraKey& b = keys[std::min(hi, keys.size() - 1)];
@@ -557,7 +569,7 @@ CameraDesc CameraDesc::atFrame(double frame) const
     c.lookAt = k0.lookAt + (k1.lookAt - k0.lookAt) * w;
     const glm::dvec3 u0 = k0.up.value_or(up), u1 = k1.up.value_or(up);
     const glm::dvec3 u = u0 + (u1 - u0) * w;
-    if (glm::length(u) > 0.0) c.up = glm::normalize(u);
+    c.up = glm::length(u) > 0.0 ? glm::normalize(u) : up;
     const double f0 = k0.fovDeg.value_or(fovDeg), f1 = k1.fovDeg.value_or(fovDeg);
     c.fovDeg = f0 + (f1 - f0) * w;
     return c;

@@ -24,6 +24,12 @@ wait_queue() {  # until squeue lists nothing (or 240 s)
     for _ in $(seq 480); do [ -z "$(squeue -h 2>/dev/null)" ] && return 0; sleep 0.5; done
     fail "the queue is not empty after 240 s: $(squeue -h | head -3)"; return 1
 }
+same_frames() {  # same_frames LABEL REF_PREFIX OUT_PREFIX: frames 1-3 identical bit for bit
+    for f in 1 2 3; do
+        d=$("$exrdiff" "$2.000$f.exr" "$3.000$f.exr" 2>&1)
+        echo "$d" | grep -q "identical=yes" || fail "$1: frame $f differs from the single-node render: $d"
+    done
+}
 cd "$dir"
 "$samples" "$dir" --cloud-size 48 >/dev/null || { echo "FAIL: samples"; exit 1; }
 cp cloud.vdb seq.0001.vdb; cp sphere.vdb seq.0002.vdb; cp blobs.vdb seq.0003.vdb
@@ -44,10 +50,7 @@ echo "$out" | grep -q 'resubmitted 1 render task(s) (11) and 3 merge(s)' || fail
 wait_queue
 status=$("$brume" farm status --dir farm) || fail "status after the resubmit: $status"
 echo "$status" | grep -q '^frames: 3 of 3 written' || fail "not every frame merged: $status"
-for f in 1 2 3; do
-    d=$("$exrdiff" "$dir/single.000$f.exr" "$dir/out/f.000$f.exr" 2>&1)
-    echo "$d" | grep -q "identical=yes" || fail "frame $f differs from the single-node render: $d"
-done
+same_frames "tiles" "$dir/single" "$dir/out/f"
 out=$("$brume" farm resubmit --dir farm)
 echo "$out" | grep -q '^nothing to resubmit' || fail "a second resubmit found work: $out"
 # One tile a frame: each task writes its frame, no merge.
@@ -55,10 +58,7 @@ out=$("$brume" farm submit 'seq.####.vdb' --frames 1-3 -o "$dir/whole/f.\$F4.exr
 echo "$out" | grep -q 'no merge' || fail "one tile: $out"
 wait_queue
 status=$("$brume" farm status --dir farm1) || fail "status, one tile: $status"
-for f in 1 2 3; do
-    d=$("$exrdiff" "$dir/single.000$f.exr" "$dir/whole/f.000$f.exr" 2>&1)
-    echo "$d" | grep -q "identical=yes" || fail "one tile: frame $f differs from the single-node render: $d"
-done
+same_frames "one tile" "$dir/single" "$dir/whole/f"
 # Kill the render array while its tasks run (whichever run or wait then): the parts are whole or absent, so
 # resubmit reruns what was killed and the frames are still the single-node ones.
 "$brume" render 'seq.####.vdb' --frames 1-3 --res 192x128 --light -1,-1,-1,3,3,3 -o "$dir/big.####.exr" --quiet || fail "big single"
@@ -77,10 +77,7 @@ wait_queue
 out=$("$brume" farm resubmit --dir farm2) || fail "resubmit farm2: $out"
 wait_queue
 status=$("$brume" farm status --dir farm2) || fail "status after the killed array's resubmit: $status"
-for f in 1 2 3; do
-    d=$("$exrdiff" "$dir/big.000$f.exr" "$dir/killed/f.000$f.exr" 2>&1)
-    echo "$d" | grep -q "identical=yes" || fail "killed array: frame $f differs from the single-node render: $d"
-done
+same_frames "killed array" "$dir/big" "$dir/killed/f"
 echo "killed array ($seen): $(head -1 "$dir/status2"), then $out"
 [ "$fails" = 0 ] || { echo "logs:"; tail -n 3 farm/logs/* 2>/dev/null | head -40; }
 echo "farm test: $fails failed"

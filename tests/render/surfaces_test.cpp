@@ -23,6 +23,16 @@ void addPlane(Surfaces& s, double z0, double ax, double ay, int material)
     s.add(p, {{0, 1, 2}, {0, 2, 3}}, material, true, "plane");
 }
 
+// One quad p0 p1 p2 p3 (flat, material 0) as a committed scene.
+std::shared_ptr<Surfaces> quadScene(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, const glm::dvec3& p3)
+{
+    auto s = std::make_shared<Surfaces>();
+    s->materials.push_back(SurfaceMaterial{});
+    s->add({p0, p1, p2, p3}, {{0, 1, 2}, {0, 2, 3}}, 0, true, "quad");
+    s->commit();
+    return s;
+}
+
 std::shared_ptr<Surfaces> planeScene(double z0, double ax, double ay, const SurfaceMaterial& m)
 {
     auto s = std::make_shared<Surfaces>();
@@ -178,13 +188,7 @@ TEST(Surfaces, SurfacesShadowTheVolume)
         LoadedScene scene = LoadedScene::single(&box, m, {sun}, integ);
         RenderStats st0, st1;
         // The same wall far below (y < -50) shadows nothing: the reference takes the same path.
-        auto wallBelow = [](double top) {
-            auto wall = std::make_shared<Surfaces>();
-            wall->materials.push_back(SurfaceMaterial{});
-            wall->add({{7, -100, -100}, {7, top, -100}, {7, top, 100}, {7, -100, 100}}, {{0, 1, 2}, {0, 2, 3}}, 0, true, "wall");
-            wall->commit();
-            return wall;
-        };
+        auto wallBelow = [](double top) { return quadScene({7, -100, -100}, {7, top, -100}, {7, top, 100}, {7, -100, 100}); };
         scene.surfaces = wallBelow(-50);
         const Image open = renderFrame(cam, scene, FilmDesc{}, {1, false}, st0);
         scene.surfaces = wallBelow(4.6);
@@ -217,11 +221,7 @@ TEST(Surfaces, MeshesOutOfTheLightsWayCostTheCacheNothing)
     LoadedScene scene = LoadedScene::single(&box, m, {sun}, integ);
     RenderStats bare, with;
     const Image a = renderFrame(orthoAlongZ(), scene, FilmDesc{}, {1, false}, bare);
-    auto floor = std::make_shared<Surfaces>();
-    floor->materials.push_back(SurfaceMaterial{});
-    floor->add({{-100, -50, -100}, {100, -50, -100}, {100, -50, 100}, {-100, -50, 100}}, {{0, 2, 1}, {0, 3, 2}}, 0, true, "floor");
-    floor->commit();
-    scene.surfaces = floor;
+    scene.surfaces = quadScene({-100, -50, -100}, {100, -50, -100}, {100, -50, 100}, {-100, -50, 100});
     const Image b = renderFrame(orthoAlongZ(), scene, FilmDesc{}, {1, false}, with);
     EXPECT_EQ(a.rgba, b.rgba);
     EXPECT_EQ(bare.cacheLookups, with.cacheLookups);

@@ -19,7 +19,6 @@
 
 #include <glm/glm.hpp>
 
-#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -126,22 +125,6 @@ double shadowJitter(const glm::dvec3& o);
 double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const glm::dvec3& d, double tmax,
                              WalkCounters& counters);
 
-
-// Narrows [t0, t1] to the part of o + t d inside the box [lo, hi] (the slabs); false when none is left.
-inline bool clipToBox(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo, const glm::dvec3& hi, double& t0, double& t1)
-{
-    for (int k = 0; k < 3; ++k) {
-        if (d[k] == 0.0) {
-            if (o[k] < lo[k] || o[k] > hi[k]) return false;
-            continue;
-        }
-        double ta = (lo[k] - o[k]) / d[k], tb = (hi[k] - o[k]) / d[k];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-    }
-    return t1 >= t0;
-}
 
 // The world ray o + t d (|d| = 1) in the volume's cell space for the given filter.
 CellRay toCellRay(const Volume& vol, Filter filter, const glm::dvec3& o, const glm::dvec3& d);

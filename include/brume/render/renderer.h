@@ -13,10 +13,12 @@
 #include "brume/scene/scene.h"
 #include "brume/volume/volume.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace brume {
@@ -34,6 +36,8 @@ struct RenderOptions {
     // as a part of the frame (Image::originY); rowEnd < 0: every row. A pixel does not depend on which
     // rows are rendered with it.
     int rowBegin = 0, rowEnd = -1;
+    // [first, last) rows of a frame `height` rows high that are rendered.
+    std::pair<int, int> rows(int height) const { return {std::max(0, rowBegin), rowEnd < 0 ? height : std::min(rowEnd, height)}; }
 };
 
 // The rows of tile `index` of `count` of a frame `height` rows high: bands of equal height (to a row).

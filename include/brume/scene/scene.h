@@ -127,6 +127,8 @@ struct CameraDesc {
     // The camera at `frame`: eye, look-at, up and field of view interpolated linearly between the keys
     // around it (up renormalised), held at the first and last key outside them. Without keys, itself.
     CameraDesc atFrame(double frame) const;
+    // The same pose alone (keys not empty), without copying the keys: what motion blur asks per sample.
+    CameraKey poseAt(double frame) const;
 };
 
 // exact: closed form per cell or piece; march: fixed steps; preintegrated: fixed segments read from a

@@ -39,20 +39,24 @@ struct TraversalCounters {
 };
 
 // Clips [ta, tb] to the half-open box [lo, hi) along each axis. Returns false when nothing is left.
-inline bool clipToBox(const CellRay& r, const glm::dvec3& lo, const glm::dvec3& hi, double& ta, double& tb)
+inline bool clipToBox(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo, const glm::dvec3& hi, double& ta, double& tb)
 {
     for (int a = 0; a < 3; ++a) {
-        if (r.d[a] == 0.0) {
-            if (!(r.o[a] >= lo[a] && r.o[a] < hi[a])) return false;
+        if (d[a] == 0.0) {
+            if (!(o[a] >= lo[a] && o[a] < hi[a])) return false;
             continue;
         }
-        double t0 = (lo[a] - r.o[a]) / r.d[a];
-        double t1 = (hi[a] - r.o[a]) / r.d[a];
+        double t0 = (lo[a] - o[a]) / d[a];
+        double t1 = (hi[a] - o[a]) / d[a];
         if (t0 > t1) std::swap(t0, t1);
         ta = std::max(ta, t0);
         tb = std::min(tb, t1);
     }
     return ta < tb;
+}
+inline bool clipToBox(const CellRay& r, const glm::dvec3& lo, const glm::dvec3& hi, double& ta, double& tb)
+{
+    return clipToBox(r.o, r.d, lo, hi, ta, tb);
 }
 
 // A uniform DDA over an n^3 grid of cubes of side `size` starting at `origin`, over [ta, tb] where the ray is
