@@ -1,16 +1,19 @@
 // make_bad_files OUTDIR [--flips N]: writes the corrupt and wrong .vdb files that tests/bad_input.sh feeds
 // to brume, one file per case (OUTDIR/CASE.vdb), and with --flips N also N copies of a zip-compressed, a
 // blosc-compressed and an uncompressed file with random bits flipped (flip-KIND-SEED.vdb).
-// make_bad_files --seeds OUTDIR: small good files, the seed corpus of the fuzz_vdb fuzzer.
+// make_bad_files --seeds OUTDIR: small good files, the seed corpus of the fuzz_vdb fuzzer, and small copies
+// of the cases on which OpenVDB's reader loops (seed-spin-*).
 //
 // Corruptions are placed by reading the file's own layout (header, grid descriptor, metadata, transform,
 // topology, leaf buffers), so each case hits the structure its name says. The tool fails loudly when the
 // layout is not what it expects, rather than writing a case that tests nothing.
 #include <openvdb/io/File.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/math/Maps.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -64,6 +67,7 @@ struct Layout {
     size_t mapType = 0, mapData = 0;
     std::string mapName, gridType;
     size_t bufferChunk = 0;  // the first compressed leaf chunk's int64 size, 0 if none
+    size_t rootTiles = 0, rootChildren = 0;  // the root node's uint32 tile and child counts
 };
 
 size_t skipString(const Bytes& b, size_t at) { return at + 4 + get<uint32_t>(b, at); }
@@ -108,7 +112,9 @@ bool bloscChunkAt(const Bytes& b, size_t p, size_t end)
     return n >= 16 && int64_t(p + 8) + n <= int64_t(end) && b[p + 8] == 2 && b[p + 11] == 4 && raw > 0 && raw <= 4 * 32768;
 }
 
-Layout parse(const Bytes& b, int compression)
+// A file written by io::Stream (no grid offsets: the header's flag is 0 and each grid's positions are 0)
+// parses with stream = true; its grid runs to the end of the file.
+Layout parse(const Bytes& b, int compression, bool stream = false)
 {
     Layout L;
     if (get<int64_t>(b, 0) != openvdb::OPENVDB_MAGIC) fail("layout: no magic");
@@ -123,6 +129,11 @@ Layout parse(const Bytes& b, int compression)
     L.gridPos = get<int64_t>(b, L.positions);
     L.blockPos = get<int64_t>(b, L.positions + 8);
     L.endPos = get<int64_t>(b, L.positions + 16);
+    if (stream) {
+        if (b[8 + 12] != 0 || L.gridPos || L.blockPos || L.endPos) fail("layout: a stream with grid offsets");
+        L.gridPos = int64_t(L.positions + 24);
+        L.blockPos = L.endPos = int64_t(b.size());
+    }
     if (L.gridPos != int64_t(L.positions + 24) || L.blockPos <= L.gridPos || L.endPos != int64_t(b.size()))
         fail("layout: unexpected grid positions");
     L.gridMetaCount = size_t(L.gridPos) + 4;  // after the grid's compression flags
@@ -131,11 +142,22 @@ Layout parse(const Bytes& b, int compression)
     L.mapType = L.gridMetaEnd;
     L.mapName = readString(b, L.mapType);
     L.mapData = skipString(b, L.mapType);
+    // The topology follows the map: the tree's int32 buffer count (1), the root's background, then its
+    // tile and child counts (tree/RootNode.h readTopology). Only float grids with uniform-scale maps here.
+    if (L.mapName == "UniformScaleMap" && L.gridType.rfind("Tree_float_", 0) == 0) {
+        const size_t tree = L.mapData + 5 * 24;  // five Vec3d
+        if (get<int32_t>(b, tree) != 1) fail("layout: buffer count " + std::to_string(get<int32_t>(b, tree)));
+        L.rootTiles = tree + 4 + sizeof(float);
+        L.rootChildren = L.rootTiles + 4;
+        if (get<uint32_t>(b, L.rootTiles) > 64 || get<uint32_t>(b, L.rootChildren) == 0 || get<uint32_t>(b, L.rootChildren) > 64)
+            fail("layout: root counts " + std::to_string(get<uint32_t>(b, L.rootTiles)) + ", " +
+                 std::to_string(get<uint32_t>(b, L.rootChildren)));
+    }
     for (size_t p = size_t(L.blockPos); p < b.size() && !L.bufferChunk; ++p)
         if ((compression & openvdb::io::COMPRESS_ZIP) ? zlibChunkAt(b, p, b.size())
                                                         : (compression & openvdb::io::COMPRESS_BLOSC) && bloscChunkAt(b, p, b.size()))
             L.bufferChunk = p;
-    if (compression != openvdb::io::COMPRESS_NONE && !L.bufferChunk) fail("layout: no compressed leaf chunk found");
+    if (compression != openvdb::io::COMPRESS_NONE && !L.bufferChunk && !stream) fail("layout: no compressed leaf chunk found");
     return L;
 }
 
@@ -153,6 +175,29 @@ openvdb::FloatGrid::Ptr makeGrid(openvdb::math::Transform::Ptr xf = nullptr)
     return g;
 }
 
+// As io::Stream writes it, for a pipe: no grid offsets.
+Bytes writeStream(const std::string& name, openvdb::GridPtrVec grids, uint32_t compression)
+{
+    std::string path = gDir + "/" + name + ".vdb";
+    {
+        std::ofstream out(path, std::ios::binary);
+        openvdb::io::Stream s(out);
+        s.setCompression(compression);
+        s.write(grids);
+    }
+    return readBytes(path);
+}
+
+// The root's tile count with bit 30 set (2^30 more tiles than the file holds), the corruption fuzzing found
+// in real files: OpenVDB's RootNode::readTopology loops over every declared tile, reading from a stream that
+// has long failed, for 20 to 60 s (a child count with bit 16 set allocates nodes for 12 s until memory runs
+// out).
+Bytes withRootTiles(const Bytes& b, const Layout& L)
+{
+    if (!L.rootTiles) fail("layout: no root counts found");
+    return with<uint32_t>(b, L.rootTiles, get<uint32_t>(b, L.rootTiles) | (1u << 30));
+}
+
 Bytes writeGrid(const std::string& name, openvdb::GridBase::Ptr g, uint32_t compression)
 {
     std::string path = gDir + "/" + name + ".vdb";
@@ -163,6 +208,28 @@ Bytes writeGrid(const std::string& name, openvdb::GridBase::Ptr g, uint32_t comp
     f.write(grids);
     f.close();
     return readBytes(path);
+}
+
+// A stream (no grid offsets, as io::Stream writes for a pipe) whose grid's root declares 2^30 more tiles
+// (PREFIXstream-root-tiles); and one of two grids whose second grid's does (PREFIXstream-second-grid), which
+// brume's own check cannot reach (a stream's grids have no positions), so only the watch on the child stops
+// it. A grid's bytes in a stream are the same wherever it stands: the second grid is the tail of a stream of
+// it alone, after the first grid's bytes.
+void writeStreamSpins(const std::string& prefix)
+{
+    const uint32_t zip = openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK;
+    Bytes one = writeStream(prefix + "stream-root-tiles", {makeGrid()}, zip);
+    writeBytes(prefix + "stream-root-tiles", withRootTiles(one, parse(one, int(zip), /*stream=*/true)));
+    auto second = makeGrid();
+    second->setName("density2");
+    Bytes alone = writeStream(prefix + "stream-second-grid", {second}, zip);
+    Bytes two = writeStream(prefix + "stream-second-grid", {makeGrid(), second}, zip);
+    Layout S = parse(alone, int(zip), /*stream=*/true);
+    const size_t firstEnd = one.size(), tail = alone.size() - S.nameLen;
+    if (two.size() != firstEnd + tail || !std::equal(alone.begin() + long(S.nameLen), alone.end(), two.begin() + long(firstEnd)))
+        fail("layout: the second grid of a stream is not the grid as a stream alone");
+    S.rootTiles += firstEnd - S.nameLen;
+    writeBytes(prefix + "stream-second-grid", withRootTiles(two, S));
 }
 
 void makeCases()
@@ -202,6 +269,10 @@ void makeCases()
         writeBytes("offset-grid-negative-" + K, with<int64_t>(b, L.positions, -big47));
         writeBytes("offset-block-past-end-" + K, with<int64_t>(b, L.positions + 8, int64_t(b.size()) + 1000));
         writeBytes("offset-end-past-end-" + K, with<int64_t>(b, L.positions + 16, big47));
+        // Counts that make OpenVDB's reader loop (see withRootTiles).
+        writeBytes("spin-root-tiles-" + K, withRootTiles(b, L));
+        if (k.compression == none)  // compressed, the second child's read fails at once
+            writeBytes("spin-root-children-" + K, with<uint32_t>(b, L.rootChildren, get<uint32_t>(b, L.rootChildren) | (1u << 16)));
         if (L.bufferChunk) {
             for (auto [tag, v] : {std::pair<const char*, int64_t>{"2e31", big31 - 1}, {"2e47", big47}, {"negative-2e31", -big31},
                                   {"negative-2e47", -big47}, {"negative-1", -1}})
@@ -231,6 +302,7 @@ void makeCases()
         }
     }
 
+    writeStreamSpins("spin-");
     // Files that OpenVDB writes happily but that are no density to render.
     writeGrid("zero-grids", nullptr, openvdb::io::COMPRESS_NONE);
     openvdb::math::Mat4d aff(1., 0.2, 0., 0., 0., 1., 0., 0., 0., 0., 0.5, 0., 3., 4., 5., 1.);
@@ -308,7 +380,14 @@ void makeSeeds()
         g->tree().addTile(1, {64, 0, 0}, 0.5f, true);
         return g;
     };
-    for (int k = 0; k < 3; ++k) writeGrid(std::string("seed-") + names[k], small(), kinds[k]);
+    for (int k = 0; k < 3; ++k) {
+        Bytes b = writeGrid(std::string("seed-") + names[k], small(), kinds[k]);
+        // The loop fuzzing found (see withRootTiles), so that mutations start from it too.
+        Layout L = parse(b, int(kinds[k]));
+        writeBytes(std::string("seed-spin-root-tiles-") + names[k], withRootTiles(b, L));
+        if (k == 0) writeBytes("seed-spin-root-children-none", with<uint32_t>(b, L.rootChildren, get<uint32_t>(b, L.rootChildren) | (1u << 16)));
+    }
+    writeStreamSpins("seed-spin-");
     std::string path = gDir + "/seed-two-grids.vdb";
     auto vec = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
     vec->setName("color");
