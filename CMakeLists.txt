@@ -80,7 +80,8 @@ add_library(brume_convert STATIC
   src/convert/read_vtk.cpp
   src/convert/read_cube.cpp
   src/convert/read_dicom.cpp
-  src/convert/read_mesh.cpp)
+  src/convert/read_mesh.cpp
+  src/convert/winding.cpp)
 target_include_directories(brume_convert PRIVATE src/volume ${NIFTI_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR}/nifti ${TEEM_INCLUDE_DIR}
   ${NANOVDB_INCLUDE_DIR} ${GDCM_INCLUDE_DIRS})
 target_link_libraries(brume_convert PUBLIC brume_core PRIVATE brume_volume OpenVDB::openvdb TBB::tbb assimp::assimp

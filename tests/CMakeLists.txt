@@ -83,13 +83,13 @@ set(BAD_VDB_CASES_PER_KIND
   size-metadata-count-2e31 size-metadata-name-2e31 size-metadata-value-2e31 size-map-name-2e31
   offset-grid-past-end offset-grid-2e47 offset-grid-negative offset-block-past-end offset-end-past-end
   type-unknown type-mismatched type-unknown-map metadata-voxel-count metadata-bbox
-  voxel-size-zero voxel-size-nan voxel-size-infinite)
+  voxel-size-zero voxel-size-nan voxel-size-infinite spin-root-tiles)
 set(BAD_VDB_CASES_COMPRESSED
   size-leaf-chunk-2e31 size-leaf-chunk-2e47 size-leaf-chunk-negative-2e31 size-leaf-chunk-negative-2e47
   size-leaf-chunk-negative-1)
 set(BAD_CASES empty version-future zero-grids singular-transform non-affine-transform nan-background nonzero-background wrong-grid-type zero-filled
   random-bytes not-vdb flips output-missing-folder output-is-folder output-read-only-folder output-full-disk
-  output-full-disk-png)
+  output-full-disk-png spin-root-children-none spin-stream-root-tiles spin-stream-second-grid)
 foreach(kind none zip blosc)
   foreach(c ${BAD_VDB_CASES_PER_KIND})
     list(APPEND BAD_CASES ${c}-${kind})
@@ -131,7 +131,7 @@ endif()
 # The converter: placement against each format's specification, round trips, meshes (convert_tests), and
 # one ctest entry per bad input (convert_bad.sh on the files make_convert_files writes).
 find_package(ZLIB REQUIRED)
-add_executable(convert_tests convert/convert_test.cpp volume/grid_types_test.cpp)
+add_executable(convert_tests convert/convert_test.cpp convert/readers_test.cpp volume/grid_types_test.cpp)
 target_include_directories(convert_tests PRIVATE ${NIFTI_INCLUDE_DIR})
 target_link_libraries(convert_tests PRIVATE brume_convert brume_render brume_volume OpenVDB::openvdb TBB::tbb ZLIB::ZLIB GTest::gtest_main)
 # Files written by VTK and pydicom for the scientific-format tests (skipped where the packages are

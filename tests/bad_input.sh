@@ -12,16 +12,21 @@ mkdir "$TMPDIR"
 fails=0
 fail() { echo "FAIL $case: $*"; fails=$((fails + 1)); }
 
+# Refusals come within 120 s; files on which OpenVDB's reader loops (spin-*) within 5 s: brume promises 2 s
+# plus an honest read of the file (0.3 s for these), and the rest is room for a slow or busy CI machine
+# (0.1 to 0.9 s on 2 busy cores; 12 to 30 s before brume checked the root's counts and watched the reader).
+limit_ms=120000
+case $case in spin-*) limit_ms=5000 ;; esac
 expect_error() {  # expect_error FILE COMMAND...
     local file=$1
     shift
-    local start=$SECONDS
+    local start=$(date +%s%N)
     timeout 300 "$@" >"$work/out" 2>"$work/err"
-    local rc=$? took=$((SECONDS - start))
+    local rc=$? took=$((($(date +%s%N) - start) / 1000000))
     [ "$rc" = 1 ] || { fail "$* exited $rc, expected 1"; cat "$work/err"; return; }
     [ "$(wc -l <"$work/err")" = 1 ] || { fail "$* printed more than one line:"; cat "$work/err"; }
     grep -qF "$(basename "$file")" "$work/err" || fail "the message does not name $(basename "$file"): $(cat "$work/err")"
-    [ "$took" -le 120 ] || fail "took $took s"
+    [ "$took" -le "$limit_ms" ] || fail "took $took ms (the limit is $limit_ms)"
 }
 
 check_clean() {
@@ -104,10 +109,18 @@ else
     esac
     check_clean
     case $case in
-        # Well-formed files that hold nothing brume can render: `info` describes them.
-        zero-grids | non-affine-transform | wrong-grid-type | nonzero-background | type-mismatched-*)
+        # Well-formed files that hold nothing brume can render: `info` describes them (a file of no grids
+        # is refused by info as by render: nothing in it to describe).
+        non-affine-transform | wrong-grid-type | nonzero-background | type-mismatched-*)
             "$brume" info "$f" >"$work/out" 2>"$work/err" || fail "info failed on a well-formed file: $(cat "$work/err")" ;;
         *) expect_error "$f" "$brume" info "$f" ;;
+    esac
+    # Which guard refused a loop: brume's own check of the root's counts, or, where that cannot reach (a
+    # stream's second grid), the watch on OpenVDB's reader (or its time limit, on a machine too busy to
+    # give the child half a second of CPU time in 2 s).
+    case $case in
+        spin-stream-second-grid) grep -qE "went round in a loop|did not finish in" "$work/err" || fail "not stopped by the watch: $(cat "$work/err")" ;;
+        spin-*) grep -q "root declares" "$work/err" || fail "not refused by the check of the root's counts: $(cat "$work/err")" ;;
     esac
 fi
 [ "$fails" = 0 ] && echo "ok $case"

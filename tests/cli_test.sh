@@ -189,7 +189,8 @@ check slice-missing-file 1 "$brume" slice "$dir/none.vdb" -o "$dir/b.png"
 [ -e "$dir/b.png" ] && { echo "FAIL: a refused slice left an image"; fails=$((fails + 1)); }
 # brume render --iso: a frame, and the refusals.
 check iso-render 0 "$brume" render "$dir/cloud.vdb" -o "$dir/iso.png" --res 64x36 --iso 0.3 --quiet
-check iso-bad-value 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0
+# An isovalue at the data's smallest value (its empty space) draws nothing: refused naming the range.
+check iso-bad-value 1 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0
 check aov-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth --integrator slices
 check aov-gpu 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth --device gpu
 check aov-unknown 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth,glow
@@ -276,6 +277,40 @@ check motion-blur-frame 0 "$brume" render "$dir/moving.vdb" -o "$dir/mb.exr" --r
 check motion-no-velocity-grid 1 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --velocity speed --motion-blur 0,1
 check motion-fps-alone 2 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --fps 30
 check motion-backwards 2 "$brume" render "$dir/moving.vdb" -o "$dir/mb2.exr" --velocity vel --motion-blur 1,0
+
+# Settings that cannot draw anything of the data: refused (status 1), naming the data's range or box; in a
+# sequence, a blank frame is written with a warning. (The cloud's values lie in 0 .. 1.)
+check tf-transparent 1 "$brume" render "$dir/cloud.vdb" -o "$dir/t.png" --tf "50:1,1,1,0;60:1,1,1,0.5"
+grep -q "transparent over the data's values (0 .. " "$dir/err" || { echo "FAIL tf-transparent: $(cat "$dir/err")"; fails=$((fails + 1)); }
+[ -e "$dir/t.png" ] && { echo "FAIL tf-transparent: an image was written"; fails=$((fails + 1)); }
+check iso-above 1 "$brume" render "$dir/cloud.vdb" -o "$dir/t.png" --iso 500
+grep -q "outside the data's values (0 .. " "$dir/err" || { echo "FAIL iso-above: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check iso-one-above 0 "$brume" render "$dir/cloud.vdb" -o "$dir/t.png" --iso 0.3,500 --res 16x16
+grep -q "warning: --iso 500 is above the data's values" "$dir/err" || { echo "FAIL iso-one-above: no warning: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check frames-blank 0 "$brume" render "$dir/seq.####.vdb" --frames 1-3 --res 16x16 -o "$dir/blank.####.png" --tf "50:1,1,1,0;60:1,1,1,0.5"
+[ "$(grep -c 'warning: frame [123]: --tf: ' "$dir/err")" = 3 ] && [ -s "$dir/blank.0003.png" ] ||
+    { echo "FAIL frames-blank: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check slice-misses 1 "$brume" slice "$dir/cloud.vdb" -o "$dir/t.png" --axis z --at 500
+grep -q "misses the volume (its world box is \[" "$dir/err" || { echo "FAIL slice-misses: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check slice-point-outside 1 "$brume" slice "$dir/cloud.vdb" -o "$dir/t.png" --ortho3 --point 500,0,0
+# Options that would change nothing are refused, naming the option as typed.
+check aov-png 2 "$brume" render "$dir/cloud.vdb" -o "$dir/t.png" --aov depth,emission
+grep -q -- "--aov: " "$dir/err" || { echo "FAIL aov-png: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check shade-without-tf 2 "$brume" render "$dir/cloud.vdb" -o "$dir/t.png" --shade on
+grep -q -- "--shade " "$dir/err" || { echo "FAIL shade-without-tf: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check velocity-alone 2 "$brume" render "$dir/moving.vdb" -o "$dir/t.exr" --velocity vel
+grep -q -- "--velocity vel .*--motion-blur" "$dir/err" || { echo "FAIL velocity-alone: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check slice-window-zero 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/t.png" --window 0
+check slice-window-negative 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/t.png" --window -10
+check slice-window-exr 2 "$brume" slice "$dir/cloud.vdb" -o "$dir/t.exr" --window 1
+check iso-decreasing 2 "$brume" render "$dir/cloud.vdb" -o "$dir/t.png" --iso 50,20
+grep -q -- "^brume: --iso 50,20: values must increase strictly" "$dir/err" || { echo "FAIL iso-decreasing: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check sigma-negative 2 "$brume" render "$dir/cloud.vdb" -o "$dir/t.png" --sigma-a -1
+grep -q -- "^brume: --sigma-a -1: must not be negative" "$dir/err" || { echo "FAIL sigma-negative: $(cat "$dir/err")"; fails=$((fails + 1)); }
+# A scene file's own mistakes still name its key.
+printf '{"volumes": [{"file": "cloud.vdb", "medium": {"sigma_a": -1}}]}' >"$dir/badkey.json"
+check scene-key 1 "$brume" render "$dir/badkey.json" -o "$dir/t.png"
+grep -q "sigma_a" "$dir/err" || { echo "FAIL scene-key: $(cat "$dir/err")"; fails=$((fails + 1)); }
 
 echo "$pass passed, $fails failed"
 [ "$fails" = 0 ]

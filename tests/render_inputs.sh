@@ -30,7 +30,7 @@ same vtk "$dir/good.vtk"
 same vti "$dir/good.vti"
 same cube "$dir/good.cube"
 dose=/usr/lib/python3/dist-packages/pydicom/data/test_files/rtdose.dcm
-if [ -e "$dose" ]; then VIEW="--eye 234,244,-500 --look-at 234,244,-727" same dicom "$dose"; elif [ "${CI:-}" = true ]; then fail "python3-pydicom's rtdose.dcm missing under CI=true"; fi
+if [ -e "$dose" ]; then VIEW="--eye -234,-244,-500 --look-at -234,-244,-727" same dicom "$dose"; elif [ "${CI:-}" = true ]; then fail "python3-pydicom's rtdose.dcm missing under CI=true"; fi
 "$brume" convert "$dir/good.nii" "$work/good.nvdb" --quiet
 same nvdb "$work/good.nvdb"
 cp "$dir/good.nii" "$work/no-extension"

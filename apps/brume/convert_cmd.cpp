@@ -61,7 +61,7 @@ int convertCommand(const std::vector<std::string>& args)
         ->type_name("");
     addInputOptions(app, o.input);
     const char* options = "Options";
-    app.add_option("--grid", o.grid, "the .vdb/.nvdb grid to convert (default: the first float grid)")->type_name("NAME")->group(options);
+    app.add_option("--grid", o.grid, "the .vdb/.nvdb grid to convert, by name or #I as brume info numbers them (default: the first float grid)")->type_name("NAME|#I")->group(options);
     app.add_option("--compression", o.compression, "blosc, zip or none, for .vdb and .nvdb")
         ->type_name("C")
         ->default_str("blosc")

@@ -69,8 +69,10 @@ int infoCommand(const std::vector<std::string>& args)
     }
     std::vector<GridInfo> grids = inspectFile(file);
     std::printf("%s: %zu grid%s\n", file.c_str(), grids.size(), grids.size() == 1 ? "" : "s");
-    for (const GridInfo& g : grids) {
-        std::printf("  '%s'  %s  %s\n", g.name.c_str(), g.type.c_str(), g.gridClass.c_str());
+    for (size_t i = 0; i < grids.size(); ++i) {
+        const GridInfo& g = grids[i];
+        // Numbered as --grid #I picks them (a file may hold several grids of one name).
+        std::printf("  #%zu '%s'  %s  %s\n", i, g.name.c_str(), g.type.c_str(), g.gridClass.c_str());
         if (g.isPoints) {
             std::printf("    points         %llu\n", g.pointCount);
             std::string attrs;

@@ -80,7 +80,7 @@ struct SceneOption {
 };
 
 const char* kOutput = "Output and volume";
-const char* kCamera = "Camera (default: perspective on +z of the volume's centre, looking at it, whole volume in view)";
+const char* kCamera = "Camera (default: perspective on +z of the volume's centre, looking at it, whole volume in view; a volume thin along x or y is seen face on)";
 const char* kMedium = "Medium (applied to every volume of a scene)";
 const char* kLights = "Lights (given here, they replace the scene file's lights of that kind)";
 const char* kIntegration = "Integration";
@@ -89,7 +89,7 @@ const char* kTransfer = "Transfer function (direct volume rendering: colour and 
 const SceneOption kSceneOptions[] = {
     {"-o,--output", "FILE", kOutput, "image to write (.exr or .png); required unless the scene names one", "", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.film.output = v.back(); }},
-    {"--grid", "NAME", kOutput, "grid to render", "the first float grid", false,
+    {"--grid", "NAME|#I", kOutput, "grid to render: by name (the first of that name), or #I the I-th grid of the file as brume info numbers them", "the first float grid", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { for (VolumeDesc& d : volumesFor(s, "--grid")) d.grid = v.back(); }},
     {"--velocity", "NAME", kOutput, "vec3 grid of velocities (world units per second) that moves the volume under --motion-blur", "", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { for (VolumeDesc& d : volumesFor(s, "--velocity")) d.medium.velocityGrid = v.back(); }},
@@ -127,7 +127,7 @@ const SceneOption kSceneOptions[] = {
      [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.eye = toVec(parseVec3(v.back(), "--eye")); }},
     {"--look-at", "X,Y,Z", kCamera, "point the camera looks at", "the volume's centre", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.lookAt = toVec(parseVec3(v.back(), "--look-at")); }},
-    {"--up", "X,Y,Z", kCamera, "up direction", "0,1,0", false,
+    {"--up", "X,Y,Z", kCamera, "up direction", "0,1,0 (0,0,1 where a volume thin along x or y is seen face on)", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.up = toVec(parseVec3(v.back(), "--up")); }},
     {"--fov", "DEG", kCamera, "horizontal field of view, perspective", "40", false,
      [](const std::vector<std::string>& v, SceneDesc& s) { s.camera.fovDeg = parseNumber(v.back(), "--fov"); }},
@@ -656,14 +656,36 @@ void applyOverrides(const RenderArgs& ra, SceneDesc& s)
         throw UsageError("--shadow-cache-stride and --no-shadow-cache contradict each other");
     if (ra.noShadowCache && ra.given("--shadow-cache-build"))
         throw UsageError("--shadow-cache-build and --no-shadow-cache contradict each other");
+    const SceneDesc before = s;
     for (const auto& [o, v] : ra.values) o->apply(v, s);
     if (ra.shadowCache) s.integrator.shadowCache = true;
     if (ra.noShadowCache) s.integrator.shadowCache = false;
     try {
         validateScene(s);
     } catch (const ValueError& e) {
+        // The scene file was valid (its reader checks it): an option made it wrong. The message names the
+        // option as typed, not the scene key it sets: the first option after which the scene fails.
+        SceneDesc t = before;
+        for (const auto& [o, v] : ra.values) {
+            o->apply(v, t);
+            try {
+                validateScene(t);
+            } catch (const ValueError& f) {
+                std::string name = o->names, why = f.what();
+                name = name.substr(name.rfind(',') + 1);
+                // The scene's messages start with the key: "volumes[0].medium.sigma_a must ...", "camera: ...".
+                const size_t key = why.find_first_of(" :");
+                if (key != std::string::npos) why = why.substr(why[key] == ':' ? key + 2 : key + 1);
+                throw UsageError(name + " " + v.back() + ": " + why);
+            }
+        }
         throw UsageError(e.what());
     }
+    for (size_t i = 0; i < s.volumes.size(); ++i)
+        if (!s.volumes[i].medium.velocityGrid.empty() && !s.motionBlur)
+            throw UsageError((ra.given("--velocity") ? "--velocity " + s.volumes[i].medium.velocityGrid
+                                                     : "volumes[" + std::to_string(i) + "].medium.velocity_grid") +
+                             " moves the volume over a shutter, which only motion blur opens: give --motion-blur OPEN,CLOSE too");
 }
 
 std::string human(double v)
@@ -1179,7 +1201,8 @@ int renderWith(const RenderArgs& ra)
     cam = frameBox(lo, hi, cd.type, cd.fovDeg, cd.width, cd.height);
     if (cd.lookAt) cam.lookAt = *cd.lookAt;
     if (cd.eye) cam.eye = *cd.eye;
-    cam.up = cd.up;
+    // The framed view's up (+z where a thin volume is seen along x or y) unless an up or an eye is given.
+    if (cd.eye || ra.given("--up") || cd.up != glm::dvec3(0, 1, 0)) cam.up = cd.up;
     if (cd.orthoWidth) cam.orthoWidth = *cd.orthoWidth;
     try {
         cam.prepare();
@@ -1302,8 +1325,20 @@ int renderWith(const RenderArgs& ra)
     } catch (const ValueError& e) {
         throw UsageError(e.what());
     }
+    // Settings that cannot draw anything of this data: refused, naming its values; a frame of a sequence
+    // may be legitimately blank (the smoke has not started), so there it is a warning.
+    if (!ra.quiet)
+        for (const std::string& w : plan.warnings) std::fprintf(stderr, "brume: warning: %s\n", w.c_str());
+    if (!plan.blank.empty()) {
+        if (!ra.frame) throw ValueError(plan.blank);
+        if (!ra.quiet) std::fprintf(stderr, "brume: warning: frame %d: %s\n", *ra.frame, plan.blank.c_str());
+    }
     if (!ra.error.empty() && !ra.dryRun) plan = chooseForError(ra, scene, loaded, plan, cam, opts);
     if (gpu && !scene.film.aovs.empty()) throw UsageError("--aov: the layers are written by the CPU path (no --device gpu)");
+    std::string outExt = scene.film.output.substr(std::min(scene.film.output.size(), scene.film.output.rfind('.') + 1));
+    for (char& c : outExt) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (!scene.film.aovs.empty() && outExt != "exr")
+        throw UsageError("--aov: the layers are written as channels of an EXR; " + scene.film.output + " is not one (write OUT.exr)");
     // What the GPU does with the plan, or its refusal, before any note.
     const std::vector<std::string> gpuLines = gpu ? gpuExplain(plan, *gpu) : std::vector<std::string>{};
     if (!ra.quiet && !ra.explain)

@@ -5,6 +5,7 @@
 #include "brume/core/parse.h"
 #include "brume/io/image.h"
 #include "brume/render/reslice.h"
+#include "brume/scene/camera.h"
 #include "brume/scene/transfer.h"
 #include "brume/volume/volume.h"
 #include "commands.h"
@@ -39,19 +40,43 @@ float displayToLinear(double d)
     return float(d <= 0.04045 ? d / 12.92 : std::pow((d + 0.055) / 1.055, 2.4));
 }
 
+// Whether the view's plane passes through the data's voxels (their index box, voxel extents, in world).
+bool planeMeetsData(const Volume& vol, const SliceView& s)
+{
+    if (!vol.tree.hasDensity()) return true;  // an empty volume: its own message elsewhere
+    const glm::dvec3 n = glm::cross(s.u, s.v);
+    const glm::dvec3 a(vol.tree.densityMin.x - 0.5, vol.tree.densityMin.y - 0.5, vol.tree.densityMin.z - 0.5);
+    const glm::dvec3 b(vol.tree.densityMax.x + 0.5, vol.tree.densityMax.y + 0.5, vol.tree.densityMax.z + 0.5);
+    bool below = false, above = false;
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 p((c & 1) ? b.x : a.x, (c & 2) ? b.y : a.y, (c & 4) ? b.z : a.z);
+        const double d = glm::dot(glm::dvec3(vol.worldFromIndex * glm::dvec4(p, 1.0)) - s.centre, n);
+        below = below || d <= 0.0;
+        above = above || d >= 0.0;
+    }
+    return below && above;
+}
+
+std::string boxText(const glm::dvec3& lo, const glm::dvec3& hi)
+{
+    char b[200];
+    std::snprintf(b, sizeof b, "[%g, %g, %g] .. [%g, %g, %g]", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
+    return b;
+}
+
 } // namespace
 
 int sliceCommand(const std::vector<std::string>& args)
 {
     std::string file, output, grid, axis, plane, up, point, res, filter = "trilinear", colormap = "gray", tfSpec;
-    double at = std::nan(""), pixel = 0.0, window = 0.0, level = std::nan("");
+    double at = std::nan(""), pixel = 0.0, window = std::nan(""), level = std::nan("");
     bool ortho3 = false, quiet = false;
     InputOptions how;
     CLI::App app(kSliceAbout, "brume slice");
     setUpCommand(app);
     app.add_option("FILE", file, "a volume file")->required()->type_name("");
     app.add_option("-o,--output", output, "OUT.png (windowed, coloured) or OUT.exr (raw values)")->required()->type_name("OUT");
-    app.add_option("--grid", grid, "the grid to read (default: the first float grid)")->type_name("NAME");
+    app.add_option("--grid", grid, "the grid to read, by name or #I as brume info numbers them (default: the first float grid)")->type_name("NAME|#I");
     app.add_option("--axis", axis, "x, y or z: the plane perpendicular to it (x: right +y, up +z; y: right +x, up +z; z: "
                                    "right +x, up +y)")->type_name("x|y|z");
     app.add_option("--at", at, "the plane's world coordinate along --axis (default: the volume's centre)")->type_name("W");
@@ -79,7 +104,7 @@ int sliceCommand(const std::vector<std::string>& args)
     if (!axis.empty() && axis != "x" && axis != "y" && axis != "z") throw UsageError("slice: --axis: expected x, y or z, got '" + axis + "'");
     if (filter != "nearest" && filter != "trilinear") throw UsageError("slice: --filter: expected nearest or trilinear, got '" + filter + "'");
     if (!(pixel >= 0.0) || !std::isfinite(pixel)) throw UsageError("slice: --pixel-size must be positive");
-    if (!(window >= 0.0) || !std::isfinite(window)) throw UsageError("slice: --window must be positive");
+    if (!std::isnan(window) && (!(window > 0.0) || !std::isfinite(window))) throw UsageError("slice: --window must be positive");
     int rw = 0, rh = 0;
     if (!res.empty()) {
         if (pixel > 0.0) throw UsageError("slice: give --pixel-size or --res, not both");
@@ -103,10 +128,26 @@ int sliceCommand(const std::vector<std::string>& args)
     }
     const std::string ext = output.size() > 4 ? output.substr(output.size() - 4) : "";
     if (ext != ".png" && ext != ".exr") throw UsageError("slice: the output must be .png or .exr, got '" + output + "'");
+    // Options that would change nothing are refused, naming them.
+    const bool shaped = !std::isnan(window) || !std::isnan(level) || app.count("--colormap") > 0;
+    if (ext == ".exr" && (shaped || !tfSpec.empty()))
+        throw UsageError(std::string("slice: ") + (tfSpec.empty() ? "--window, --level and --colormap shape" : "--tf shapes") +
+                         " a PNG's colours; an EXR holds the raw values (write OUT.png)");
+    if (!tfSpec.empty() && shaped) throw UsageError("slice: --tf colours the values itself: it takes no --window, --level or --colormap");
+    if (!point.empty() && !ortho3) throw UsageError("slice: --point is the point --ortho3's planes pass through (give --ortho3, or --plane)");
+    if (!up.empty() && plane.empty()) throw UsageError("slice: --up orients an oblique --plane");
     checkWritable(output);
 
     how.keepNegative = true;  // a slice shows true values (a scan's part below 0 is stored shifted)
     const Volume vol = readVolume(file, grid, how);
+    if (!quiet) {
+        for (const std::string& n : vol.notes) std::fprintf(stderr, "brume: %s\n", n.c_str());
+        const SanitizeReport& bad = vol.sanitized;
+        if (bad.total())
+            std::fprintf(stderr, "brume: warning: %zu voxels of %s '%s' are shown as 0 (%zu NaN, %zu infinite, %zu below 0 where the "
+                         "grid's empty value, its background, is 0)\n", bad.total(), vol.file.c_str(), vol.gridName.c_str(), bad.nan,
+                         bad.infinite, bad.negative);
+    }
     const Filter f = filter == "nearest" ? Filter::Nearest : Filter::Trilinear;
     glm::dvec3 lo, hi;
     vol.densityBoundsWorld(false, lo, hi);
@@ -124,12 +165,17 @@ int sliceCommand(const std::vector<std::string>& args)
             if (up.empty() && glm::length(glm::cross(glm::normalize(n), u)) < 1e-6) u = glm::dvec3(0, 1, 0);
             views.push_back(planeView(vol, p, n, u, pixel, rw, rh));
         } else {
-            const int a = axis.empty() ? 2 : axis[0] - 'x';
+            const int a = axis.empty() ? viewAxis(lo, hi) : axis[0] - 'x';  // a thin volume face on
             views.push_back(axisView(vol, a, std::isnan(at) ? centre[a] : at, pixel, rw, rh));
         }
     } catch (const ValueError& e) {
         throw UsageError(e.what());
     }
+    // A plane that misses the data shows nothing but the outside: refused, naming the data's box.
+    for (const SliceView& s : views)
+        if (!planeMeetsData(vol, s))
+            throw ValueError(ortho3 ? "slice: --point " + point + " lies outside the data: a plane through it misses the volume, whose world box is " + boxText(lo, hi)
+                                    : "slice: the plane misses the volume (its world box is " + boxText(lo, hi) + "): nothing to show");
     // One image: the views side by side, top-aligned.
     int width = 0, height = 0;
     for (const SliceView& s : views) {
@@ -148,7 +194,7 @@ int sliceCommand(const std::vector<std::string>& args)
     for (float& v : values) v = float(v + vol.valueOffset);  // true values (outside the data: its minimum, or 0)
     const Range r = vol.tree.valueRange();
     const double vlo = std::min(0.0, double(r.lo)) + vol.valueOffset, vhi = double(r.hi) + vol.valueOffset;
-    const double w = window > 0.0 ? window : std::max(1e-30, vhi - vlo);
+    const double w = !std::isnan(window) ? window : std::max(1e-30, vhi - vlo);
     const double l = std::isnan(level) ? vlo + 0.5 * w : level;
     if (ext == ".exr") {
         writeValueExr(output, width, height, values, "Y");
@@ -169,7 +215,7 @@ int sliceCommand(const std::vector<std::string>& args)
     if (!quiet) {
         const SliceView& s = views.front();
         std::printf("brume: wrote %s: %dx%d, pixel %g, %s, %s filter%s\n", output.c_str(), width, height, s.pixel,
-                    ortho3 ? "three orthogonal planes" : !plane.empty() ? "oblique plane" : ("axis " + (axis.empty() ? std::string("z") : axis)).c_str(),
+                    ortho3 ? "three orthogonal planes" : !plane.empty() ? "oblique plane" : ("axis " + (axis.empty() ? std::string(1, char('x' + viewAxis(lo, hi))) : axis)).c_str(),
                     filter.c_str(), ext == ".exr" ? ", raw values in channel Y" : tf ? ", through the transfer function" : (", window " + std::to_string(w) + " level " + std::to_string(l)).c_str());
     }
     return 0;

@@ -5,6 +5,7 @@
 #include "from_grid.h"
 #include "read_grids.h"
 #include "vdb_log.h"
+#include "winding.h"
 
 #define NANOVDB_USE_ZIP
 #define NANOVDB_USE_BLOSC
@@ -62,27 +63,25 @@ openvdb::math::Transform::Ptr transformFrom(const glm::dmat4& m, const std::stri
     }
 }
 
-// Every voxel that is not the background 0 becomes an active voxel (NaN kept only with --keep-nan). With
-// `shift` and values below 0, every value is stored less the minimum (which becomes the empty background),
-// the minimum kept in the grid's metadata kValueOffset.
-const char* kValueOffset = "brume_value_offset";
-FloatGrid::Ptr gridFromDense(const DenseGrid& d, const std::string& path, bool shift)
+// A dense array as a grid of its true values. Its lowest value, where that is below 0 (CT air at -1024 HU),
+// is the background (the empty value outside the data), else 0; every voxel that is not the background
+// becomes an active voxel (NaN kept only with --keep-nan). Loading such a grid as values stores it less its
+// background (volumeFromGrid), so .vdb, .nvdb and the scan itself render alike.
+FloatGrid::Ptr gridFromDense(const DenseGrid& d, const std::string& path)
 {
-    auto grid = FloatGrid::create(0.f);
-    grid->setTransform(transformFrom(d.worldFromIndex, path));
-    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
     float lowest = 0.f;
-    if (shift)
-        for (float v : d.values)
-            if (std::isfinite(v)) lowest = std::min(lowest, v);
+    for (float v : d.values)
+        if (std::isfinite(v)) lowest = std::min(lowest, v);
+    auto grid = FloatGrid::create(lowest);
+    grid->setTransform(transformFrom(d.worldFromIndex, path));
+    grid->setGridClass(lowest < 0.f ? openvdb::GRID_UNKNOWN : openvdb::GRID_FOG_VOLUME);
     auto acc = grid->getAccessor();
     for (int64_t k = 0; k < d.n[2]; ++k)
         for (int64_t j = 0; j < d.n[1]; ++j)
             for (int64_t i = 0; i < d.n[0]; ++i) {
-                const float v = d.at(i, j, k) - lowest;
-                if (v != 0.f) acc.setValue(openvdb::Coord(int(i), int(j), int(k)), v);
+                const float v = d.at(i, j, k);
+                if (v != lowest) acc.setValue(openvdb::Coord(int(i), int(j), int(k)), v);
             }
-    if (lowest < 0.f) grid->insertMeta(kValueOffset, openvdb::FloatMetadata(lowest));
     return grid;
 }
 
@@ -153,6 +152,40 @@ void enclosedVolume(const TriMesh& m, double& volume, double& area)
     volume = std::abs(volume);  // an inside-out mesh encloses the same volume
 }
 
+// How much a closed mesh bends, for the volume check (gridFromMesh): the sum over edges shared by two
+// triangles of length x (psi + 2 tan(psi / 2)), psi the angle between their normals. tan is capped at 160
+// degrees: a sharper edge loses at most the voxels within h of it, h^2 per unit length.
+double edgeBending(const TriMesh& m)
+{
+    std::vector<std::pair<uint64_t, uint32_t>> edges;  // (sorted vertex pair, triangle)
+    edges.reserve(m.triangles.size() * 3);
+    for (uint32_t t = 0; t < m.triangles.size(); ++t)
+        for (int e = 0; e < 3; ++e) {
+            const uint32_t a = m.triangles[t][e], b = m.triangles[t][(e + 1) % 3];
+            edges.push_back({uint64_t(std::min(a, b)) << 32 | std::max(a, b), t});
+        }
+    std::sort(edges.begin(), edges.end());
+    auto normal = [&](uint32_t t) {
+        const glm::uvec3& f = m.triangles[t];
+        const glm::dvec3 a(m.points[f.x]), b(m.points[f.y]), c(m.points[f.z]);
+        return glm::cross(b - a, c - a);
+    };
+    const double tanCap = std::tan(80.0 * M_PI / 180.0);
+    double sum = 0.0;
+    for (size_t i = 0; i < edges.size();) {
+        size_t j = i;
+        while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+        if (j - i == 2) {
+            const glm::dvec3 n0 = normal(edges[i].second), n1 = normal(edges[i + 1].second);
+            const double psi = std::atan2(glm::length(glm::cross(n0, n1)), glm::dot(n0, n1));  // 0 where one is degenerate
+            const glm::dvec3 a(m.points[edges[i].first >> 32]), b(m.points[edges[i].first & 0xffffffffu]);
+            sum += glm::length(b - a) * (psi + 2.0 * std::min(std::tan(0.5 * psi), tanCap));
+        }
+        i = j;
+    }
+    return sum;
+}
+
 // The volume inside a level set (distances in world units, voxel size h): each voxel counts the fraction
 // clamp(1/2 - phi / h, 0, 1) of itself, which is 0 or 1 for every voxel whose cube the surface misses.
 double insideVolume(const FloatGrid& g)
@@ -186,9 +219,18 @@ FloatGrid::Ptr gridFromMesh(const TriMesh& m, const InputOptions& o, ConvertRepo
     const size_t bad = badEdges(m);
     if (bad)
         rep.notes.push_back("warning: " + path + ": the mesh is open or non-manifold (" + std::to_string(bad) +
-                            " edges not shared by exactly two triangles); its inside may be wrong and cannot be checked");
+                            " edges not shared by exactly two triangles); inside decided by the generalized winding number "
+                            "(|w| >= 1/2, holes capped where w crosses 1/2), not checked against a volume");
     if (m.degenerate)
         rep.notes.push_back("note: " + path + ": " + std::to_string(m.degenerate) + " triangles with a repeated corner dropped");
+    rep.triangles = m.triangles.size();
+    // OpenVDB's sign flood fill needs a closed surface: through a hole the outside's sign runs inside (and
+    // how much depends on the voxel size). Closed meshes keep it: it is exact for them and faster.
+    if (bad) {
+        FloatGrid::Ptr grid = windingLevelSet(m, vs, o.halfWidth);
+        if (o.fog) openvdb::tools::sdfToFogVolume(*grid);
+        return grid;
+    }
     auto xf = openvdb::math::Transform::createLinearTransform(vs);
     std::vector<openvdb::Vec3s> pts;
     pts.reserve(m.points.size());
@@ -196,25 +238,37 @@ FloatGrid::Ptr gridFromMesh(const TriMesh& m, const InputOptions& o, ConvertRepo
     std::vector<openvdb::Vec3I> tris;
     tris.reserve(m.triangles.size());
     for (const glm::uvec3& t : m.triangles) tris.emplace_back(t.x, t.y, t.z);
-    rep.triangles = tris.size();
     FloatGrid::Ptr grid = openvdb::tools::meshToLevelSet<FloatGrid>(*xf, pts, tris, float(o.halfWidth));
-    if (!bad) {
-        // A closed mesh's level set must enclose the mesh's own volume. Only voxels whose cube the surface
-        // crosses can disagree, and they lie within sqrt(3) h of it: at most 2 sqrt(3) h A of volume, taken
-        // as 4 h A to cover the curvature terms of Steiner's tube formula.
-        rep.meshVolume = volume;
-        rep.gridVolume = insideVolume(*grid);
-        rep.volumeBound = 4.0 * vs * area;
-        if (std::abs(rep.gridVolume - volume) > rep.volumeBound && o.checkVolume) {
-            char b[768];
-            std::snprintf(b, sizeof b,
-                          "%s: the conversion encloses %.6g but the mesh encloses %.6g (cubic world units); at voxel size %g "
-                          "they may differ by %.3g at most, so the result is wrong and nothing was written. The mesh may "
-                          "intersect itself or have pieces facing opposite ways: repair it, or try another --voxel-size "
-                          "(--no-volume-check writes it anyway)",
-                          path.c_str(), rep.gridVolume, volume, vs, rep.volumeBound);
-            throw IoError(b);
-        }
+    // A closed mesh's level set must enclose the mesh's own volume. insideVolume counts the ramp
+    // clamp(1/2 - phi / h, 0, 1), whose excess outside a plane equals its shortfall inside; what separates
+    // the two is the lattice sampling the ramp's kinks, and bends.
+    // - A plane with normal (p, q, r) in lowest integers meets the voxel centres in layers h / |(p, q, r)|
+    //   apart, and is off by at most that spacing squared / 8h per unit area: 0 when axis-aligned, h / 16 at
+    //   most (a face diagonal, (1, 1, 0)), 0 on average over positions.
+    // - An edge of length L whose normals turn by psi: offset surfaces at distance s gain s L psi of area
+    //   outside (rounded) and lose 2 s L tan(psi / 2) inside (mitred), and the ramp's first moment over each
+    //   half voxel is h^2 / 48, so the edge adds L h^2 (psi + 2 tan(psi / 2)) / 48 on average (a smooth
+    //   surface: h^2 / 24 x its integrated mean curvature), h^2 / 4 per unit length for a right angle
+    //   through voxel centres.
+    // The bound is h A / 16 + h^2 / 8 x the edge sum with psi unsigned (edgeBending), plus float rounding
+    // of index-space positions (8 ulp of the largest index coordinate, over the area). Measured, |grid -
+    // mesh| over it: rotated cubes, spheres, the Stanford bunny and dragon at 3 to 500 voxels across
+    // 0.005..0.14; an octahedron, a tetrahedron, a 45-degree prism, a slab and a cube with corners, edges or
+    // faces on voxel centres up to 0.41 (2 voxels across). A missing or doubled piece is far more.
+    double largest = 0.0;
+    for (const glm::vec3& p : m.points) largest = std::max({largest, std::abs(p.x / vs), std::abs(p.y / vs), std::abs(p.z / vs)});
+    rep.meshVolume = volume;
+    rep.gridVolume = insideVolume(*grid);
+    rep.volumeBound = vs * area / 16.0 + vs * vs / 8.0 * edgeBending(m) + 8.0 * 0x1p-24 * largest * vs * area;
+    if (std::abs(rep.gridVolume - volume) > rep.volumeBound && o.checkVolume) {
+        char b[768];
+        std::snprintf(b, sizeof b,
+                      "%s: the conversion encloses %.6g but the mesh encloses %.6g (cubic world units); at voxel size %g "
+                      "they may differ by %.3g at most, so the result is wrong and nothing was written. The mesh may "
+                      "intersect itself or have pieces facing opposite ways: repair it, or try another --voxel-size "
+                      "(--no-volume-check writes it anyway)",
+                      path.c_str(), rep.gridVolume, volume, vs, rep.volumeBound);
+        throw IoError(b);
     }
     if (o.fog) openvdb::tools::sdfToFogVolume(*grid);  // interior 1, a linear ramp across the inner band
     return grid;
@@ -224,7 +278,7 @@ FloatGrid::Ptr gridFromVdb(const std::string& path, const std::string& gridName,
 {
     openvdb::GridPtrVecPtr grids = readGridsChecked(path);
     std::vector<std::string> notes;
-    FloatGrid::Ptr g = asDensityGrid(chooseDensityGrid(*grids, gridName, path), path, o, notes);
+    FloatGrid::Ptr g = asDensityGrid(chooseDensityGrid(*grids, gridName, path, &notes), path, o, notes);
     for (const std::string& n : notes) rep.notes.push_back("note: " + path + ": " + n);
     return g;
 }
@@ -235,7 +289,8 @@ FloatGrid::Ptr gridFromNanoVdb(const std::string& path, const std::string& name)
     if (stat(path.c_str(), &st) != 0) throw IoError(path + ": no such file");
     nanovdb::GridHandle<> handle;
     try {
-        handle = name.empty() ? nanovdb::io::readGrid(path) : nanovdb::io::readGrid(path, name);
+        size_t index = 0;
+        handle = name.empty() ? nanovdb::io::readGrid(path) : gridIndex(name, index) ? nanovdb::io::readGrid(path, uint64_t(index)) : nanovdb::io::readGrid(path, name);
     } catch (const std::exception& e) {
         throw IoError(path + ": cannot read as a NanoVDB file: " + std::string(e.what()));
     }
@@ -247,6 +302,16 @@ FloatGrid::Ptr gridFromNanoVdb(const std::string& path, const std::string& name)
     auto base = nanovdb::nanoToOpenVDB(*g);
     auto f = openvdb::gridPtrCast<FloatGrid>(base);
     if (!f) throw IoError(path + ": the NanoVDB grid did not convert to a float grid");
+    // NanoVDB 32.4's nanoToOpenVDB transposes the rotation (its map holds world = mMatD * index, row-major,
+    // and it transposes that once more): the transform is taken from the map itself. OpenVDB multiplies
+    // row vectors, so its matrix is mMatD's transpose with the translation in the last row.
+    const nanovdb::Map& map = g->map();
+    openvdb::Mat4d m = openvdb::Mat4d::identity();
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) m(c, r) = map.mMatD[3 * r + c];
+        m(3, r) = map.mVecD[r];
+    }
+    f->setTransform(openvdb::math::Transform::createLinearTransform(m));
     return f;
 }
 
@@ -287,7 +352,7 @@ FloatGrid::Ptr readInput(const std::string& in, const std::string& gridName, con
         if ((d.nan || d.infinite) && !o.keepNaN)
             throw IoError(in + ": " + std::to_string(d.nan) + " NaN and " + std::to_string(d.infinite) +
                           " infinite values (--keep-nan keeps them)");
-        grid = gridFromDense(d, in, o.keepNegative);
+        grid = gridFromDense(d, in);
         grid->setName("density");
         return grid;
     } catch (const openvdb::Exception& e) {
@@ -350,6 +415,9 @@ FloatGrid::Ptr apply(FloatGrid::Ptr grid, const ConvertOp& op, ConvertReport& re
         const double lo = op.v[0], hi = op.v[1];
         for (auto it = grid->beginValueOn(); it; ++it)
             it.setValue(float(std::clamp((double(*it) - lo) / (hi - lo), 0.0, 1.0)));
+        // The result is a density in [0, 1]: what was empty (the background) stays empty, 0.
+        if (bg != 0.f) openvdb::tools::changeBackground(grid->tree(), 0.f);
+        if (grid->getGridClass() == openvdb::GRID_UNKNOWN) grid->setGridClass(openvdb::GRID_FOG_VOLUME);
         return grid;
     }
     case K::Clip: {
@@ -434,7 +502,8 @@ std::string inputFormat(const std::string& path, const std::string& from)
     const std::string p = lower(path);
     if (endsWith(p, ".vdb")) return "vdb";
     if (endsWith(p, ".nvdb")) return "nvdb";
-    if (endsWith(p, ".nii") || endsWith(p, ".nii.gz") || endsWith(p, ".hdr") || endsWith(p, ".img")) return "nifti";
+    for (const char* n : {".nii", ".hdr", ".img"})
+        if (endsWith(p, n) || endsWith(p, std::string(n) + ".gz")) return "nifti";
     if (endsWith(p, ".nrrd") || endsWith(p, ".nhdr")) return "nrrd";
     if (endsWith(p, ".mrc") || endsWith(p, ".map") || endsWith(p, ".ccp4") || endsWith(p, ".mrcs")) return "mrc";
     if (endsWith(p, ".dcm") || endsWith(p, ".dicom")) return "dicom";
@@ -477,7 +546,7 @@ std::vector<std::string> describeInput(const std::string& in, const ConvertOptio
         std::snprintf(b, sizeof b, "%s: mesh, %zu vertices (welded), %zu triangles, bounds [%g, %g, %g] .. [%g, %g, %g], %zu open or non-manifold edges",
                       in.c_str(), m.points.size(), m.triangles.size(), lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, bad);
         lines.push_back(b);
-        if (bad) std::snprintf(b, sizeof b, "  surface area %.6g; open, so it encloses no definite volume", area);
+        if (bad) std::snprintf(b, sizeof b, "  surface area %.6g; open or non-manifold: no volume of its own, its inside is where the generalized winding number is at least 1/2", area);
         else std::snprintf(b, sizeof b, "  surface area %.6g; closed, enclosing a volume of %.6g", area, volume);
         lines.push_back(b);
         if (m.degenerate) lines.push_back("  " + std::to_string(m.degenerate) + " triangles with a repeated corner dropped");
@@ -537,6 +606,9 @@ ConvertReport convertFile(const std::string& in, const std::string& out, const C
     FloatGrid::Ptr grid = readInput(in, o.grid, o.input, rep, o.moreInputs);
     if (!o.name.empty()) grid->setName(o.name);
     for (const ConvertOp& op : o.ops) grid = apply(grid, op, rep);
+    if (grid->background() < 0.f && grid->getGridClass() != openvdb::GRID_LEVEL_SET)
+        rep.notes.push_back("note: " + in + ": values below 0 kept (down to " + std::to_string(grid->background()) +
+                            "): that minimum is the grid's background, its empty value outside the data");
     describe(*grid, rep);
     writeOutput(grid, out, o);
     return rep;
@@ -561,13 +633,7 @@ Volume readVolume(const std::string& path, const std::string& gridName, const In
     const auto start = std::chrono::steady_clock::now();
     FloatGrid::Ptr grid = readInput(path, gridName, how, rep);
     const auto read = std::chrono::steady_clock::now();
-    Volume vol = volumeFromGrid(*grid, path);
-    if (auto offset = grid->getMetadata<openvdb::FloatMetadata>(kValueOffset)) {
-        vol.valueOffset = offset->value();
-        vol.notes.push_back("note: " + path + ": values below 0 (down to " + std::to_string(vol.valueOffset) +
-                            "): stored less that minimum, which is empty space; transfer functions, isovalues and slices read "
-                            "the true values");
-    }
+    Volume vol = volumeFromGrid(*grid, path, how.keepNegative);
     vol.notes.insert(vol.notes.begin(), rep.notes.begin(), rep.notes.end());
     vol.loadTimes.read = std::chrono::duration<double>(read - start).count();
     vol.loadTimes.build = std::chrono::duration<double>(std::chrono::steady_clock::now() - read).count();

@@ -55,6 +55,11 @@ DenseGrid readDicom(const std::vector<std::string>& paths, const std::string& se
 std::vector<std::string> listDicomSeries(const std::vector<std::string>& paths);
 TriMesh readMesh(const std::string& path);
 
+// brume's world for medical data is RAS (+x the patient's right, +y anterior, +z superior, as NIfTI and 3D
+// Slicer): a reader whose format places voxels in another patient frame flips the world axes that differ
+// (`flip[a]`: world axis a negated; DICOM's LPS is {true, true, false}) and says so in `about`.
+void toRas(DenseGrid& g, const bool flip[3], const std::string& frame);
+
 // Counts NaN and infinite values (they are kept in the array; the caller decides).
 void countNonFinite(DenseGrid& g);
 

@@ -2,7 +2,7 @@
 // syntax it has a codec for (JPEG baseline and lossless, JPEG-LS, JPEG 2000, RLE, deflate). brume groups
 // the files by series, sorts the slices of one series by Image Position (Patient) along the slice normal
 // (never by file name), places them in patient coordinates (DICOM's LPS, millimetres: +x to the patient's
-// left, +y posterior, +z towards the head), with voxel (i, j, k)'s centre at the first slice's position +
+// left, +y posterior, +z towards the head; then as RAS, brume's patient frame, dense.h), with voxel (i, j, k)'s centre at the first slice's position +
 // i * row direction * column spacing + j * column direction * row spacing + k * the step between slices,
 // which may be oblique (a tilted gantry shears the grid, exactly), and applies rescale slope and intercept
 // (and an RT dose's Dose Grid Scaling).
@@ -31,6 +31,7 @@
 namespace brume {
 namespace {
 
+const bool kLps[3] = {true, true, false};  // LPS -> RAS: x and y negated
 const gdcm::Tag kSeries(0x0020, 0x000e), kModality(0x0008, 0x0060), kDescription(0x0008, 0x103e), kPosition(0x0020, 0x0032),
     kOrientation(0x0020, 0x0037), kFrames(0x0028, 0x0008), kRows(0x0028, 0x0010), kColumns(0x0028, 0x0011);
 
@@ -125,9 +126,11 @@ std::vector<float> pixels(const std::string& file, size_t expect, std::vector<do
     {
         // GDCM reads a file cut short with zeros for what is missing ("Incomplete Pixel Data"): the
         // dataset it holds is then longer than the file.
+        // A file without the 128-byte preamble and "DICM" (raw implicit little endian, as older archives
+        // hold) has none of the 132 bytes GetFullLength counts for them.
         const bool implicit = f.GetHeader().GetDataSetTransferSyntax().IsImplicit();
-        const uint64_t length = uint64_t(implicit ? ds.GetLength<gdcm::ImplicitDataElement>() : ds.GetLength<gdcm::ExplicitDataElement>()) +
-                                uint64_t(f.GetHeader().GetFullLength());
+        const uint64_t header = uint64_t(f.GetHeader().GetFullLength()) - (f.GetHeader().GetPreamble().IsEmpty() ? 132u : 0u);
+        const uint64_t length = uint64_t(implicit ? ds.GetLength<gdcm::ImplicitDataElement>() : ds.GetLength<gdcm::ExplicitDataElement>()) + header;
         if (length > uint64_t(st.st_size))
             throw IoError(file + ": truncated: its elements need " + std::to_string(length) + " bytes, the file has " +
                           std::to_string(uint64_t(st.st_size)));
@@ -159,6 +162,16 @@ std::vector<float> pixels(const std::string& file, size_t expect, std::vector<do
                       " are not read");
     }
     if (buf.size() < count * scalarBytes(type)) throw IoError(file + ": the pixel data is shorter than its dimensions need (truncated?)");
+    // Frames in time (a cine: the Frame Increment Pointer names Frame Time or Frame Time Vector) are not a
+    // volume; GDCM would take the frame time as the slice step.
+    if (d[2] > 1 && ds.FindDataElement(gdcm::Tag(0x0028, 0x0009))) {
+        gdcm::Attribute<0x0028, 0x0009> fip;
+        fip.SetFromDataElement(ds.GetDataElement(gdcm::Tag(0x0028, 0x0009)));
+        for (unsigned i = 0; i < fip.GetNumberOfValues(); ++i)
+            if (fip.GetValue(i) == gdcm::Tag(0x0018, 0x1063) || fip.GetValue(i) == gdcm::Tag(0x0018, 0x1065))
+                throw IoError(file + ": a time series (" + std::to_string(d[2]) + " frames in time: its Frame Increment Pointer is Frame "
+                              "Time), not a 3-D volume; brume reads volumes");
+    }
     std::vector<float> out(count);
     decodeScalars(reinterpret_cast<const unsigned char*>(buf.data()), count, type, __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__, out.data());
     std::vector<double> rescale = gdcm::ImageHelper::GetRescaleInterceptSlopeValue(f);  // {intercept, slope}
@@ -260,7 +273,6 @@ DenseGrid readDicom(const std::vector<std::string>& paths, const std::string& se
     if (!bySeries.count(uid)) throw IoError(first + ": no series " + uid + " among its DICOM files");
     std::vector<std::string> chosen = bySeries[uid];
     DenseGrid g;
-    g.about.push_back("  patient coordinates (DICOM LPS, millimetres): +x to the patient's left, +y posterior, +z towards the head");
     g.about.push_back("  series " + describe(uid));
     for (const auto& [u, fs] : bySeries)
         if (u != uid) g.about.push_back("  also series " + describe(u) + " (--series UID reads it)");
@@ -290,6 +302,7 @@ DenseGrid readDicom(const std::vector<std::string>& paths, const std::string& se
         g.worldFromIndex[1] = glm::dvec4(col * spacing[1], 0.0);
         g.worldFromIndex[2] = glm::dvec4(normal * dz, 0.0);
         g.worldFromIndex[3] = glm::dvec4(origin[0], origin[1], origin[2], 1.0);
+        toRas(g, kLps, "DICOM LPS (millimetres)");
         countNonFinite(g);
         return g;
     }
@@ -351,6 +364,7 @@ DenseGrid readDicom(const std::vector<std::string>& paths, const std::string& se
     g.worldFromIndex[1] = glm::dvec4(col * spacing[1], 0.0);
     g.worldFromIndex[2] = glm::dvec4(step, 0.0);
     g.worldFromIndex[3] = glm::dvec4(slices.front().position, 1.0);
+    toRas(g, kLps, "DICOM LPS (millimetres)");
     countNonFinite(g);
     return g;
 }

@@ -103,6 +103,9 @@ DenseGrid readMetaImage(const std::string& path)
         g.worldFromIndex[3][a] = offset[size_t(a)];
     }
     if (h.count("AnatomicalOrientation")) g.about.push_back("  anatomical orientation " + h["AnatomicalOrientation"] + " (as the header says)");
+    // MetaImage is ITK's format, whose physical space is LPS (as 3D Slicer reads it): as RAS (dense.h).
+    const bool lps[3] = {true, true, false};
+    toRas(g, lps, "ITK physical space (LPS)");
     // The data: attached (LOCAL), or one detached file.
     const size_t count = size_t(g.n[0] * g.n[1] * g.n[2]), bytes = count * scalarBytes(type->second);
     std::string file = h["ElementDataFile"];

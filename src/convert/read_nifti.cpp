@@ -125,7 +125,8 @@ DenseGrid readNifti(const std::string& path)
         znzFile f = znzopen(img->iname, "rb", nifti_is_gzfile(img->iname));
         if (znz_isnull(f)) throw IoError(path + ": cannot reopen " + img->iname);
         std::vector<unsigned char> raw(n * size_t(img->nbyper));
-        bool ok = znzseek(f, znz_off_t(img->iname_offset), SEEK_SET) == 0 && znzread(raw.data(), 1, raw.size(), f) == raw.size();
+        // znzseek returns fseek's 0 for a plain file but gzseek's new offset for a gzipped one: -1 is its failure.
+        bool ok = znzseek(f, znz_off_t(img->iname_offset), SEEK_SET) >= 0 && znzread(raw.data(), 1, raw.size(), f) == raw.size();
         znzclose(f);
         if (!ok) throw IoError(path + ": the voxel data is shorter than the header says (truncated?)");
         if (img->byteorder != nifti_short_order()) {
@@ -149,6 +150,14 @@ DenseGrid readNifti(const std::string& path)
     }
     countNonFinite(g);
     return g;
+}
+
+void toRas(DenseGrid& g, const bool flip[3], const std::string& frame)
+{
+    for (int r = 0; r < 3; ++r)
+        if (flip[r])
+            for (int c = 0; c < 4; ++c) g.worldFromIndex[c][r] = 0.0 - g.worldFromIndex[c][r];  // 0 stays +0
+    g.about.push_back("  patient coordinates: the file's " + frame + ", as RAS (+x the patient's right, +y anterior, +z towards the head)");
 }
 
 void countNonFinite(DenseGrid& g)

@@ -120,16 +120,36 @@ DenseGrid readNrrd(const std::string& path)
     const float* data = static_cast<const float*>(nf->data);
     g.values.assign(data, data + count);
     // Sample (i, j, k) lies at origin + i d0 + j d1 + k d2 in the file's space (the NRRD spec's "space
-    // directions"), or at i s0, j s1, k s2 from its per-axis spacings where it names no space.
+    // directions"), or, where a space is named without directions, at i s0, j s1, k s2 along the space's
+    // axes from its per-axis spacings (as teem and VTK read them), or from the spacings where it names no
+    // space.
+    auto spacing = [&](int k) { return std::isfinite(n->axis[k].spacing) && n->axis[k].spacing != 0 ? n->axis[k].spacing : 1.0; };
     if (n->spaceDim == 3) {
+        bool directions = true;
+        for (int k = 0; k < 3; ++k) directions = directions && std::isfinite(n->axis[k].spaceDirection[0]);
         for (int k = 0; k < 3; ++k) {
-            for (int r = 0; r < 3; ++r) g.worldFromIndex[k][r] = n->axis[k].spaceDirection[r];
+            if (!directions) {
+                if (!std::isfinite(n->axis[k].spacing))
+                    throw IoError(path + ": axis " + std::to_string(k) + " has neither a space direction nor a spacing");
+                g.worldFromIndex[k][k] = spacing(k);
+                continue;
+            }
             if (!std::isfinite(n->axis[k].spaceDirection[0]))
                 throw IoError(path + ": axis " + std::to_string(k) + " has no space direction");
+            for (int r = 0; r < 3; ++r) g.worldFromIndex[k][r] = n->axis[k].spaceDirection[r];
         }
         for (int r = 0; r < 3; ++r) g.worldFromIndex[3][r] = std::isfinite(n->spaceOrigin[r]) ? n->spaceOrigin[r] : 0.0;
+        // A patient space other than RAS is flipped to it (dense.h); teem counts scanner-xyz as LPS.
+        const int sp = n->space;
+        if (sp == nrrdSpaceLeftPosteriorSuperior || sp == nrrdSpaceScannerXYZ) {
+            const bool flip[3] = {true, true, false};
+            toRas(g, flip, sp == nrrdSpaceScannerXYZ ? "scanner-xyz (LPS)" : "left-posterior-superior space");
+        } else if (sp == nrrdSpaceLeftAnteriorSuperior) {
+            const bool flip[3] = {true, false, false};
+            toRas(g, flip, "left-anterior-superior space");
+        }
     } else if (n->spaceDim == 0) {
-        for (int k = 0; k < 3; ++k) g.worldFromIndex[k][k] = std::isfinite(n->axis[k].spacing) && n->axis[k].spacing != 0 ? n->axis[k].spacing : 1.0;
+        for (int k = 0; k < 3; ++k) g.worldFromIndex[k][k] = spacing(k);
     } else {
         throw IoError(path + ": a " + std::to_string(n->spaceDim) + "-D space; brume places volumes in 3-D space");
     }

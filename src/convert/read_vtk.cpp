@@ -62,14 +62,31 @@ DenseGrid readVtkLegacy(const std::string& path)
         if (!l.empty() && l.back() == '\r') l.pop_back();
         return l;
     };
+    // VTK's reader takes keywords as words in any case, so files of version 1.0 (VTK's own example data)
+    // may hold blank lines between them: after the title, blank lines are skipped and words compared in
+    // upper case.
+    auto upper = [](std::string w) {
+        for (char& c : w) c = char(std::toupper(static_cast<unsigned char>(c)));
+        return w;
+    };
+    auto nonBlank = [&]() {
+        for (;;) {
+            std::string l = line();
+            if (l.find_first_not_of(" \t") != std::string::npos) return l;
+        }
+    };
     if (line().rfind("# vtk DataFile", 0) != 0) throw IoError(path + ": not a legacy VTK file (no '# vtk DataFile' line)");
     line();  // title
-    const std::string encoding = line();
-    const bool binary = encoding.rfind("BINARY", 0) == 0;
-    if (!binary && encoding.rfind("ASCII", 0) != 0) throw IoError(path + ": legacy VTK encoding '" + encoding + "', not ASCII or BINARY");
-    std::istringstream dataset(line());
+    std::string encoding;
+    std::istringstream(nonBlank()) >> encoding;
+    encoding = upper(encoding);
+    const bool binary = encoding == "BINARY";
+    if (!binary && encoding != "ASCII") throw IoError(path + ": legacy VTK encoding '" + encoding + "', not ASCII or BINARY");
+    std::istringstream dataset(nonBlank());
     std::string word, kind;
     dataset >> word >> kind;
+    word = upper(word);
+    kind = upper(kind);
     if (word != "DATASET" || kind != "STRUCTURED_POINTS")
         throw IoError(path + ": legacy VTK " + kind + " data; brume reads STRUCTURED_POINTS (image data)");
     DenseGrid g;
@@ -82,6 +99,7 @@ DenseGrid readVtkLegacy(const std::string& path)
         std::istringstream in(l);
         std::string key;
         if (!(in >> key)) continue;
+        key = upper(key);
         if (key == "DIMENSIONS") in >> points[0] >> points[1] >> points[2];
         else if (key == "ORIGIN") in >> origin[0] >> origin[1] >> origin[2];
         else if (key == "SPACING" || key == "ASPECT_RATIO") in >> spacing[0] >> spacing[1] >> spacing[2];
@@ -93,8 +111,8 @@ DenseGrid readVtkLegacy(const std::string& path)
             if (!(in >> components)) components = 1;
             if (!legacyType(t, type)) throw IoError(path + ": legacy VTK scalars of type '" + t + "' are not read");
             if (components != 1) throw IoError(path + ": legacy VTK scalars with " + std::to_string(components) + " components; brume reads one");
-            std::string lut = line();
-            if (lut.rfind("LOOKUP_TABLE", 0) != 0) pos -= lut.size() + 1;  // no lookup table line: data follows
+            const size_t before = pos;
+            if (upper(line()).rfind("LOOKUP_TABLE", 0) != 0) pos = before;  // no lookup table line: data follows
             break;
         } else if (key == "VECTORS" || key == "NORMALS" || key == "TENSORS" || key == "FIELD" || key == "COLOR_SCALARS")
             throw IoError(path + ": legacy VTK " + key + " data before any SCALARS; brume reads the first SCALARS array");

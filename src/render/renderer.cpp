@@ -74,6 +74,68 @@ TransferFunction placedTransfer(const TransferFunction& tf, const Volume& vol)
     return t;
 }
 
+// The values a grid holds in stored units (its empty space, 0, included); true values are these plus
+// the grid's valueOffset.
+std::pair<double, double> storedRange(const Volume& vol)
+{
+    const Range r = vol.tree.valueRange();
+    return {std::min(0.0, double(r.lo)), std::max(0.0, double(r.hi))};
+}
+
+// "lo .. hi" in true values.
+std::string rangeText(const Volume& vol)
+{
+    const auto [lo, hi] = storedRange(vol);
+    char b[160];
+    std::snprintf(b, sizeof b, "%g .. %g", lo + vol.valueOffset, hi + vol.valueOffset);
+    return b;
+}
+
+// Why a transfer function (in stored values) shows nothing of the grid, or empty.
+std::string transparentOver(const TransferFunction& placed, const Volume& vol, const std::string& tag)
+{
+    const auto [lo, hi] = storedRange(vol);
+    if (placed.maxExtinction(lo, hi) > 0.0) return "";
+    // Where it is not transparent: between the points around those of positive opacity.
+    const auto& p = placed.points;
+    size_t first = p.size(), last = 0;
+    for (size_t i = 0; i < p.size(); ++i)
+        if (p[i].opacity > 0.0) first = std::min(first, i), last = i;
+    if (first == p.size()) return tag + "--tf: the transfer function's opacity is 0 everywhere: nothing is drawn";
+    char where[120], b[500];
+    const double a = first == 0 ? 0.0 : p[first - 1].value + vol.valueOffset, z = last + 1 == p.size() ? 0.0 : p[last + 1].value + vol.valueOffset;
+    if (first == 0) std::snprintf(where, sizeof where, "below %g", z);
+    else if (last + 1 == p.size()) std::snprintf(where, sizeof where, "above %g", a);
+    else std::snprintf(where, sizeof where, "between %g and %g", a, z);
+    std::snprintf(b, sizeof b, "%s--tf: the transfer function is transparent over the data's values (%g .. %g): its opacity is above 0 only "
+                  "%s, so nothing is drawn (another preset, --tf-range, or a colormap fits the data)",
+                  tag.c_str(), lo + vol.valueOffset, hi + vol.valueOffset, where);
+    return b;
+}
+
+// The isovalues (true values) that can cross the grid, in stored values; those that cannot (at or below
+// its smallest value, which is empty space, or above its largest) are dropped with a warning each.
+std::vector<IsoSurface> isovaluesInside(const std::vector<IsoSurface>& given, const Volume* vol, const std::string& tag,
+                                        std::vector<std::string>& warnings)
+{
+    std::vector<IsoSurface> out;
+    const double offset = vol ? vol->valueOffset : 0.0;
+    const auto [lo, hi] = vol ? storedRange(*vol) : std::pair<double, double>{0.0, 0.0};
+    for (IsoSurface s : given) {
+        const double v = s.value;
+        s.value -= offset;  // in stored values
+        if (s.value > 0.0 && s.value <= hi) {
+            out.push_back(s);
+            continue;
+        }
+        char b[300];
+        std::snprintf(b, sizeof b, "%s--iso %g is %s the data's values (%g .. %g): that surface is not drawn", tag.c_str(), v,
+                      s.value <= 0.0 ? "at or below the smallest of" : "above", lo + offset, hi + offset);
+        warnings.push_back(b);
+    }
+    return out;
+}
+
 // The Blinn-Phong factors and normals a medium asks for, and the frame's lights.
 void setShading(DvrShading& sh, const ShadingDesc& d, const std::vector<Light>& lights)
 {
@@ -178,6 +240,10 @@ RenderPlan makePlan(const LoadedScene& scene)
         const bool fromGrids = !md.emissionGrid.empty() || !md.temperatureGrid.empty();
         const bool layerScatters = density && positive(md.sigmaS);
         scatters = scatters || layerScatters;
+        if (md.shading.on && !md.transfer && md.isosurfaces.empty())
+            throw UsageError(tag + "--shade shades a transfer function's volume (--tf) or isosurfaces (--iso): without either it changes nothing");
+        if (md.shading.on && integ.blend != Blend::Composite)
+            throw UsageError(tag + "--shade does not apply to --blend projections (a projection shows one value per ray, unlit)");
         MediumCoeffs c;
         c.sigmaS = md.sigmaS * md.densityScale;
         c.sigmaT = md.sigmaA * md.densityScale + c.sigmaS;
@@ -191,6 +257,8 @@ RenderPlan makePlan(const LoadedScene& scene)
         }
         if (density && md.transfer) {
             const TransferFunction placed = placedTransfer(*md.transfer, *sv.density);
+            const std::string clear = transparentOver(placed, *sv.density, tag);
+            if (!clear.empty() && md.isosurfaces.empty() && nVolumes == 1 && !scene.surfaces && !scene.slicePlane) plan.blank = clear;
             if (md.preClassify) {
                 if (md.shading.on || md.gradientOpacity || !md.isosurfaces.empty())
                     throw UsageError(tag + "--shade, --tf-gradient and --iso apply to post-classification (the value itself): drop --classify pre");
@@ -200,14 +268,14 @@ RenderPlan makePlan(const LoadedScene& scene)
                 if (!md.isosurfaces.empty()) {
                     if (integ.type != IntegratorType::Exact || integ.filter != Filter::Trilinear)
                         throw UsageError(tag + "--iso inside --tf is composited by the exact integrator with the trilinear filter");
-                    auto stored = std::make_shared<std::vector<IsoSurface>>(md.isosurfaces);
-                    for (IsoSurface& s : *stored) {
-                        s.value -= sv.density->valueOffset;
-                        if (!(s.value > 0.0)) throw UsageError(tag + "--iso: a value is at or below the data's smallest value, which is empty space");
-                    }
+                    auto stored = std::make_shared<std::vector<IsoSurface>>(isovaluesInside(md.isosurfaces, sv.density, tag, plan.warnings));
                     plan.layers.back().isosurfaces = stored;
                     std::string vals;
-                    for (const IsoSurface& s : md.isosurfaces) vals += (vals.empty() ? "" : ", ") + std::to_string(s.value);
+                    for (const IsoSurface& s : *stored) {
+                        char b[40];
+                        std::snprintf(b, sizeof b, "%s%g", vals.empty() ? "" : ", ", s.value + sv.density->valueOffset);  // as given
+                        vals += b;
+                    }
                     perVolume.push_back(tag + "isosurfaces inside the transfer function: " + vals +
                                         ": the ray is cut where the value crosses them (the cubic's roots) and each is composited there, "
                                         "Blinn-Phong with the scene's lights (exact shadow rays through the volumes and the surfaces) "
@@ -353,24 +421,22 @@ RenderPlan makePlan(const LoadedScene& scene)
         if (march && integ.filter == Filter::Nearest) throw UsageError("--iso with --integrator march (the stepped search) needs --filter trilinear");
         plan.layers.clear();
         plan.emission = plan.scattering = plan.multipleScattering = plan.shadowCache = false;
-        plan.isosurfaces = sv.medium.isosurfaces;
-        for (IsoSurface& s : plan.isosurfaces) {
-            s.value -= sv.density ? sv.density->valueOffset : 0.0;  // in stored values
-            if (!(s.value > 0.0))
-                throw UsageError("--iso: " + std::to_string(s.value + (sv.density ? sv.density->valueOffset : 0.0)) +
-                                 " is at or below the data's smallest value, which is empty space");
+        plan.isosurfaces = isovaluesInside(sv.medium.isosurfaces, sv.density, "", plan.warnings);
+        if (plan.isosurfaces.empty() && sv.density) {
+            plan.blank = "--iso: every isovalue lies outside the data's values (" + rangeText(*sv.density) + "): nothing is drawn";
+            plan.warnings.clear();
         }
         DvrShading& sh = plan.shading;
         setShading(sh, sv.medium.shading, plan.lights);
         sh.on = true;
         x.clear();
-        if (sv.density && sv.density->tree.hasDensity()) {
+        if (sv.density && sv.density->tree.hasDensity() && !plan.isosurfaces.empty()) {
             plan.kernel = RayKernel::Isosurface;
             plan.layers.push_back({sv.density, densityMedium(MediumCoeffs{}), "grid '" + sv.density->gridName + "'"});
             std::string vals;
             for (const IsoSurface& s : plan.isosurfaces) {
                 char b[96];
-                std::snprintf(b, sizeof b, "%s%g (opacity %g)", vals.empty() ? "" : ", ", s.value, s.opacity);
+                std::snprintf(b, sizeof b, "%s%g (opacity %g)", vals.empty() ? "" : ", ", s.value + sv.density->valueOffset, s.opacity);  // as given
                 vals += b;
             }
             char b[300];
@@ -389,7 +455,8 @@ RenderPlan makePlan(const LoadedScene& scene)
                         (plan.lights.empty() ? std::string() : "; exact shadow rays through the surfaces to every light"));
         } else {
             plan.kernel = RayKernel::Background;
-            x.push_back("isosurfaces: the grid is empty: the background");
+            x.push_back(std::string("isosurfaces: ") + (plan.isosurfaces.empty() ? "no isovalue inside the data's values" : "the grid is empty") +
+                        ": the background");
         }
         return plan;
     }

@@ -75,9 +75,11 @@ SliceView axisView(const Volume& vol, int axis, double at, double pixel, int wid
     static const glm::dvec3 X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
     glm::dvec3 point(0.0);
     point[axis] = at;
-    if (axis == 0) return framed(vol, point, X, Y, Z, pixel, width, height);
-    if (axis == 1) return framed(vol, point, Y, X, Z, pixel, width, height);
-    return framed(vol, point, Z, X, Y, pixel, width, height);
+    // World as RAS (the medical readers map their patient frames to it), shown as 3D Slicer's slice views:
+    // radiological, the patient's left on the image's right.
+    if (axis == 0) return framed(vol, point, X, -Y, Z, pixel, width, height);  // sagittal: anterior left
+    if (axis == 1) return framed(vol, point, Y, -X, Z, pixel, width, height);  // coronal: seen from the front
+    return framed(vol, point, Z, -X, Y, pixel, width, height);                 // axial: seen from the feet
 }
 
 std::vector<float> resample(const Volume& vol, Filter filter, const SliceView& s)

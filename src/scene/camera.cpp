@@ -44,6 +44,15 @@ void Camera::ray(double px, double py, glm::dvec3& o, glm::dvec3& d) const
     }
 }
 
+int viewAxis(const glm::dvec3& lo, const glm::dvec3& hi)
+{
+    const glm::dvec3 size = hi - lo;
+    int thin = size.x <= size.y ? 0 : 1;
+    if (size.z <= size[thin]) return 2;
+    const double next = std::min(size[1 - thin], size.z);
+    return size[thin] < 0.5 * next ? thin : 2;
+}
+
 Camera frameBox(const glm::dvec3& lo, const glm::dvec3& hi, CameraType type, double fovDeg, int width, int height)
 {
     Camera cam;
@@ -51,10 +60,17 @@ Camera frameBox(const glm::dvec3& lo, const glm::dvec3& hi, CameraType type, dou
     cam.fovDeg = fovDeg;
     cam.width = width;
     cam.height = height;
-    glm::dvec3 c = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+    // The view's right, up and back (towards the eye) as world axes: (x, y, z), (y, z, x) or (-x, z, y).
+    const int axis = viewAxis(lo, hi);
+    const int ri = axis == 2 ? 0 : axis == 0 ? 1 : 0, ui = axis == 2 ? 1 : 2;
+    glm::dvec3 back(0.0), upAxis(0.0);
+    back[axis] = 1.0;
+    upAxis[ui] = 1.0;
+    glm::dvec3 c = 0.5 * (lo + hi), h = 0.5 * (hi - lo);
+    const glm::dvec3 half(h[ri], h[ui], h[axis]);  // in the view's frame
     double aspect = double(height) / double(width);
     cam.lookAt = c;
-    cam.up = {0, 1, 0};
+    cam.up = upAxis;
     const double margin = 1.05;
     if (type == CameraType::Perspective) {
         double th = std::tan(fovDeg * M_PI / 360.0), tv = th * aspect;
@@ -66,11 +82,11 @@ Camera frameBox(const glm::dvec3& lo, const glm::dvec3& hi, CameraType type, dou
             dist = std::max(dist, p.z + margin * std::abs(p.y) / tv);
         }
         dist = std::max(dist, half.z * 1.01 + 1e-9 * (1.0 + glm::length(c)));
-        cam.eye = c + glm::dvec3(0, 0, dist);
+        cam.eye = c + dist * back;
     } else {
         cam.orthoWidth = margin * 2.0 * std::max(half.x, half.y / aspect);
         if (!(cam.orthoWidth > 0.0)) cam.orthoWidth = 1.0;
-        cam.eye = c + glm::dvec3(0, 0, 2.0 * half.z + 0.1 * std::max({half.x, half.y, half.z}));
+        cam.eye = c + (2.0 * half.z + 0.1 * std::max({half.x, half.y, half.z})) * back;
     }
     return cam;
 }

@@ -80,23 +80,72 @@ openvdb::FloatGrid::Ptr rasterisePoints(const openvdb::points::PointDataGrid::Pt
 
 } // namespace
 
-openvdb::GridBase::Ptr chooseDensityGrid(const openvdb::GridPtrVec& grids, const std::string& name, const std::string& path)
+bool gridIndex(const std::string& name, size_t& index)
+{
+    if (name.size() < 2 || name[0] != '#' || name.size() > 10) return false;
+    index = 0;
+    for (size_t i = 1; i < name.size(); ++i) {
+        if (name[i] < '0' || name[i] > '9') return false;
+        index = index * 10 + size_t(name[i] - '0');
+    }
+    return true;
+}
+
+namespace {
+
+// Where several grids share the chosen one's name (real files hold three grids all named 'density'), the
+// others can only be reached by index: said once.
+void noteSameName(const openvdb::GridPtrVec& grids, size_t chosen, std::vector<std::string>* notes)
+{
+    std::string others;
+    size_t count = 0;
+    for (size_t i = 0; i < grids.size(); ++i)
+        if (grids[i]->getName() == grids[chosen]->getName()) {
+            ++count;
+            others += (others.empty() ? "#" : ", #") + std::to_string(i);
+        }
+    if (count > 1 && notes)
+        notes->push_back(std::to_string(count) + " grids are named '" + grids[chosen]->getName() + "' (" + others + "): #" +
+                         std::to_string(chosen) + " is read (--grid #I reads the I-th grid, as brume info numbers them)");
+}
+
+} // namespace
+
+openvdb::GridBase::Ptr findGrid(const openvdb::GridPtrVec& grids, const std::string& name, const std::string& path,
+                                std::vector<std::string>* notes)
+{
+    std::string names;
+    for (size_t i = 0; i < grids.size(); ++i) names += (names.empty() ? "#" : ", #") + std::to_string(i) + " " + label(*grids[i]);
+    size_t index = 0;
+    if (gridIndex(name, index)) {
+        if (index >= grids.size())
+            throw IoError(path + ": no grid " + name + " (grids are numbered from #0); the file holds " + names);
+        return grids[index];
+    }
+    for (size_t i = 0; i < grids.size(); ++i)
+        if (grids[i]->getName() == name) {
+            noteSameName(grids, i, notes);
+            return grids[i];
+        }
+    throw IoError(path + ": no grid named '" + name + "'; the file holds " + names);
+}
+
+openvdb::GridBase::Ptr chooseDensityGrid(const openvdb::GridPtrVec& grids, const std::string& name, const std::string& path,
+                                         std::vector<std::string>* notes)
 {
     if (grids.empty()) throw IoError(path + ": holds no grids (empty or truncated file)");
+    if (!name.empty()) return findGrid(grids, name, path, notes);
+    // The first float grid; else the first other scalar grid; else the first point grid.
+    for (auto kind : {0, 1, 2})
+        for (size_t i = 0; i < grids.size(); ++i) {
+            const openvdb::GridBase& g = *grids[i];
+            if (kind == 0 ? g.isType<openvdb::FloatGrid>() : kind == 1 ? isScalar(g) : g.isType<openvdb::points::PointDataGrid>()) {
+                noteSameName(grids, i, notes);
+                return grids[i];
+            }
+        }
     std::string names;
     for (const auto& g : grids) names += (names.empty() ? "" : ", ") + label(*g);
-    if (!name.empty()) {
-        for (const auto& g : grids)
-            if (g->getName() == name) return g;
-        throw IoError(path + ": no grid named '" + name + "'; the file holds " + names);
-    }
-    // The first float grid; else the first other scalar grid; else the first point grid.
-    for (const auto& g : grids)
-        if (g->isType<openvdb::FloatGrid>()) return g;
-    for (const auto& g : grids)
-        if (isScalar(*g)) return g;
-    for (const auto& g : grids)
-        if (g->isType<openvdb::points::PointDataGrid>()) return g;
     throw IoError(path + ": no scalar or point grid to read as density; the file holds " + names);
 }
 

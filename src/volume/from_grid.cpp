@@ -111,7 +111,7 @@ DensityTree copyTree(FloatTree& src, SanitizeReport& rep, const TreeBuilder::All
 
 } // namespace
 
-Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file, const TreeBuilder::Allocate& allocate)
+Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file, bool keepNegative, const TreeBuilder::Allocate& allocate)
 {
     Volume vol;
     vol.file = file;
@@ -141,8 +141,25 @@ Volume volumeFromGrid(openvdb::FloatGrid& grid, const std::string& file, const T
         grid.tree().root().setBackground(0.f, /*updateChildNodes=*/true);
         vol.levelSetZero = bg;
     }
+    // A signed scalar field (a CT in Hounsfield units) whose background is its lowest value: that value is
+    // its empty space (air, -1024), as brume convert writes dense scans. Read as values it is stored less
+    // that value (Volume::valueOffset), so the tree's empty space is 0 and every difference is kept; read as
+    // a density, values below 0 are 0 (counted) and so is the outside.
+    const float bg = grid.background();
+    if (bg < 0.f && std::isfinite(bg) && grid.getGridClass() != openvdb::GRID_LEVEL_SET) {
+        if (keepNegative) {
+            for (auto it = grid.beginValueAll(); it; ++it) it.setValue(*it - bg);  // below bg: negative, sanitized
+            vol.valueOffset = bg;
+            vol.notes.push_back("note: " + file + ": grid '" + vol.gridName + "': values below 0, its empty value " +
+                                std::to_string(bg) + " outside the data (its background): stored less that value; transfer "
+                                "functions, isovalues and slices read the true values");
+            grid.tree().root().setBackground(0.f, /*updateChildNodes=*/false);
+        } else {
+            grid.tree().root().setBackground(0.f, /*updateChildNodes=*/true);  // the outside: empty, as a density
+        }
+    }
     // Outside its tree a grid holds its background everywhere, out to infinity. brume's medium is empty
-    // there; a grid whose background is not 0 would need a medium filling all space, so it is refused
+    // there; a grid whose background is above 0 would need a medium filling all space, so it is refused
     // rather than rendered as if its outside were empty.
     if (grid.background() != 0.f)
         throw IoError(file + ": grid '" + vol.gridName + "' has background " + std::to_string(grid.background()) +

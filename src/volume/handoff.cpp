@@ -83,6 +83,7 @@ std::vector<unsigned char> describe(const Volume& v)
     w.put(v.indexFromWorld);
     w.put(v.voxelSize);
     w.put(v.levelSetZero);
+    w.put(v.valueOffset);
     w.put(uint64_t(v.sanitized.nan));
     w.put(uint64_t(v.sanitized.infinite));
     w.put(uint64_t(v.sanitized.negative));
@@ -102,6 +103,7 @@ void undescribe(const std::vector<unsigned char>& bytes, Volume& v, const std::s
     r.get(v.indexFromWorld);
     r.get(v.voxelSize);
     r.get(v.levelSetZero);
+    r.get(v.valueOffset);
     uint64_t nan = 0, inf = 0, neg = 0, notes = 0;
     r.get(nan);
     r.get(inf);
@@ -199,7 +201,7 @@ std::string num(double v)
 int loadFileMain(const std::vector<std::string>& a)
 {
     try {
-        if (a.size() != 8) throw UsageError("__load-vdb takes 8 arguments");
+        if (a.size() != 9) throw UsageError("__load-vdb takes 9 arguments");
         const int fd = std::stoi(a[0]);
         const std::string& path = a[2];
         setLibraryWarnings(a[7] == "warn");
@@ -207,6 +209,7 @@ int loadFileMain(const std::vector<std::string>& a)
         o.voxelSize = std::stod(a[4]);
         o.pointRadius = std::stod(a[5]);
         o.pointDensity = std::stod(a[6]);
+        o.keepNegative = a[8] == "signed";
         MemfdWriter out(fd, path);
         if (a[1] == "density") {
             out.add(loadVolumeHere(path, a[3], o, out.allocator()));
@@ -235,7 +238,8 @@ std::vector<Volume> loadInChildProcess(const std::string& exe, HandoffKind kind,
     } closer{fd};
     runIsolated(exe,
                 {"__load-vdb", std::to_string(fd), kind == HandoffKind::Density ? "density" : kind == HandoffKind::Components ? "components" : "signed-components", path, gridName,
-                 num(o.voxelSize), num(o.pointRadius), num(o.pointDensity), libraryWarnings() ? "warn" : "quiet"},
+                 num(o.voxelSize), num(o.pointRadius), num(o.pointDensity), libraryWarnings() ? "warn" : "quiet",
+                 o.keepNegative ? "signed" : "density"},
                 path);
     struct stat st{};
     if (fstat(fd, &st) != 0) throw IoError(path + ": cannot read shared memory: " + std::strerror(errno));

@@ -129,6 +129,8 @@ openvdb::GridPtrVecPtr readAllGrids(const std::string& path)
         struct stat st{};
         if (stat(path.c_str(), &st) == 0 && size_t(st.st_size) < empty.str().size())
             throw IoError(path + ": truncated .vdb header (" + std::to_string(st.st_size) + " bytes)");
+        // Render, info and convert alike: a file of no grids has nothing to show.
+        throw IoError(path + ": holds no grids (empty or truncated file)");
     }
     return grids;
 }
@@ -174,14 +176,13 @@ Volume loadVolumeHere(const std::string& path, const std::string& gridName, cons
 {
     const auto start = std::chrono::steady_clock::now();
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
-    if (!grids || grids->empty()) throw IoError(path + ": holds no grids (empty or truncated file)");
-    openvdb::GridBase::Ptr chosen = chooseDensityGrid(*grids, gridName, path);
     std::vector<std::string> notes;
+    openvdb::GridBase::Ptr chosen = chooseDensityGrid(*grids, gridName, path, &notes);
     openvdb::FloatGrid::Ptr density = asDensityGrid(chosen, path, options, notes);
     chosen.reset();
     grids.reset();  // only the density grid is kept while the tree is built
     const auto read = std::chrono::steady_clock::now();
-    Volume vol = volumeFromGrid(*density, path, allocate);
+    Volume vol = volumeFromGrid(*density, path, options.keepNegative, allocate);
     for (const std::string& n : notes) vol.notes.push_back("note: " + path + ": " + n);
     vol.loadTimes.read = std::chrono::duration<double>(read - start).count();
     vol.loadTimes.build = std::chrono::duration<double>(std::chrono::steady_clock::now() - read).count();
@@ -192,12 +193,13 @@ std::vector<Volume> loadComponentsHere(const std::string& path, const std::strin
                                        const TreeBuilder::Allocate& allocate, bool signedParts)
 {
     openvdb::GridPtrVecPtr grids = readAllGrids(path);
-    openvdb::GridBase::Ptr chosen;
-    if (grids)
-        for (const auto& g : *grids)
-            if (!chosen && g->getName() == gridName) chosen = g;
     const char* what = signedParts ? "velocity" : "colour";
-    if (!chosen) throw IoError(path + ": no grid named '" + gridName + "' for the " + what);
+    openvdb::GridBase::Ptr chosen;
+    try {
+        chosen = findGrid(*grids, gridName, path);
+    } catch (const IoError& e) {
+        throw IoError(std::string(e.what()) + " (for the " + what + ")");
+    }
     auto vec = openvdb::gridPtrCast<openvdb::Vec3SGrid>(chosen);
     if (!vec) throw IoError(path + ": grid '" + gridName + "' holds " + chosen->valueType() + " values, not vec3s " + (signedParts ? "velocities" : "colours"));
     std::vector<Volume> out;
@@ -215,7 +217,7 @@ std::vector<Volume> loadComponentsHere(const std::string& path, const std::strin
             if (it.isVoxelValue()) acc.setValue(it.getCoord(), v);
             else comp->tree().fill(it.getBoundingBox(), v, true);
         }
-        out.push_back(volumeFromGrid(*comp, path, allocate));
+        out.push_back(volumeFromGrid(*comp, path, false, allocate));
     }
     return out;
 }

@@ -14,9 +14,18 @@ namespace brume {
 
 openvdb::GridPtrVecPtr readGridsChecked(const std::string& path);
 
-// The grid named `name`, or (empty name) the first float grid, else the first other scalar grid (double,
-// int32, int64, bool), else the first point data grid.
-openvdb::GridBase::Ptr chooseDensityGrid(const openvdb::GridPtrVec& grids, const std::string& name, const std::string& path);
+// "#I" names the I-th grid of a file (0 first, as brume info numbers them): true and `index` set.
+bool gridIndex(const std::string& name, size_t& index);
+
+// The grid `name` names ("#I", or a name: the first of that name); throws IoError listing the file's grids
+// when none. Where other grids share its name, a note says how to reach them.
+openvdb::GridBase::Ptr findGrid(const openvdb::GridPtrVec& grids, const std::string& name, const std::string& path,
+                                std::vector<std::string>* notes = nullptr);
+
+// The grid `name` names (findGrid), or (empty name) the first float grid, else the first other scalar grid
+// (double, int32, int64, bool), else the first point data grid.
+openvdb::GridBase::Ptr chooseDensityGrid(const openvdb::GridPtrVec& grids, const std::string& name, const std::string& path,
+                                         std::vector<std::string>* notes = nullptr);
 
 // The grid as float density: float grids as they are; double, int32, int64 and bool values converted;
 // point data grids rasterised (OpenVDB's FrustumRasterizer: radius from 'pscale' or o.pointRadius,

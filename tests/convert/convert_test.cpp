@@ -8,17 +8,20 @@
 #include "brume/volume/builder.h"
 #include "brume/volume/volume.h"
 #include "test_files.h"
+#include "../../src/convert/winding.h"
 
 #include <gtest/gtest.h>
 #include <nifti/nifti1.h>
 #include <nifti/nifti2.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/Diagnostics.h>
 #include <zlib.h>
 
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <random>
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <string>
@@ -71,6 +74,17 @@ void expectPlaced(const std::string& vdb, const glm::dmat4& worldFromIndex, floa
             }
 }
 
+// A placement in LPS (DICOM's, ITK's, a NRRD's left-posterior-superior space) as brume's world, RAS: x
+// and y negated (dense.h's toRas).
+glm::dmat4 lpsToRas(glm::dmat4 m)
+{
+    for (int c = 0; c < 4; ++c) {
+        m[c][0] = -m[c][0];
+        m[c][1] = -m[c][1];
+    }
+    return m;
+}
+
 ConvertOptions quiet()
 {
     ConvertOptions o;
@@ -106,7 +120,8 @@ TEST(Convert, NiftiSformPlacesEveryVoxel)
 // brume slice's resampling of a NIfTI read as render reads it: the sform places voxel (i, j, k) at
 // (10 + 0.7 i, -20 + 0.7 j, 5.5 + 2.1 k); the slice at the world z of k = 3 with the nearest filter and the
 // default pixel (0.7, the smallest voxel side) has a pixel on every voxel of that plane, in the header's
-// placement: pixel (i, j) at world (10 + 0.7 i, -20 + 0.7 (NY - 1 - j)), holding the file's value there.
+// placement, shown radiologically (the world is RAS; the patient's left, -x, on the image's right): pixel
+// (i, j) at world (10 + 0.7 (NX - 1 - i), -20 + 0.7 (NY - 1 - j)), holding the file's value there.
 TEST(Convert, NiftiSliceIsTheVoxelsItPassesThrough)
 {
     TempDir d;
@@ -128,9 +143,9 @@ TEST(Convert, NiftiSliceIsTheVoxelsItPassesThrough)
     for (int j = 0; j < NY; ++j)
         for (int i = 0; i < NX; ++i) {
             const glm::dvec3 x = s.centre + ((i + 0.5) - 0.5 * s.width) * s.pixel * s.u + (0.5 * s.height - (j + 0.5)) * s.pixel * s.v;
-            EXPECT_NEAR(x.x, 10 + 0.7 * i, 1e-5);
+            EXPECT_NEAR(x.x, 10 + 0.7 * (NX - 1 - i), 1e-5);
             EXPECT_NEAR(x.y, -20 + 0.7 * (NY - 1 - j), 1e-5);
-            EXPECT_EQ(v[size_t(j) * NX + size_t(i)], pattern(i, NY - 1 - j, k)) << i << " " << j;
+            EXPECT_EQ(v[size_t(j) * NX + size_t(i)], pattern(NX - 1 - i, NY - 1 - j, k)) << i << " " << j;
         }
 }
 
@@ -164,7 +179,8 @@ TEST(Convert, ValuesBelowZeroAreStoredShiftedAndReadAsThemselves)
         ASSERT_EQ(s.width, NX);
         for (int j = 0; j < NY; ++j)
             for (int i = 0; i < NX; ++i)
-                EXPECT_EQ(float(v[size_t(j) * NX + size_t(i)] + vol.valueOffset), data[size_t(i + NX * (NY - 1 - j) + NX * NY * k)]);
+                EXPECT_EQ(float(v[size_t(j) * NX + size_t(i)] + vol.valueOffset),
+                          data[size_t((NX - 1 - i) + NX * (NY - 1 - j) + NX * NY * k)]);  // radiological: x mirrored
     }
     GridBuilder b(1.0);
     for (int k = 0; k < NZ; ++k)
@@ -238,6 +254,7 @@ TEST(Convert, NrrdSpaceDirectionsAndOrigin)
     m[1] = glm::dvec4(0, 1.2, 0.3, 0);
     m[2] = glm::dvec4(0.2, 0, 2, 0);
     m[3] = glm::dvec4(1, 2, 3, 1);
+    m = lpsToRas(m);  // the header's space is LPS
     {  // attached, raw
         std::ofstream out(d / "a.nrrd", std::ios::binary);
         out << header << "encoding: raw\nendian: little\n\n";
@@ -621,10 +638,19 @@ TEST(Convert, OpenMeshIsWarnedAbout)
     ConvertReport r = convertFile(d / "open.obj", d / "open.vdb", o);
     ASSERT_EQ(r.notes.size(), 1u);
     EXPECT_NE(r.notes[0].find("open or non-manifold (4 edges"), std::string::npos) << r.notes[0];
-    EXPECT_NE(r.notes[0].find("cannot be checked"), std::string::npos) << r.notes[0];
+    EXPECT_NE(r.notes[0].find("generalized winding number"), std::string::npos) << r.notes[0];
     // Written, as documented: an open mesh has no volume to check its conversion against.
     EXPECT_EQ(r.volumeBound, 0.0);
     EXPECT_EQ(access((d / "open.vdb").c_str(), F_OK), 0);
+    // Its inside: w is 5/6 at the centre (the missing face subtends a sixth of the sphere of directions),
+    // so the centre is inside, deep enough to be the level set's inside value; beside and below the cube
+    // is outside.
+    auto ls = readGrid(d / "open.vdb");
+    EXPECT_EQ(ls->getGridClass(), openvdb::GRID_LEVEL_SET);
+    auto acc = ls->getConstAccessor();
+    EXPECT_EQ(acc.getValue({10, 10, 10}), -ls->background());
+    EXPECT_GT(acc.getValue({30, 10, 10}), 0.f);
+    EXPECT_GT(acc.getValue({10, 10, -5}), 0.f);
 }
 
 // The volume a closed mesh encloses, by signed tetrahedra (double).
@@ -639,23 +665,63 @@ double meshVolume(const Mesh& m)
     return v;
 }
 
-// STL stores every triangle's corners anew with the face normal: welded by position, a closed cube and
-// sphere are closed (no open-mesh warning), and every conversion encloses the mesh's volume within the
-// bound the converter states (checked by the converter itself and again here from the written fog).
+// Inside volumes of fogs: voxels with density > 0 (centres where the level set is negative), world units.
+double fogInside(const std::string& vdb, double vs, openvdb::BBoxd* box = nullptr)
+{
+    auto fog = readGrid(vdb);
+    double n = 0;
+    for (auto it = fog->cbeginValueOn(); it; ++it)
+        if (*it > 0.f) n += double(it.getVoxelCount());
+    if (box) {
+        const openvdb::CoordBBox b = fog->evalActiveVoxelBoundingBox();
+        *box = b.empty() ? openvdb::BBoxd() : openvdb::BBoxd(b.min().asVec3d() * vs, b.max().asVec3d() * vs);
+    }
+    return n * vs * vs * vs;
+}
+
+double meshArea(const Mesh& m)
+{
+    double a = 0;
+    for (const auto& f : m.t) {
+        const glm::dvec3 p(m.v[size_t(f[0])][0], m.v[size_t(f[0])][1], m.v[size_t(f[0])][2]);
+        const glm::dvec3 q(m.v[size_t(f[1])][0], m.v[size_t(f[1])][1], m.v[size_t(f[1])][2]);
+        const glm::dvec3 r(m.v[size_t(f[2])][0], m.v[size_t(f[2])][1], m.v[size_t(f[2])][2]);
+        a += 0.5 * glm::length(glm::cross(q - p, r - p));
+    }
+    return a;
+}
+
+// STL stores every triangle's corners anew with the face normal: welded by position, closed meshes are
+// closed (no open-mesh warning), and every conversion encloses the mesh's volume within the bound the
+// converter states, a fraction of h A (checked by the converter itself and again here), for a cube whose
+// faces lie on voxel centres at 0.1, the same cube rotated, a sphere, and an octahedron with its corners on
+// voxel centres. The fog written holds the same inside, counted by voxel
+// centres: those differ from the volume only for voxels whose cube the surface crosses, within
+// sqrt(3) h / 2 of it, so by 2 h A at most.
 TEST(Convert, StlMeshesAreWeldedAndTheirConversionsEncloseTheirVolume)
 {
     TempDir d;
     struct Case { std::string name; Mesh mesh; };
-    std::vector<Case> cases = {{"cube", cubeMesh(-0.7f, 1.9f)}, {"sphere", icosphere(3, 1.1f, {0.3f, -0.2f, 0.1f})}};
+    Mesh rotated = cubeMesh(-0.7f, 1.9f), octahedron;
+    const glm::dmat4 turn = glm::rotate(glm::rotate(glm::dmat4(1.0), 0.7, glm::dvec3(0, 1, 0)), 0.3, glm::dvec3(1, 0, 0));
+    for (auto& p : rotated.v) {
+        const glm::dvec4 q = turn * glm::dvec4(p[0], p[1], p[2], 1.0);
+        p = {float(q.x), float(q.y), float(q.z)};
+    }
+    octahedron.v = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    octahedron.t = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    std::vector<Case> cases = {{"cube", cubeMesh(-0.7f, 1.9f)}, {"rotated", rotated}, {"sphere", icosphere(3, 1.1f, {0.3f, -0.2f, 0.1f})},
+                               {"octahedron", octahedron}};
     for (const Case& c : cases)
         for (bool binary : {false, true}) {
             const std::string stl = d / (c.name + (binary ? "-bin.stl" : "-ascii.stl"));
             writeStl(stl, c.mesh, binary);
-            for (double vs : {0.2, 0.07, 0.03}) {
+            for (double vs : {0.2, 0.1, 0.07, 0.03}) {
                 ConvertOptions o = quiet();
                 o.input.voxelSize = vs;
                 o.input.fog = true;
                 ConvertReport r = convertFile(stl, d / "fog.vdb", o);
+                const double A = meshArea(c.mesh);
                 const std::string what = stl + " at " + std::to_string(vs);
                 EXPECT_EQ(r.triangles, c.mesh.t.size()) << what;
                 EXPECT_TRUE(r.notes.empty()) << what << ": " << (r.notes.empty() ? "" : r.notes[0]);
@@ -663,14 +729,10 @@ TEST(Convert, StlMeshesAreWeldedAndTheirConversionsEncloseTheirVolume)
                 EXPECT_NEAR(r.meshVolume, meshVolume(c.mesh), 1e-6 * meshVolume(c.mesh)) << what;
                 ASSERT_GT(r.volumeBound, 0.0) << what;
                 EXPECT_LE(std::abs(r.gridVolume - r.meshVolume), r.volumeBound) << what;
-                // The fog written holds the same inside: voxels with density > 0 are those with a negative
-                // distance, so their count is within the bound of the volume too.
-                auto fog = readGrid(d / "fog.vdb");
-                double inside = 0;
-                for (auto it = fog->cbeginValueOn(); it; ++it)
-                    if (*it > 0.f) inside += double(it.getVoxelCount());
-                inside *= vs * vs * vs;
-                EXPECT_LE(std::abs(inside - r.meshVolume), r.volumeBound) << what;
+                EXPECT_LT(r.volumeBound, 0.25 * vs * A) << what;
+                // Voxels with density > 0 are those with a negative distance.
+                const double inside = fogInside(d / "fog.vdb", vs);
+                EXPECT_LE(std::abs(inside - r.meshVolume), 2.0 * vs * A) << what;
                 EXPECT_GT(inside, 0.5 * r.meshVolume) << what;  // not nearly empty
             }
         }
@@ -678,7 +740,8 @@ TEST(Convert, StlMeshesAreWeldedAndTheirConversionsEncloseTheirVolume)
 
 // A closed mesh whose pieces face opposite ways encloses, by its own orientation, nothing (the second
 // cube cancels the first); its level set encloses both cubes. The check refuses it and writes nothing;
-// --no-volume-check writes it.
+// --no-volume-check writes it. Two cubes that overlap (a closed mesh that intersects itself) enclose, by
+// their signed tetrahedra, the overlap twice; the level set encloses it once: refused too.
 TEST(Convert, MeshConversionThatMissesTheMeshVolumeFails)
 {
     TempDir d;
@@ -691,7 +754,9 @@ TEST(Convert, MeshConversionThatMissesTheMeshVolumeFails)
     m.t.insert(m.t.end(), other.t.begin(), other.t.end());
     writeStl(d / "two.stl", m, true);
     ConvertOptions o = quiet();
-    o.input.voxelSize = 0.02;  // the bound, 4 h A = 0.96, is then below the 2 by which the volumes differ
+    // The bound: h A / 16 = 0.075 plus h^2 / 8 x 24 edges x (pi / 2 + 2) = 0.11, well below the 2 by which
+    // the volumes differ (the old bound, 4 h A = 4.8, let it through).
+    o.input.voxelSize = 0.1;
     try {
         convertFile(d / "two.stl", d / "two.vdb", o);
         FAIL() << "a conversion that does not enclose the mesh's volume was written";
@@ -703,6 +768,235 @@ TEST(Convert, MeshConversionThatMissesTheMeshVolumeFails)
     ConvertReport r = convertFile(d / "two.stl", d / "two.vdb", o);
     EXPECT_NEAR(r.gridVolume, 2.0, r.volumeBound);
     EXPECT_EQ(access((d / "two.vdb").c_str(), F_OK), 0);
+
+    // Overlapping by a quarter: the mesh 2, the level set 1.75; the bound at 0.05 is 0.064 (it was 2.4).
+    Mesh both = cubeMesh(0.f, 1.f), shifted = cubeMesh(0.f, 1.f);
+    for (auto& p : shifted.v) p[0] += 0.5f, p[1] += 0.5f;
+    for (auto& f : shifted.t)
+        for (int& i : f) i += int(both.v.size());
+    both.v.insert(both.v.end(), shifted.v.begin(), shifted.v.end());
+    both.t.insert(both.t.end(), shifted.t.begin(), shifted.t.end());
+    writeStl(d / "overlap.stl", both, true);
+    o.input.checkVolume = true;
+    o.input.voxelSize = 0.05;
+    EXPECT_THROW(convertFile(d / "overlap.stl", d / "overlap.vdb", o), IoError);
+    EXPECT_NE(access((d / "overlap.vdb").c_str(), F_OK), 0);
+}
+
+// ------------------------------------------------------------------------------------------------------
+// Open meshes: the generalized winding number (src/convert/winding.h) decides their inside.
+
+namespace {
+
+// The mesh less the triangles whose centroids lie within `radius` of p: a hole there.
+Mesh withHole(const Mesh& m, const glm::dvec3& p, double radius)
+{
+    Mesh out;
+    out.v = m.v;
+    for (const auto& f : m.t) {
+        glm::dvec3 c(0.0);
+        for (int k = 0; k < 3; ++k) c += glm::dvec3(m.v[size_t(f[k])][0], m.v[size_t(f[k])][1], m.v[size_t(f[k])][2]) / 3.0;
+        if (glm::length(c - p) >= radius) out.t.push_back(f);
+    }
+    return out;
+}
+
+WindingNumber windingOf(const Mesh& m)
+{
+    std::vector<glm::vec3> points;
+    for (const auto& p : m.v) points.emplace_back(p[0], p[1], p[2]);
+    std::vector<glm::uvec3> tris;
+    for (const auto& f : m.t) tris.emplace_back(f[0], f[1], f[2]);
+    return WindingNumber(points, tris);
+}
+
+// What at() is held to at beta 2, against exact(): its second-order expansion measured at most 0.007 over
+// random points in and near the Stanford bunny and the decimated Stanford dragons; the converter trusts it
+// to 0.05 (kTrust in winding.cpp).
+constexpr double kFastWinding = 0.02;
+
+} // namespace
+
+// A closed outward-facing sphere: w is exactly 1 inside, 0 outside (the solid angles sum to 4 pi or 0, to
+// rounding: 1e-9), -1 inside when turned inside out; the fast sum agrees to kFastWinding.
+TEST(Winding, OneInsideZeroOutsideAClosedSphere)
+{
+    Mesh m = icosphere(3, 1.f, {0.2f, -0.1f, 0.05f}), flipped = m;
+    for (auto& f : flipped.t) std::swap(f[1], f[2]);
+    const WindingNumber wn = windingOf(m), wf = windingOf(flipped);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const glm::dvec3 c(0.2, -0.1, 0.05);
+    int inside = 0, outside = 0;
+    while (inside < 200 || outside < 200) {
+        const glm::dvec3 p = c + 2.0 * glm::dvec3(u(rng), u(rng), u(rng));
+        const double r = glm::length(p - c);
+        // The icosphere lies between its faces (at least 0.98 from the centre at 3 levels) and the sphere.
+        if (r > 0.97 && r < 1.03) continue;
+        const double want = r < 1.0 ? 1.0 : 0.0;
+        (r < 1.0 ? inside : outside)++;
+        EXPECT_NEAR(wn.exact(p), want, 1e-9) << p.x << " " << p.y << " " << p.z;
+        EXPECT_NEAR(wn.at(p), want, kFastWinding) << p.x << " " << p.y << " " << p.z;
+        EXPECT_NEAR(wf.at(p), -want, kFastWinding) << p.x << " " << p.y << " " << p.z;
+    }
+    EXPECT_EQ(wn.boundaryLength(), 0.0);  // closed: every edge cancels
+}
+
+// An open mesh (a sphere with a hole, and an open wavy sheet beside it): the hierarchical sum is the brute
+// force sum of exact solid angles to kFastWinding at random points in its box and near its surface. Off the
+// surface the gradient of w is within gradientBound() (central differences, 1e-5 steps), and along a short
+// segment w changes by jump()'s crossings plus at most the segment's length times the bound.
+TEST(Winding, FastSumMatchesExactSolidAnglesOnAnOpenMesh)
+{
+    Mesh m = withHole(icosphere(4, 1.f), glm::dvec3(0.6, 0.0, 0.8), 0.5);
+    const int n = 24, base = int(m.v.size());
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+            const float x = 1.3f + 1.5f * float(i) / n, y = -0.75f + 1.5f * float(j) / n;
+            m.v.push_back({x, y, 0.2f * std::sin(4.f * x) * std::cos(3.f * y)});
+        }
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const int a = base + j * (n + 1) + i;
+            m.t.push_back({a, a + 1, a + n + 2});
+            m.t.push_back({a, a + n + 2, a + n + 1});
+        }
+    const WindingNumber wn = windingOf(m);
+    EXPECT_GT(wn.boundaryLength(), 0.0);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    double worst = 0.0;
+    for (int k = 0; k < 600; ++k) {
+        glm::dvec3 p;
+        if (k % 2) {
+            p = glm::dvec3(-1.2 + 4.2 * u(rng), -1.2 + 2.4 * u(rng), -1.2 + 2.4 * u(rng));
+        } else {  // within 0.05 of a random triangle's random point
+            const auto& f = m.t[rng() % m.t.size()];
+            double a = u(rng), b = u(rng);
+            if (a + b > 1.0) a = 1.0 - a, b = 1.0 - b;
+            for (int c = 0; c < 3; ++c)
+                p[c] = m.v[size_t(f[0])][c] * (1 - a - b) + m.v[size_t(f[1])][c] * a + m.v[size_t(f[2])][c] * b + 0.1 * (u(rng) - 0.5);
+        }
+        const double exact = wn.exact(p), fast = wn.at(p);
+        worst = std::max(worst, std::abs(fast - exact));
+        EXPECT_NEAR(fast, exact, kFastWinding) << p.x << " " << p.y << " " << p.z;
+
+        // The gradient bound, on a box around p that no triangle meets.
+        const double eps = 1e-5, r = 0.01;
+        if (!wn.meets(p - r, p + r)) {
+            glm::dvec3 g;
+            for (int c = 0; c < 3; ++c) {
+                glm::dvec3 e(0.0);
+                e[c] = eps;
+                g[c] = (wn.exact(p + e) - wn.exact(p - e)) / (2 * eps);
+            }
+            const double bound = wn.gradientBound(p - r, p + r, wn.gap(p - r, p + r));
+            EXPECT_LE(glm::length(g), bound * (1 + 1e-6) + 1e-6) << p.x << " " << p.y << " " << p.z;
+        }
+        // A segment of length 0.05: the jumps account for w's change but for the smooth part.
+        const glm::dvec3 q = p + 0.05 * glm::normalize(glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
+        std::vector<uint32_t> near;
+        const glm::dvec3 lo = glm::min(p, q), hi = glm::max(p, q);
+        wn.trianglesIn(lo, hi, near);
+        int count = 0;
+        if (wn.jump(near, p, q, count)) {
+            const double smooth = wn.exact(q) - wn.exact(p) - count;
+            EXPECT_LE(std::abs(smooth), 0.05 * wn.gradientBound(lo, hi, 0.0) + 1e-9) << p.x << " " << p.y << " " << p.z << " jumps " << count;
+        }
+    }
+    std::printf("largest |fast - exact| over 600 points: %.3g\n", worst);
+}
+
+namespace {
+
+// A sphere with a hole converted with --fog at three voxel sizes, against the closed sphere converted by
+// OpenVDB's path at the same sizes. The inside is |w| >= 1/2: the sphere less a lens between the hole's
+// cap (where w crosses 1/2) and the removed patch, which lies in the spherical segment cut off at the hole
+// (volume `segment`). Voxel centres elsewhere are counted alike, so besides the lens the counts can differ
+// only for voxels within a voxel of the rim (length `rim`: (2h)^2 per unit length) or within half a voxel
+// of the cap (area at most `cap`: cap x h), whose lattice counts need not match the volumes. So, at each h:
+// closed - segment - slack <= open <= closed + slack; across sizes the open volumes differ by at most the
+// closed ones' difference plus both slacks (the cap does not move with h); and every inside voxel lies in
+// the mesh's box (no leak, and nothing outside it).
+void expectHoleKeepsTheInside(const Mesh& closed, const Mesh& open, double segment, double rim, double cap, const std::vector<double>& sizes)
+{
+    TempDir d;
+    writeStl(d / "closed.stl", closed, true);
+    writeStl(d / "open.stl", open, true);
+    std::vector<double> vc, vo;
+    for (double vs : sizes) {
+        ConvertOptions o = quiet();
+        o.input.voxelSize = vs;
+        o.input.fog = true;
+        convertFile(d / "closed.stl", d / "closed.vdb", o);
+        ConvertReport r = convertFile(d / "open.stl", d / "open.vdb", o);
+        ASSERT_EQ(r.notes.size(), 1u);
+        EXPECT_NE(r.notes[0].find("generalized winding number"), std::string::npos) << r.notes[0];
+        // Without --fog: a valid narrow-band level set by OpenVDB's checks (class, uniform scale, no active
+        // tiles, finite values, active ones within +-background, inactive ones at exactly +-background),
+        // its background 3 voxels (checkBackground itself fails closed meshes too: 3 x 0.08f < 3 x 0.08).
+        o.input.fog = false;
+        convertFile(d / "open.stl", d / "ls.vdb", o);
+        auto ls = readGrid(d / "ls.vdb");
+        openvdb::tools::CheckLevelSet<openvdb::FloatGrid> check(*ls);
+        EXPECT_EQ(check.checkClassType() + check.checkTransform() + check.checkTiles() + check.checkFinite() + check.checkRange() +
+                      check.checkInactiveValues(),
+                  "")
+            << "voxel size " << vs;
+        EXPECT_NEAR(ls->background(), 3.0 * vs, 1e-6 * vs) << "voxel size " << vs;
+        openvdb::BBoxd box;
+        vc.push_back(fogInside(d / "closed.vdb", vs));
+        vo.push_back(fogInside(d / "open.vdb", vs, &box));
+        const double slack = 4.0 * rim * vs * vs + cap * vs;
+        std::printf("voxel %g: closed %.5f, open %.5f (segment %.4f, slack %.4f)\n", vs, vc.back(), vo.back(), segment, slack);
+        EXPECT_GE(vo.back(), vc.back() - segment - slack) << "voxel size " << vs << ": the inside leaked";
+        EXPECT_LE(vo.back(), vc.back() + slack) << "voxel size " << vs;
+        for (int c = 0; c < 3; ++c) {
+            double lo = 1e30, hi = -1e30;
+            for (const auto& p : open.v) lo = std::min(lo, double(p[c])), hi = std::max(hi, double(p[c]));
+            EXPECT_GE(box.min()[c], lo - vs) << "voxel size " << vs << ": inside voxels outside the mesh's box";
+            EXPECT_LE(box.max()[c], hi + vs) << "voxel size " << vs << ": inside voxels outside the mesh's box";
+        }
+    }
+    for (size_t i = 0; i < sizes.size(); ++i)
+        for (size_t j = i + 1; j < sizes.size(); ++j)
+            EXPECT_LE(std::abs(vo[i] - vo[j]), std::abs(vc[i] - vc[j]) + 4.0 * rim * (sizes[i] * sizes[i] + sizes[j] * sizes[j]) +
+                                                   cap * (sizes[i] + sizes[j]))
+                << "voxel sizes " << sizes[i] << " and " << sizes[j] << ": " << vo[i] << " and " << vo[j];
+}
+
+// The spherical segment of a sphere (radius R) within distance rho of a point on it: its height is
+// rho^2 / (2 R), its volume pi t^2 (3 R - t) / 3.
+double segmentVolume(double R, double rho)
+{
+    const double t = rho * rho / (2.0 * R);
+    return M_PI * t * t * (3.0 * R - t) / 3.0;
+}
+
+} // namespace
+
+// One triangle (edges about 0.13) missing from a sphere: smaller than the voxel at 0.25, about four voxels
+// at 0.03, where OpenVDB's sign flood fill runs in through it and empties the inside.
+TEST(Convert, OpenMeshWithAHoleSmallerThanTheVoxelKeepsItsInside)
+{
+    const glm::dvec3 c(0.031, -0.017, 0.012), dir = glm::normalize(glm::dvec3(0.3, 0.5, 0.8));
+    const Mesh closed = icosphere(3, 1.f, {float(c.x), float(c.y), float(c.z)});
+    const Mesh open = withHole(closed, c + dir, 0.06);
+    ASSERT_EQ(open.t.size() + 1, closed.t.size());  // one triangle gone
+    // Its corners lie within 0.13 of the point; its rim is its three edges, its cap within a disk of 0.13.
+    expectHoleKeepsTheInside(closed, open, segmentVolume(1.0, 0.13), 3 * 0.14, M_PI * 0.13 * 0.13, {0.25, 0.08, 0.03});
+}
+
+// A hole of diameter about 0.9 (44 open edges) in a unit sphere, larger than the voxel at every size: the
+// cap where w crosses 1/2 spans it; OpenVDB's flood fill empties the inside at all three sizes.
+TEST(Convert, OpenMeshWithAHoleLargerThanTheVoxelIsCappedAtEveryVoxelSize)
+{
+    const glm::dvec3 c(0.031, -0.017, 0.012), dir = glm::normalize(glm::dvec3(0.3, 0.5, 0.8));
+    const Mesh closed = icosphere(3, 1.f, {float(c.x), float(c.y), float(c.z)});
+    const Mesh open = withHole(closed, c + dir, 0.45);
+    // Removed centroids lie within 0.45 of the point, their corners within 0.45 + 0.1: the rim is a loop of
+    // radius at most 0.55, the cap no larger than that disk (it is about flat).
+    expectHoleKeepsTheInside(closed, open, segmentVolume(1.0, 0.55), 2 * M_PI * 0.55, M_PI * 0.55 * 0.55, {0.2, 0.07, 0.03});
 }
 
 // A voxel size whose narrow band cannot fit in memory is refused before anything is allocated, naming the
@@ -776,7 +1070,9 @@ TEST(Formats, FilesVtkWritesArePlacedAsVtkPlacesThem)
         // VTK writes a MetaImage's spacing as float (2.0999999046325684 for 2.1): under 1e-7 per voxel
         // step, so under 1e-6 over the pattern's 4 steps; the rest are exact in double (1e-9).
         const bool meta = name.find(".mh") != std::string::npos;
-        expectPlaced(d / "out.vdb", m, 1.f, 0.f, meta ? 1e-6 : 1e-9);
+        // VTK reads a MetaImage's Offset and matrix as they are; ITK, the format's owner, and 3D Slicer as
+        // LPS, as brume does (then as RAS).
+        expectPlaced(d / "out.vdb", meta ? lpsToRas(m) : m, 1.f, 0.f, meta ? 1e-6 : 1e-9);
     }
 }
 
@@ -796,7 +1092,7 @@ TEST(Formats, DicomSeriesIsSortedPlacedAndRescaled)
         // Positions and directions are DICOM decimal strings of 10 significant digits: each off by up to
         // 5e-9 at these magnitudes (under 50 mm), the step between slices (from the first and last
         // positions) and the 4 steps across the pattern add to under 1e-7 mm.
-        expectPlaced(d / "out.vdb", m, 1.f, 0.f, 1e-7);
+        expectPlaced(d / "out.vdb", lpsToRas(m), 1.f, 0.f, 1e-7);  // expect.txt is in DICOM's LPS
     }
     // The folder's two series must be told apart; a gap refuses the series; an undecodable syntax is named.
     try {
@@ -875,12 +1171,13 @@ TEST(Formats, MetaImageTransformByteOrderAndHeaderSize)
     // c and s were written with the stream's 6 digits: the expected matrix uses the same rounded values.
     m[0] = glm::dvec4(std::stod(std::to_string(c).substr(0, 8)) * 0.5, std::stod(std::to_string(s).substr(0, 8)) * 0.5, 0, 0);
     auto g = readGrid(d / "a.vdb");
+    // ITK's physical space is LPS: as RAS, x and y negated.
     openvdb::Vec3d p = g->transform().indexToWorld(openvdb::Vec3d(1, 0, 0));
-    EXPECT_NEAR(p.x(), 7 + c * 0.5, 1e-6);  // 6 written digits
-    EXPECT_NEAR(p.y(), -8 + s * 0.5, 1e-6);
+    EXPECT_NEAR(-p.x(), 7 + c * 0.5, 1e-6);  // 6 written digits
+    EXPECT_NEAR(-p.y(), -8 + s * 0.5, 1e-6);
     openvdb::Vec3d q = g->transform().indexToWorld(openvdb::Vec3d(0, 1, 4));
-    EXPECT_NEAR(q.x(), 7 - s * 2, 1e-6);
-    EXPECT_NEAR(q.y(), -8 + c * 2, 1e-6);
+    EXPECT_NEAR(-q.x(), 7 - s * 2, 1e-6);
+    EXPECT_NEAR(-q.y(), -8 + c * 2, 1e-6);
     EXPECT_NEAR(q.z(), 9 + 4 * 0.25, 1e-12);
     EXPECT_EQ(g->getConstAccessor().getValue({3, 2, 4}), pattern(3, 2, 4));
     // The same data declared larger than the file: refused before reading.

@@ -107,3 +107,57 @@ if os.path.exists(src):
     d = pydicom.dcmread(src)
     d.file_meta.TransferSyntaxUID = "1.2.840.10008.1.2.4.100"
     d.save_as(os.path.join(out, "mpeg2.dcm"), write_like_original=True)
+
+# Raw implicit little endian with no preamble, no "DICM" and no file meta (as older archives hold), beside
+# the same slice with them; and a folder of such files.
+def slice_of_pattern(k):
+    ds = base(pydicom.uid.CTImageStorage, "CT", generate_uid(), study)
+    ds.PixelRepresentation = 0
+    ds.ImageOrientationPatient = ["1", "0", "0", "0", "1", "0"]
+    ds.ImagePositionPatient = ["5", "-6", fmt(7 + 2.5 * k)]
+    ds.PixelSpacing = ["1.25", "0.75"]
+    ds.SliceThickness = "2.5"
+    ds.PixelData = pattern[k].astype(np.uint16).tobytes()
+    return ds
+ds = slice_of_pattern(0)
+ds.save_as(os.path.join(out, "with-preamble.dcm"), write_like_original=False)
+def save_raw(ds, path):
+    del ds.file_meta
+    ds.preamble = None
+    ds.is_little_endian, ds.is_implicit_VR = True, True
+    ds.save_as(path, write_like_original=True)
+save_raw(slice_of_pattern(0), os.path.join(out, "raw.dcm"))
+os.makedirs(os.path.join(out, "rawfolder"), exist_ok=True)
+series = generate_uid()
+for k in range(3):
+    d = slice_of_pattern(k)
+    d.SeriesInstanceUID = series
+    save_raw(d, os.path.join(out, "rawfolder", "IM%d" % k))
+
+# A cine: frames in time (Frame Increment Pointer = Frame Time), 4 frames 69.47 ms apart.
+ds = base("1.2.840.10008.5.1.4.1.1.3.1", "US", generate_uid(), study)  # ultrasound multi-frame
+ds.PixelRepresentation = 0
+ds.NumberOfFrames = 4
+ds.FrameIncrementPointer = (0x0018, 0x1063)
+ds.FrameTime = "69.47"
+ds.PixelData = np.concatenate([pattern[k] for k in range(4)]).astype(np.uint16).tobytes()
+ds.save_as(os.path.join(out, "cine.dcm"), write_like_original=False)
+
+# The orientation phantom of readers_test.cpp (SlicesFollowOnePatientConventionInEveryFormat) as a series
+# of axial slices in LPS: rows along +x (the patient's left), columns along +y (posterior), slices along +z;
+# pixel (c, r) of slice s at LPS (-9.5 + c, -11.5 + r, -7.5 + s), so RAS x = 9.5 - c, y = 11.5 - r.
+def phantom(x, y, z):
+    return 10 + (100 if x < -5 and y > 6 and z > 4 else 0) + (50 if x > 5 and y < -6 else 0) + (20 if z < -5 else 0)
+series = generate_uid()
+os.makedirs(os.path.join(out, "phantom"), exist_ok=True)
+for s in range(16):
+    ds = base(pydicom.uid.CTImageStorage, "CT", series, study)
+    ds.Rows, ds.Columns = 24, 20
+    ds.PixelRepresentation = 0
+    ds.ImageOrientationPatient = ["1", "0", "0", "0", "1", "0"]
+    ds.ImagePositionPatient = ["-9.5", "-11.5", fmt(-7.5 + s)]
+    ds.PixelSpacing = ["1", "1"]
+    img = np.array([[phantom(9.5 - c, 11.5 - r, -7.5 + s) for c in range(20)] for r in range(24)], dtype=np.uint16)
+    ds.PixelData = img.tobytes()
+    ds.InstanceNumber = s + 1
+    ds.save_as(os.path.join(out, "phantom", "s%02d.dcm" % s), write_like_original=False)

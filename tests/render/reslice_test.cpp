@@ -67,7 +67,8 @@ TEST(Slice, LinearRampAtPixelCentres)
 
 // Nearest, at a voxel plane, with the voxel size as pixel: each pixel is exactly one voxel, in the
 // placement the grid's transform gives (voxel (i, j, k) at origin + 0.5 (i, j, k)): the image's pixel
-// (i, j) is voxel (i, n - 1 - j, k) (rows from the top, +y up).
+// (i, j) is voxel (n - 1 - i, n - 1 - j, k) (rows from the top, +y up; an axial view is radiological, +x
+// to the image's left, as 3D Slicer shows a world in RAS).
 TEST(Slice, NearestSliceIsTheVoxelsItPassesThrough)
 {
     const int n = 12, k = 5;
@@ -80,9 +81,9 @@ TEST(Slice, NearestSliceIsTheVoxelsItPassesThrough)
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
             const glm::dvec3 x = pixelCentre(s, i, j);
-            EXPECT_NEAR(x.x, kOrigin.x + kVoxel * i, 1e-12);
+            EXPECT_NEAR(x.x, kOrigin.x + kVoxel * (n - 1 - i), 1e-12);
             EXPECT_NEAR(x.y, kOrigin.y + kVoxel * (n - 1 - j), 1e-12);
-            EXPECT_EQ(v[size_t(j) * size_t(n) + size_t(i)], vol.tree.valueAt({i, n - 1 - j, k})) << i << " " << j;
+            EXPECT_EQ(v[size_t(j) * size_t(n) + size_t(i)], vol.tree.valueAt({n - 1 - i, n - 1 - j, k})) << i << " " << j;
         }
 }
 

@@ -106,6 +106,11 @@ struct RenderPlan {
     std::vector<Light> lights;   // the lights that contribute to scattering
     glm::dvec3 environment{0.0}; // radiance seen behind the volume
     std::vector<std::string> explain;  // one line per effect: on or off, and why
+    // Why the frame can only be the background although the scene asks for something (a transfer function
+    // transparent over the data's values, every isovalue outside them), naming the data's range; empty
+    // when something may be drawn. The caller refuses or warns (a frame of a sequence may be blank).
+    std::string blank;
+    std::vector<std::string> warnings;  // settings that draw nothing while others do (an isovalue outside the data)
     ProjectionMapping projection;      // RayKernel::Projection: which value, and how it becomes a pixel
     DvrShading shading;  // for the layers marked shaded, and the isosurfaces
     std::vector<IsoSurface> isosurfaces;  // RayKernel::Isosurface

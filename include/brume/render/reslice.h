@@ -26,8 +26,10 @@ struct SliceView {
 // ValueError for a zero normal or an up along the normal.
 SliceView planeView(const Volume& vol, const glm::dvec3& point, const glm::dvec3& n, const glm::dvec3& up, double pixel,
                     int width = 0, int height = 0);
-// Axis-aligned planes at world coordinate `at` along axis 0, 1 or 2, framed as VTK's and Slicer's views:
-// x: u = +y, v = +z; y: u = +x, v = +z; z: u = +x, v = +y.
+// Axis-aligned planes at world coordinate `at` along axis 0, 1 or 2, framed as 3D Slicer's slice views of a
+// world in RAS (+x the patient's right, +y anterior, +z superior; brume's medical readers map their patient
+// frames to it), radiological: x (sagittal): u = -y, v = +z; y (coronal): u = -x, v = +z; z (axial): u = -x,
+// v = +y.
 SliceView axisView(const Volume& vol, int axis, double at, double pixel, int width = 0, int height = 0);
 
 // The field at every pixel centre (0 outside the data), row-major from the top-left.

@@ -29,8 +29,13 @@ private:
     double mHalfWidth = 1.0;  // tan(fov/2) for perspective, orthoWidth/2 for orthographic
 };
 
-// The default view of a box: on +z of its centre, looking at the centre along -z with +y up, placed so that
-// every corner of the box is inside the frame (with a 5% margin).
+// The axis a box is seen along by default: z, unless the box is thin along x or y (under half its next
+// smallest side: a single sagittal or coronal slice), which is then seen face on.
+int viewAxis(const glm::dvec3& lo, const glm::dvec3& hi);
+
+// The default view of a box: on the + side of its centre along viewAxis, looking at the centre (along -z
+// with +y up; along -x with +z up; along -y with +z up), placed so that every corner of the box is inside
+// the frame (with a 5% margin).
 Camera frameBox(const glm::dvec3& lo, const glm::dvec3& hi, CameraType type, double fovDeg, int width, int height);
 
 } // namespace brume

@@ -26,9 +26,10 @@ struct InputOptions {
     double pointDensity = 1;  // each point's density
     // dense volumes
     bool keepNaN = false;  // keep NaN and infinite values (default: refuse the file)
-    // Dense volumes with values below 0 (CT in Hounsfield units): store value - minimum, so that the minimum
-    // is empty space and the rest keeps its differences (Volume::valueOffset). Set by the commands that read
-    // values as values (transfer functions, isosurfaces, slices), not by density rendering or convert.
+    // Values below 0 (CT in Hounsfield units: a dense scan's minimum, or a grid's background below 0, is its
+    // empty value): stored less that value so that it is empty space and the rest keeps its differences
+    // (Volume::valueOffset). Set by the commands that read values as values (transfer functions,
+    // isosurfaces, slices), not by density rendering, where values below 0 are 0.
     bool keepNegative = false;
 };
 
