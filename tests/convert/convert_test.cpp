@@ -33,17 +33,6 @@ using namespace brume::testfiles;
 
 namespace {
 
-struct TempDir {
-    std::string path;
-    TempDir()
-    {
-        char t[] = "/tmp/brume-convert-test-XXXXXX";
-        path = mkdtemp(t);
-    }
-    ~TempDir() { std::string c = "rm -rf '" + path + "'"; (void)!std::system(c.c_str()); }
-    std::string operator/(const std::string& f) const { return path + "/" + f; }
-};
-
 openvdb::FloatGrid::Ptr readGrid(const std::string& path)
 {
     openvdb::initialize();

@@ -29,17 +29,6 @@ using namespace brume::testfiles;
 
 namespace {
 
-struct TempDir {
-    std::string path;
-    TempDir()
-    {
-        char t[] = "/tmp/brume-readers-test-XXXXXX";
-        path = mkdtemp(t);
-    }
-    ~TempDir() { std::string c = "rm -rf '" + path + "'"; (void)!std::system(c.c_str()); }
-    std::string operator/(const std::string& f) const { return path + "/" + f; }
-};
-
 ConvertOptions quiet()
 {
     ConvertOptions o;

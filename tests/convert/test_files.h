@@ -7,12 +7,26 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <unistd.h>
 #include <vector>
 
 namespace brume::testfiles {
+
+// A temporary folder, removed with everything in it when the test ends.
+struct TempDir {
+    std::string path;
+    TempDir()
+    {
+        char t[] = "/tmp/brume-test-XXXXXX";
+        path = mkdtemp(t);
+    }
+    ~TempDir() { std::string c = "rm -rf '" + path + "'"; (void)!std::system(c.c_str()); }
+    std::string operator/(const std::string& f) const { return path + "/" + f; }
+};
 
 // A 4 x 3 x 5 test pattern, x fastest: value 1 + i + 10 j + 100 k (never 0, so every voxel is active).
 constexpr int NX = 4, NY = 3, NZ = 5;

@@ -3,6 +3,7 @@
 #include "brume/convert/convert.h"
 #include "brume/core/error.h"
 #include "brume/volume/volume.h"
+#include "../convert/test_files.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/io/File.h>
@@ -17,19 +18,9 @@
 #include <unistd.h>
 
 using namespace brume;
+using brume::testfiles::TempDir;
 
 namespace {
-
-struct TempDir {
-    std::string path;
-    TempDir()
-    {
-        char t[] = "/tmp/brume-gridtypes-test-XXXXXX";
-        path = mkdtemp(t);
-    }
-    ~TempDir() { std::string c = "rm -rf '" + path + "'"; (void)!std::system(c.c_str()); }
-    std::string operator/(const std::string& f) const { return path + "/" + f; }
-};
 
 void write(const std::string& path, openvdb::GridBase::Ptr g)
 {
