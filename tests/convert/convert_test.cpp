@@ -988,6 +988,17 @@ TEST(Convert, OpenMeshWithAHoleLargerThanTheVoxelIsCappedAtEveryVoxelSize)
     expectHoleKeepsTheInside(closed, open, segmentVolume(1.0, 0.55), 2 * M_PI * 0.55, M_PI * 0.55 * 0.55, {0.2, 0.07, 0.03});
 }
 
+// The same open sphere inside out (every triangle's corners reversed, as some exporters write): w is -1
+// inside, and |w| >= 1/2 keeps the inside (a rule on w alone would find none).
+TEST(Convert, InsideOutOpenMeshKeepsItsInside)
+{
+    const glm::dvec3 c(0.031, -0.017, 0.012), dir = glm::normalize(glm::dvec3(0.3, 0.5, 0.8));
+    Mesh closed = icosphere(3, 1.f, {float(c.x), float(c.y), float(c.z)});
+    for (auto& t : closed.t) std::swap(t[1], t[2]);
+    const Mesh open = withHole(closed, c + dir, 0.45);
+    expectHoleKeepsTheInside(closed, open, segmentVolume(1.0, 0.55), 2 * M_PI * 0.55, M_PI * 0.55 * 0.55, {0.07});
+}
+
 // A voxel size whose narrow band cannot fit in memory is refused before anything is allocated, naming the
 // voxel count and a voxel size that fits (which is itself accepted by the same estimate).
 TEST(Convert, MeshTooFineForMemoryIsRefusedBeforeAllocating)
