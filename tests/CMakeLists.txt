@@ -24,10 +24,12 @@ set(BRUME_TEST_SOURCES
   render/dvr_methods_test.cpp
   render/iso_test.cpp
   render/reslice_test.cpp
+  render/slice_window_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})
-target_link_libraries(brume_tests PRIVATE brume_render GTest::gtest_main ${LOG4CPLUS_LIBRARY} PNG::PNG)
+# OpenEXR and libpng: io/image_test.cpp writes and reads files with the libraries themselves.
+target_link_libraries(brume_tests PRIVATE brume_render GTest::gtest_main ${LOG4CPLUS_LIBRARY} PNG::PNG OpenEXR::OpenEXR Imath::Imath)
 target_include_directories(brume_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/volume ${CMAKE_SOURCE_DIR}/src/render)
 target_compile_definitions(brume_tests PRIVATE
   BRUME_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -77,8 +77,9 @@ int sliceCommand(const std::vector<std::string>& args)
     app.add_option("FILE", file, "a volume file")->required()->type_name("");
     app.add_option("-o,--output", output, "OUT.png (windowed, coloured) or OUT.exr (raw values)")->required()->type_name("OUT");
     app.add_option("--grid", grid, "the grid to read, by name or #I as brume info numbers them (default: the first float grid)")->type_name("NAME|#I");
-    app.add_option("--axis", axis, "x, y or z: the plane perpendicular to it (x: right +y, up +z; y: right +x, up +z; z: "
-                                   "right +x, up +y)")->type_name("x|y|z");
+    app.add_option("--axis", axis, "x, y or z: the plane perpendicular to it, as 3D Slicer's radiological views of a world in RAS "
+                                   "(x, sagittal: right -y, up +z; y, coronal: right -x, up +z; z, axial: right -x, up +y; default z, "
+                                   "or the axis a thin volume is thinnest along)")->type_name("x|y|z");
     app.add_option("--at", at, "the plane's world coordinate along --axis (default: the volume's centre)")->type_name("W");
     app.add_option("--plane", plane, "an oblique plane through P with normal N")->type_name("PX,PY,PZ,NX,NY,NZ");
     app.add_option("--up", up, "--plane: the image's up, made orthogonal to N (default +z, or +y for a normal along z)")

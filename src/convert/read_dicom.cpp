@@ -289,14 +289,18 @@ DenseGrid readDicom(const std::vector<std::string>& paths, const std::string& se
         glm::dvec3 row(cos[0], cos[1], cos[2]), col(cos[3], cos[4], cos[5]), normal = glm::cross(row, col);
         double dz = spacing.size() > 2 ? spacing[2] : 1.0;
         if (offsets.size() == size_t(dims[2]) && dims[2] > 1) {
-            // RT dose: frames at these offsets along the normal from the image position, evenly spaced.
+            // RT dose (PS3.3 C.8.8.3.2): Image Position is the first frame's; the offsets are relative to it
+            // (the first 0) or, in an axial grid, each frame's patient z (the first equal to Image Position's
+            // z). Either way frame k lies offset k - offset 0 along the normal from Image Position, the sign
+            // the direction along row x column; evenly spaced.
             dz = (offsets.back() - offsets.front()) / double(dims[2] - 1);
             for (size_t k = 1; k < offsets.size(); ++k)
                 if (std::abs(offsets[k] - offsets[0] - dz * double(k)) > 1e-3 * std::abs(dz) + 1e-6)
                     throw IoError(chosen.front() + ": its frames are not evenly spaced (Grid Frame Offset Vector); brume reads regular grids");
-            origin[0] += offsets[0] * normal.x;
-            origin[1] += offsets[0] * normal.y;
-            origin[2] += offsets[0] * normal.z;
+            if (std::abs(offsets[0]) > 1e-6 && std::abs(offsets[0] - origin[2]) > 1e-6)
+                g.notes.push_back("note: " + chosen.front() + ": its Grid Frame Offset Vector starts at " + std::to_string(offsets[0]) +
+                                  ", neither 0 (relative) nor Image Position's z (absolute): the frames are placed from Image Position, "
+                                  "the first frame's");
         }
         g.worldFromIndex[0] = glm::dvec4(row * spacing[0], 0.0);
         g.worldFromIndex[1] = glm::dvec4(col * spacing[1], 0.0);

@@ -4,7 +4,8 @@
 // pulls in Java, MySQL, GDAL, HDF5 and ffmpeg development packages; these two layouts are short. Tested
 // against files VTK itself writes (tests/convert/vtk_files.py). Placement as VTK's vtkImageData: voxel
 // (i, j, k) at Origin + Direction * (Spacing * (i, j, k)), Direction row-major with column a the
-// direction of index axis a; point data sit on the points, cell data at the cells' centres.
+// direction of index axis a, (i, j, k) counted in the extent (a legacy EXTENT line, a .vti piece's Extent),
+// which need not start at 0; point data sit on the points, cell data at the cells' centres.
 #include "brume/core/error.h"
 #include "dense.h"
 
@@ -91,7 +92,7 @@ DenseGrid readVtkLegacy(const std::string& path)
         throw IoError(path + ": legacy VTK " + kind + " data; brume reads STRUCTURED_POINTS (image data)");
     DenseGrid g;
     double origin[3] = {0, 0, 0}, spacing[3] = {1, 1, 1};
-    int64_t points[3] = {0, 0, 0};
+    int64_t points[3] = {0, 0, 0}, start[3] = {0, 0, 0};  // start: the first point's index (EXTENT)
     bool cells = false;
     Scalar type = Scalar::F32;
     for (;;) {
@@ -101,6 +102,14 @@ DenseGrid readVtkLegacy(const std::string& path)
         if (!(in >> key)) continue;
         key = upper(key);
         if (key == "DIMENSIONS") in >> points[0] >> points[1] >> points[2];
+        else if (key == "EXTENT") {  // instead of DIMENSIONS (vtkStructuredPointsWriter's WriteExtent): x0 x1 y0 y1 z0 z1
+            int64_t e[6];
+            in >> e[0] >> e[1] >> e[2] >> e[3] >> e[4] >> e[5];
+            for (int k = 0; k < 3; ++k) {
+                start[k] = e[2 * k];
+                points[k] = e[2 * k + 1] - e[2 * k] + 1;
+            }
+        }
         else if (key == "ORIGIN") in >> origin[0] >> origin[1] >> origin[2];
         else if (key == "SPACING" || key == "ASPECT_RATIO") in >> spacing[0] >> spacing[1] >> spacing[2];
         else if (key == "POINT_DATA" || key == "CELL_DATA") cells = key == "CELL_DATA";
@@ -124,7 +133,7 @@ DenseGrid readVtkLegacy(const std::string& path)
         if (!std::isfinite(origin[k]) || !(spacing[k] > 0) || !std::isfinite(spacing[k]))
             throw IoError(path + ": legacy VTK origin or spacing not finite and positive");
         g.worldFromIndex[k][k] = spacing[k];
-        g.worldFromIndex[3][k] = origin[k] + (cells ? 0.5 * spacing[k] : 0.0);
+        g.worldFromIndex[3][k] = origin[k] + (double(start[k]) + (cells ? 0.5 : 0.0)) * spacing[k];
     }
     const size_t count = size_t(g.n[0] * g.n[1] * g.n[2]);
     const size_t available = file.size() - pos;

@@ -1037,10 +1037,10 @@ bool fixture(const char* dir, const char* what)
     return false;
 }
 
-// Lines "NAME c0x c0y c0z c1x c1y c1z c2x c2y c2z ox oy oz [scale offset]" of expect.txt.
-std::vector<std::pair<std::string, glm::dmat4>> expected(const std::string& dir)
+// Lines "NAME c0x c0y c0z c1x c1y c1z c2x c2y c2z ox oy oz [scale offset]" of expect.txt (or another list).
+std::vector<std::pair<std::string, glm::dmat4>> expected(const std::string& dir, const std::string& list = "expect.txt")
 {
-    std::ifstream in(dir + "/expect.txt");
+    std::ifstream in(dir + "/" + list);
     std::vector<std::pair<std::string, glm::dmat4>> out;
     std::string name;
     while (in >> name) {
@@ -1073,6 +1073,28 @@ TEST(Formats, FilesVtkWritesArePlacedAsVtkPlacesThem)
         // VTK reads a MetaImage's Offset and matrix as they are; ITK, the format's owner, and 3D Slicer as
         // LPS, as brume does (then as RAS).
         expectPlaced(d / "out.vdb", meta ? lpsToRas(m) : m, 1.f, 0.f, meta ? 1e-6 : 1e-9);
+    }
+}
+
+// Images whose extent starts at (3, -2, 5), not 0, as VTK writes them (legacy with DIMENSIONS and with an
+// EXTENT line, .vti with WholeExtent and the piece's Extent): array point (i, j, k) where VTK's reader puts
+// it, Origin + Direction (Spacing * (extent start + (i, j, k))). Exact in double but for the writers'
+// decimals (VTK writes "0.7" and "3.6"; 1e-9 is far above that rounding and far below a voxel).
+TEST(Formats, VtkExtentNotFromZeroIsPlacedByIt)
+{
+    if (!fixture(BRUME_VTK_FILES, "python3-vtk9")) GTEST_SKIP() << "python3-vtk9 is not installed: no VTK-written files";
+    TempDir d;
+    auto files = expected(BRUME_VTK_FILES, "extent.txt");
+    ASSERT_EQ(files.size(), 4u);
+    for (const auto& [name, m] : files) {
+        SCOPED_TRACE(name);
+        try {
+            convertFile(std::string(BRUME_VTK_FILES) + "/" + name, d / "out.vdb", quiet());
+        } catch (const Error& e) {
+            ADD_FAILURE() << "VTK reads it; brume refuses it: " << e.what();
+            continue;
+        }
+        expectPlaced(d / "out.vdb", m);
     }
 }
 
@@ -1115,6 +1137,51 @@ TEST(Formats, DicomSeriesIsSortedPlacedAndRescaled)
             EXPECT_NE(std::string(e.what()).find("MPEG2"), std::string::npos) << e.what();
         }
     }
+}
+
+// RT doses whose frames are not at 0, 2.5, ... mm along +z (dicom_files.py): oblique with offsets
+// decreasing from 0, and axial with offsets that are the frames' z (absolute), decreasing and increasing.
+// Each voxel (i, j, k) lies at frame k's first voxel, from PS3.3 C.8.8.3.2's definition of the offsets
+// (doses.txt, in LPS), plus i row steps and j column steps, and holds the pattern's value there.
+// Tolerance 1e-7 mm: the files' decimal strings have 10 significant digits (under 5e-9 mm each at these
+// magnitudes), summed over the steps across the pattern.
+TEST(Formats, DicomDoseFramesLieWhereTheirOffsetsPutThem)
+{
+    if (!fixture(BRUME_DICOM_FILES, "python3-pydicom")) GTEST_SKIP() << "python3-pydicom is not installed: no DICOM files";
+    TempDir d;
+    const std::string dir = BRUME_DICOM_FILES;
+    std::ifstream in(dir + "/doses.txt");
+    int doses = 0;
+    for (std::string name; in >> name; ++doses) {
+        SCOPED_TRACE(name);
+        glm::dvec3 rowStep, colStep, frame[NZ];
+        for (int c = 0; c < 3; ++c) in >> rowStep[c];
+        for (int c = 0; c < 3; ++c) in >> colStep[c];
+        for (int k = 0; k < NZ; ++k)
+            for (int c = 0; c < 3; ++c) in >> frame[k][c];
+        ASSERT_TRUE(in) << "doses.txt is short";
+        convertFile(dir + "/" + name, d / "out.vdb", quiet());
+        auto g = readGrid(d / "out.vdb");
+        ASSERT_TRUE(g);
+        EXPECT_EQ(g->activeVoxelCount(), openvdb::Index64(NX * NY * NZ));
+        auto acc = g->getConstAccessor();
+        for (int k = 0; k < NZ; ++k) {
+            double worst = 0;  // per frame: the largest distance of a voxel from its place, and wrong values
+            int wrong = 0;
+            for (int j = 0; j < NY; ++j)
+                for (int i = 0; i < NX; ++i) {
+                    const glm::dvec3 lps = frame[k] + double(i) * rowStep + double(j) * colStep;
+                    const openvdb::Vec3d ras(-lps.x, -lps.y, lps.z);  // brume's world is RAS
+                    worst = std::max(worst, (g->transform().indexToWorld(openvdb::Vec3d(i, j, k)) - ras).length());
+                    wrong += acc.getValue(g->transform().worldToIndexCellCentered(ras)) != pattern(i, j, k);
+                }
+            const openvdb::Vec3d first = g->transform().indexToWorld(openvdb::Vec3d(0, 0, k));
+            EXPECT_LT(worst, 1e-7) << "frame " << k << ": its first voxel at RAS " << first << ", the standard puts it at LPS ("
+                                   << frame[k].x << ", " << frame[k].y << ", " << frame[k].z << ")";
+            EXPECT_EQ(wrong, 0) << "frame " << k << ": voxels whose place holds another value";
+        }
+    }
+    EXPECT_EQ(doses, 3);
 }
 
 // pydicom's own test slices: one MR image in every transfer syntax GDCM decodes gives the same voxels as

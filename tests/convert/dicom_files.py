@@ -8,6 +8,10 @@
 #  DIR/mpeg2.dcm an image in a transfer syntax GDCM cannot decode (MPEG-2);
 #  DIR/dose.dcm  a multi-frame RT dose of the pattern, 5 frames at Grid Frame Offsets 0, 2.5, ... mm, Dose
 #                Grid Scaling 0.01;
+#  DIR/dose-*.dcm RT doses whose frames are not at 0, 2.5, ... along +z: oblique with offsets decreasing from
+#                0 (relative), and axial with offsets that are the frames' z (absolute), decreasing and
+#                increasing; DIR/doses.txt gives each one's row and column steps and every frame's first voxel
+#                from the standard's definition (PS3.3 C.8.8.3.2);
 # and DIR/expect.txt: each input, its voxel-to-world matrix's columns (12 numbers), slope and intercept.
 import os, sys
 import numpy as np
@@ -95,6 +99,46 @@ ds.PixelSpacing = ["1.5", "2.0"]
 ds.PixelData = (pattern * 100).astype(np.uint32).tobytes()
 ds.save_as(os.path.join(out, "dose.dcm"), write_like_original=False)
 expect.append("dose.dcm 2 0 0 0 1.5 0 0 0 2.5 10 -20 30 1 0")
+
+# PS3.3 C.8.8.3.2, Grid Frame Offset Vector: values vary monotonically; (a) first element 0: offsets along
+# the normal row x column from Image Position (Patient), the first frame's position, positive along the
+# normal; (b) first element equal to Image Position's z and orientation (1,0,0,0,1,0): each offset is its
+# frame's patient z.
+def dose_frame(ipp, iop, offsets, k):
+    row, col = np.array(iop[:3]), np.array(iop[3:])
+    if offsets[0] == 0:
+        return np.array(ipp) + offsets[k] * np.cross(row, col)
+    assert offsets[0] == ipp[2] and list(iop) == [1, 0, 0, 0, 1, 0], "neither relative nor absolute offsets"
+    return np.array([ipp[0], ipp[1], offsets[k]])
+
+doses = []
+def write_dose(name, iop, ipp, offsets, pixel_spacing):
+    ds = base(pydicom.uid.RTDoseStorage, "RTDOSE", generate_uid(), study)
+    ds.PixelRepresentation = 0
+    ds.BitsAllocated, ds.BitsStored, ds.HighBit = 32, 32, 31
+    ds.NumberOfFrames = NZ
+    ds.FrameIncrementPointer = (0x3004, 0x000C)
+    ds.GridFrameOffsetVector = [fmt(v) for v in offsets]
+    ds.DoseGridScaling = "0.01"
+    ds.DoseUnits, ds.DoseType, ds.DoseSummationType = "GY", "PHYSICAL", "PLAN"
+    ds.ImageOrientationPatient = [fmt(v) for v in iop]
+    ds.ImagePositionPatient = [fmt(v) for v in ipp]
+    ds.PixelSpacing = [fmt(v) for v in pixel_spacing]  # between rows, between columns
+    ds.PixelData = (pattern * 100).astype(np.uint32).tobytes()
+    ds.save_as(os.path.join(out, name), write_like_original=False)
+    # What the file holds, as read back (decimal strings), placed by the standard.
+    back = pydicom.dcmread(os.path.join(out, name))
+    iop, ipp = [float(v) for v in back.ImageOrientationPatient], [float(v) for v in back.ImagePositionPatient]
+    offsets, ps = [float(v) for v in back.GridFrameOffsetVector], [float(v) for v in back.PixelSpacing]
+    steps = list(np.array(iop[:3]) * ps[1]) + list(np.array(iop[3:]) * ps[0])
+    frames = [v for k in range(NZ) for v in dose_frame(ipp, iop, offsets, k)]
+    doses.append(name + " " + " ".join(repr(float(v)) for v in steps + frames))
+
+write_dose("dose-oblique-down.dcm", list(r) + list(c), list(first), [0, -3, -6, -9, -12], [row_spacing, col_spacing])
+write_dose("dose-absolute-down.dcm", [1, 0, 0, 0, 1, 0], [10, -20, 30], [30 - 2.5 * k for k in range(NZ)], [1.5, 2.0])
+write_dose("dose-absolute-up.dcm", [1, 0, 0, 0, 1, 0], [10, -20, -30], [-30 + 2.5 * k for k in range(NZ)], [1.5, 2.0])
+with open(os.path.join(out, "doses.txt"), "w") as f:
+    f.write("\n".join(doses) + "\n")
 
 with open(os.path.join(out, "expect.txt"), "w") as f:
     f.write("\n".join(expect) + "\n")

@@ -3,8 +3,8 @@
 # 4-tile sequence through sbatch (prepass, render array, merge array), one render task cancelled while it
 # waits, `farm status` naming it, `farm resubmit` rerunning it alone with the merges; every merged frame
 # equals the single-node render of the sequence bit for bit; the same sequence as one task a frame; and a
-# render array killed while it runs, resubmitted. Without Slurm it skips (77), except under
-# CI=true, where it fails.
+# render array killed while it runs, resubmitted; and one status seeing tasks running and queued at once,
+# counted as squeue lists them. Without Slurm it skips (77), except under CI=true, where it fails.
 set -u
 brume=$(realpath "$1") samples=$(realpath "$2") exrdiff=$(realpath "$3") here=$(cd "$(dirname "$0")" && pwd)
 dir=$(mktemp -d)
@@ -79,6 +79,39 @@ wait_queue
 status=$("$brume" farm status --dir farm2) || fail "status after the killed array's resubmit: $status"
 same_frames "killed array" "$dir/big" "$dir/killed/f"
 echo "killed array ($seen): $(head -1 "$dir/status2"), then $out"
+# Running told from queued: each render task asks for every CPU of the node, so they run one at a time, and
+# the brume they run waits 60 s before rendering, so one task runs while the others queue. One status, taken
+# while squeue's own view (listed before and after it, the same) shows both, must count the RUNNING tasks as
+# running and the PENDING ones as queued.
+cat >"$dir/slow-brume" <<SLOW
+#!/usr/bin/env bash
+case " \$* " in *" --resume "*) sleep 60;; esac  # render tasks; the prepass (--dry-run) goes straight on
+exec "$brume" "\$@"
+SLOW
+chmod +x "$dir/slow-brume"
+out=$("$brume" farm submit 'seq.####.vdb' --frames 1-1 --tiles 4 -o "$dir/held/f.####.exr" --dir farm3 --cpus "$(nproc)" \
+      --brume "$dir/slow-brume" -- "${args[@]}") || fail "submit farm3: $out"
+render=$(echo "$out" | sed -n 's/.* render \([0-9]*\) .*/\1/p') merge=$(echo "$out" | sed -n 's/.* merge \([0-9]*\) .*/\1/p')
+seen=""
+for _ in $(seq 240); do
+    before=$(squeue -h -r -j "$render" -o '%i %T' 2>/dev/null | sort)
+    running=$(echo "$before" | grep -c ' RUNNING$') pending=$(echo "$before" | grep -c ' PENDING$')
+    if [ "$running" -ge 1 ] && [ "$pending" -ge 1 ]; then
+        status=$("$brume" farm status --dir farm3)
+        after=$(squeue -h -r -j "$render" -o '%i %T' 2>/dev/null | sort)
+        [ "$before" = "$after" ] && { seen=yes; break; }
+    fi
+    sleep 0.5
+done
+if [ -z "$seen" ]; then
+    fail "squeue never showed farm3's render tasks running and pending at once: $(squeue -h -r 2>&1 | head -5)"
+else
+    echo "$status" | grep -q "^render: 4 tasks: 0 done, $running running, $pending queued, 0 failed" ||
+        fail "status does not count what squeue lists ($running running, $pending pending): $status"
+    echo "running and queued: squeue lists $running running, $pending pending; status: $(echo "$status" | grep '^render:')"
+fi
+scancel "$render" "$merge"
+wait_queue
 [ "$fails" = 0 ] || { echo "logs:"; tail -n 3 farm/logs/* 2>/dev/null | head -40; }
 echo "farm test: $fails failed"
 [ "$fails" = 0 ]
