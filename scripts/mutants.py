@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Mechanical mutants of the lines a change touched, for scripts/mutate --random.
 
-    scripts/mutants.py --base REV --count N [--seed S] [--paths src include apps]
+    scripts/mutants.py --base REV [--until REV2] --count N [--seed S] [--paths src include apps]
 
 Prints N mutants (JSON, one per line: file, line, column, operator, before, after), drawn at random (the
 seed fixes the draw) from every mutation the operators below can make on the lines added or changed since
-REV in C++ sources. Comments, string literals, #include lines and asserts are left alone: a mutant there
+REV (up to REV2, default the working tree) in C++ sources; scripts/mutate finds each line again in the tree
+it mutates by its text, nearest the line number. Comments, string literals, #include lines and asserts are left alone: a mutant there
 changes no behaviour a test could see, and would only inflate the survivors.
 
 The operators are the classic ones (Offutt's selective set, as mutation tools such as Mull and Dextool
@@ -91,9 +92,10 @@ def code_only(line):
         i += 1
     return "".join(out)[:n]
 
-def changed_lines(base, paths):
-    """(file, line number, text) of every line added or changed since base, in C++ sources."""
-    diff = subprocess.run(["git", "diff", "-U0", "--no-color", base, "--"] + paths, capture_output=True, text=True, check=True).stdout
+def changed_lines(base, until, paths):
+    """(file, line number, text) of every line added or changed since base (up to until), in C++ sources."""
+    revs = [base] + ([until] if until else [])
+    diff = subprocess.run(["git", "diff", "-U0", "--no-color"] + revs + ["--"] + paths, capture_output=True, text=True, check=True).stdout
     out, file, line = [], None, 0
     for d in diff.splitlines():
         if d.startswith("+++ "):
@@ -114,12 +116,13 @@ def skip(text):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--base", required=True)
+    ap.add_argument("--until", default="")
     ap.add_argument("--count", type=int, required=True)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--paths", nargs="*", default=["src", "include", "apps"])
     a = ap.parse_args()
     candidates = []
-    for file, no, text in changed_lines(a.base, a.paths):
+    for file, no, text in changed_lines(a.base, a.until, a.paths):
         if skip(text):
             continue
         code = code_only(text)
