@@ -25,6 +25,7 @@ set(BRUME_TEST_SOURCES
   render/iso_test.cpp
   render/reslice_test.cpp
   render/slice_window_test.cpp
+  render/properties_test.cpp
   scene/scene_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})

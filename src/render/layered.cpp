@@ -248,8 +248,13 @@ glm::dvec3 shapedTransmittance(const RayContext& c, const glm::dvec3& o, const g
     std::sort(ts.begin(), ts.end());
     glm::dvec3 tau(0.0);
     const double stop = c.threshold > 0.0 ? -std::log(c.threshold) : kInf;  // every channel below the threshold
-    for (size_t k = 0; k + 1 < ts.size() && std::min(tau.x, std::min(tau.y, tau.z)) < stop; ++k)
-        if (ts[k + 1] > ts[k]) tau += lr.depth(c.m, ts[k], ts[k + 1]);
+    for (size_t k = 0; k + 1 < ts.size() && std::min(tau.x, std::min(tau.y, tau.z)) < stop; ++k) {
+        if (!(ts[k + 1] > ts[k])) continue;
+        // The piece's own values: at a constant segment's end the profile holds the next segment's value,
+        // which differs for nearest voxels.
+        lr.beginPiece(ts[k], ts[k + 1]);
+        tau += lr.depth(c.m, ts[k], ts[k + 1]);
+    }
     return expNeg(tau);
 }
 

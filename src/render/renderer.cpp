@@ -319,7 +319,8 @@ RenderPlan makePlan(const LoadedScene& scene)
             }
             perVolume.push_back(tag + "transfer function: colour and opacity from the value (sigma_a, sigma_s, emission and "
                                 "density_scale unused); optical depth exact per cubic piece between control values, emission "
-                                "by 3-point Gauss-Legendre per piece, halved while its depth exceeds 0.6 (below 2.3e-8 relative)");
+                                "by 3-point Gauss-Legendre per piece, halved while its depth exceeds 0.6 (below 2.3e-8 relative where the colour is "
+                                "linear over the piece; colour-only kinks, a colormap's 256 entries, are not cut: up to about 3e-3)");
         } else if (density) {
             plan.layers.push_back({sv.density, densityMedium(c, color), tag + "density '" + sv.density->gridName + "'"});
         }

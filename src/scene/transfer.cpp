@@ -103,9 +103,12 @@ std::vector<double> TransferFunction::knots() const
             k.push_back(points[i].value);
             continue;
         }
-        const double before = (points[i].opacity - points[i - 1].opacity) / (points[i].value - points[i - 1].value);
-        const double after = (points[i + 1].opacity - points[i].opacity) / (points[i + 1].value - points[i].value);
-        if (std::abs(after - before) > 1e-12 * std::max(std::abs(before), std::abs(after))) k.push_back(points[i].value);
+        // A kink where the point leaves the chord of its neighbours by more than rounding: a function whose
+        // values were shifted (a scan's offset, a colormap's range) then has the knots it had unshifted.
+        const TransferPoint &a = points[i - 1], &p = points[i], &b = points[i + 1];
+        const double chord = a.opacity + (b.opacity - a.opacity) * ((p.value - a.value) / (b.value - a.value));
+        if (std::abs(p.opacity - chord) > 1e-9 * std::max({std::abs(a.opacity), std::abs(p.opacity), std::abs(b.opacity)}))
+            k.push_back(p.value);
     }
     return k;
 }
