@@ -933,6 +933,28 @@ void expectHoleKeepsTheInside(const Mesh& closed, const Mesh& open, double segme
                   "")
             << "voxel size " << vs;
         EXPECT_NEAR(ls->background(), 3.0 * vs, 1e-6 * vs) << "voxel size " << vs;
+        // A distance changes by at most h between face neighbours, so where the sign changes between two
+        // (across the surface, or across the hole's cap where w crosses 1/2 and no triangle lies between)
+        // |a| + |b| <= h: the zero crossing lies between them, inside the band. 1.01 h: float distances.
+        {
+            openvdb::FloatGrid::ConstAccessor acc = ls->getConstAccessor();
+            size_t pairs = 0, wide = 0;
+            for (auto leaf = ls->tree().cbeginLeaf(); leaf; ++leaf)
+                for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
+                    const openvdb::Coord c = leaf->offsetToGlobalCoord(i);
+                    const float a = leaf->getValue(i);
+                    for (int k = 0; k < 6; ++k) {
+                        openvdb::Coord n = c;
+                        n[k / 2] += k % 2 ? 1 : -1;
+                        const float b = acc.getValue(n);
+                        if ((a < 0.f) == (b < 0.f)) continue;
+                        ++pairs;
+                        if (std::abs(a) + std::abs(b) > 1.01 * vs) ++wide;
+                    }
+                }
+            EXPECT_GT(pairs, 0u) << "voxel size " << vs;
+            EXPECT_EQ(wide, 0u) << "voxel size " << vs << ": of " << pairs << " sign changes between neighbours";
+        }
         openvdb::BBoxd box;
         vc.push_back(fogInside(d / "closed.vdb", vs));
         vo.push_back(fogInside(d / "open.vdb", vs, &box));
@@ -986,6 +1008,16 @@ TEST(Convert, OpenMeshWithAHoleLargerThanTheVoxelIsCappedAtEveryVoxelSize)
     // Removed centroids lie within 0.45 of the point, their corners within 0.45 + 0.1: the rim is a loop of
     // radius at most 0.55, the cap no larger than that disk (it is about flat).
     expectHoleKeepsTheInside(closed, open, segmentVolume(1.0, 0.55), 2 * M_PI * 0.55, M_PI * 0.55 * 0.55, {0.2, 0.07, 0.03});
+}
+
+// The same hole facing +x: the cap's sign changes then lie between x neighbours, many of them across the
+// faces of leaves (whose neighbours are read from the next leaf).
+TEST(Convert, OpenMeshWithAHoleFacingXIsCappedAcrossLeafFaces)
+{
+    const glm::dvec3 c(0.031, -0.017, 0.012), dir = glm::normalize(glm::dvec3(1.0, 0.05, 0.02));
+    const Mesh closed = icosphere(3, 1.f, {float(c.x), float(c.y), float(c.z)});
+    const Mesh open = withHole(closed, c + dir, 0.45);
+    expectHoleKeepsTheInside(closed, open, segmentVolume(1.0, 0.55), 2 * M_PI * 0.55, M_PI * 0.55 * 0.55, {0.07, 0.03});
 }
 
 // The same open sphere inside out (every triangle's corners reversed, as some exporters write): w is -1

@@ -186,6 +186,14 @@ ds.FrameIncrementPointer = (0x0018, 0x1063)
 ds.FrameTime = "69.47"
 ds.PixelData = np.concatenate([pattern[k] for k in range(4)]).astype(np.uint16).tobytes()
 ds.save_as(os.path.join(out, "cine.dcm"), write_like_original=False)
+# The shortest cine, two frames, its pointer naming Frame Time Vector.
+ds = base("1.2.840.10008.5.1.4.1.1.3.1", "US", generate_uid(), study)
+ds.PixelRepresentation = 0
+ds.NumberOfFrames = 2
+ds.FrameIncrementPointer = (0x0018, 0x1065)
+ds.FrameTimeVector = ["0", "33.3"]
+ds.PixelData = np.concatenate([pattern[k] for k in range(2)]).astype(np.uint16).tobytes()
+ds.save_as(os.path.join(out, "cine2.dcm"), write_like_original=False)
 
 # The orientation phantom of readers_test.cpp (SlicesFollowOnePatientConventionInEveryFormat) as a series
 # of axial slices in LPS: rows along +x (the patient's left), columns along +y (posterior), slices along +z;

@@ -390,11 +390,14 @@ TEST(Readers, DicomCineIsRefused)
 {
     if (!dicomFiles()) GTEST_SKIP() << "no DICOM files (python3-pydicom is not installed)";
     const std::string dir = BRUME_DICOM_FILES;
-    try {
-        readVolume(dir + "/cine.dcm", "", InputOptions{});
-        FAIL() << "a cine was read as a volume";
-    } catch (const IoError& e) {
-        EXPECT_NE(std::string(e.what()).find("time series"), std::string::npos) << e.what();
+    for (const char* name : {"cine.dcm", "cine2.dcm"}) {  // 4 frames by Frame Time; 2 by Frame Time Vector
+        try {
+            readVolume(dir + "/" + name, "", InputOptions{});
+            ADD_FAILURE() << name << ": a cine was read as a volume";
+        } catch (const IoError& e) {
+            EXPECT_NE(std::string(e.what()).find("time series (" + std::string(name[4] == '2' ? "2" : "4") + " frames"), std::string::npos)
+                << e.what();
+        }
     }
 }
 

@@ -10,6 +10,7 @@
 #include "brume/volume/builder.h"
 #include "brume/volume/volume.h"
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -195,6 +196,41 @@ TEST_F(Samples, LitMarchThroughTheLightLatticeAgreesWithTheCpuCache)
     EXPECT_FALSE(blank(p.cpu));
     // Radiance is at most the light's 25 times the albedo's 0.95 over the phase's peak: scaled so.
     EXPECT_LE(maxDifference(p.cpu, p.gpu), floatTolerance(cellsAcross(vol), 25.0));
+}
+
+// The same through a volume placed off the origin, rotated and scaled: the light lattice's points go from
+// index to world and back, so a lattice read at the wrong place shows only where the transform translates.
+TEST(Gpu, LitMarchOfAPlacedVolumeAgreesWithTheCpuCache)
+{
+    GridBuilder b(1.0);
+    const glm::dmat4 placed = glm::translate(glm::dmat4(1.0), glm::dvec3(31.0, -12.5, 7.25)) *
+                              glm::rotate(glm::dmat4(1.0), 0.6, glm::normalize(glm::dvec3(1.0, 2.0, 0.5))) *
+                              glm::scale(glm::dmat4(1.0), glm::dvec3(0.5, 0.7, 0.4));
+    b.setTransform(placed);
+    for (int x = -12; x <= 12; ++x)
+        for (int y = -12; y <= 12; ++y)
+            for (int z = -12; z <= 12; ++z) {
+                const double r = std::sqrt(double(x * x + y * y + z * z));
+                if (r < 12.0) b.setVoxel({x, y, z}, float((1.0 - r / 12.0) * (0.6 + 0.4 * std::sin(0.7 * x + 0.3 * y))));
+            }
+    const Volume vol = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.2);
+    m.sigmaS = glm::dvec3(3.0);
+    m.g = 0.4;
+    m.coefficientsGiven = true;
+    LightDesc light;
+    light.direction = glm::normalize(glm::dvec3(-0.5, -0.7, -0.3));
+    light.intensity = 10.0;
+    IntegratorDesc integ;
+    integ.type = IntegratorType::March;
+    integ.shadowCache = true;
+    integ.shadowCacheStride = 2;
+    integ.shadowCacheBuild = CacheBuild::Rays;
+    const Camera cam = viewOf(vol, 32, 24);
+    BOTH_OR_SKIP(p, LoadedScene::single(&vol, m, {light}, integ), cam);
+    EXPECT_FALSE(blank(p.cpu));
+    EXPECT_LE(maxDifference(p.cpu, p.gpu), floatTolerance(cellsAcross(vol), 10.0));  // radiance at most the light's 10
 }
 
 TEST(Gpu, ConstantBoxHasTheClosedFormAlpha)

@@ -51,11 +51,20 @@ TEST(RandomWalk, RatioTrackingAveragesToTheExactTransmittance)
         glm::dvec3 exact = transmittance(ctx, o, d, kInf, c);
         Rng rng(7, 1);
         const int n = 20000;
-        glm::dvec3 sum(0.0), sum2(0.0);
+        glm::dvec3 sum(0.0), sum2(0.0), lo(kInf), hi(-kInf);
         for (int i = 0; i < n; ++i) {
             glm::dvec3 t = ratioTracking(ctx, o, d, kInf, rng, c);
             sum += t;
             sum2 += t * t;
+            lo = glm::min(lo, t);
+            hi = glm::max(hi, t);
+        }
+        // Against a majorant of every channel each collision multiplies by 1 - sigma_t(x) / rate in [0, 1]
+        // (exactly, in floating point too), so every estimate is a transmittance: a rate below some
+        // channel's extinction stays unbiased but gives estimates below 0 or above 1.
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_GE(lo[k], 0.0) << k;
+            EXPECT_LE(hi[k], 1.0) << k;
         }
         for (int k = 0; k < 3; ++k) {
             double mean = sum[k] / n, var = sum2[k] / n - mean * mean;

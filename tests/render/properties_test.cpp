@@ -276,6 +276,25 @@ TEST(Properties, ShiftedScanDrawsTheSameImageInTrueValues)
     }
 }
 
+// A function transparent over such a scan's values is refused naming, in true values, both the data's
+// values and where its opacity is above 0 (the stretch between the control points around it): here only
+// between -500 and -300, or only below -2000, while the data lie in -1000 .. -999.
+TEST(Properties, TransparentFunctionOnAShiftedScanIsRefusedInTrueValues)
+{
+    Volume scan = randomGrid(10, 7);
+    scan.valueOffset = -1000.0;
+    const auto refusal = [&](const char* spec) {
+        return makePlan(LoadedScene::single(&scan, withTf(spec), {}, IntegratorDesc{})).blank;
+    };
+    const std::string between = refusal("-500:1,1,1,0;-400:1,1,1,1;-300:1,1,1,0");
+    EXPECT_NE(between.find("transparent over the data's values (-1000 .. -999"), std::string::npos) << between;
+    EXPECT_NE(between.find("above 0 only between -500 and -300,"), std::string::npos) << between;
+    const std::string below = refusal("-3000:1,1,1,1;-2000:1,1,1,0");
+    EXPECT_NE(below.find("above 0 only below -2000,"), std::string::npos) << below;
+    const std::string above = refusal("0:1,1,1,0;100:1,1,1,1");
+    EXPECT_NE(above.find("above 0 only above 0,"), std::string::npos) << above;
+}
+
 // --- 3. Every root of a cell's cubic ---
 
 // Along the diagonal of a cell (corners c_ijk, index dx*4 + dy*2 + dz), the trilinear value is the cubic
@@ -687,7 +706,7 @@ TEST(Properties, MotionBlurMovesTheBoxAgainstNegativeVelocities)
 // 0.04 (depth 0.4) and z in [19.5, 29.5) of 0.05 (depth 0.5). Alone, neither brings the transmittance to
 // 1/2 (exp(-0.4), exp(-0.5)); together it falls to 1/2 where their depth reaches ln 2, inside the second:
 // z = 19.5 + (ln 2 - 0.4) / 0.05, 20 + that along the view. The second as a density volume and as a
-// transfer function of the same extinction (another provider). 1e-6 relative: the bisection stops at
+// transfer function of the same extinction (another provider); then from a camera inside a box. 1e-6 relative: the bisection stops at
 // 1e-9 of the range, the layer is float.
 TEST(Properties, DepthOfSeveralVolumesIsWhereTheirCombinedTransmittanceIsOneHalf)
 {
@@ -701,12 +720,12 @@ TEST(Properties, DepthOfSeveralVolumesIsWhereTheirCombinedTransmittanceIsOneHalf
     integ.threshold = 0.0;
     FilmDesc film;
     film.aovs = {"depth"};
-    auto depthOf = [&](const std::vector<SceneVolume>& volumes) {
+    auto depthOf = [&](const std::vector<SceneVolume>& volumes, const Camera& cam = orthoAlongZ()) {
         LoadedScene s;
         s.volumes = volumes;
         s.integrator = integ;
         RenderStats stats;
-        const Image img = renderFrame(orthoAlongZ(), s, film, {1, false}, stats);
+        const Image img = renderFrame(cam, s, film, {1, false}, stats);
         EXPECT_EQ(img.channels.at(0).name, "depth.Z");
         return double(img.channels.at(0).values[0]);
     };
@@ -717,6 +736,15 @@ TEST(Properties, DepthOfSeveralVolumesIsWhereTheirCombinedTransmittanceIsOneHalf
     EXPECT_NEAR(depthOf({SceneVolume{&front, a}, SceneVolume{&back, b}}), 20.0 + z, 1e-6 * (20.0 + z));
     EXPECT_NEAR(depthOf({SceneVolume{&back, b}, SceneVolume{&front, a}}), 20.0 + z, 1e-6 * (20.0 + z)) << "in any order";
     EXPECT_NEAR(depthOf({SceneVolume{&front, a}, SceneVolume{&back, bTf}}), 20.0 + z, 1e-6 * (20.0 + z));
+    // From inside the first box, half a unit before its far side (z = 9.5), at extinction 4: the depth is
+    // ln 2 / 4 ahead, a box that ends less than a unit ahead of the camera counting like any other.
+    Camera inside = orthoAlongZ();
+    inside.eye.z = 9.0;
+    inside.lookAt.z = 20.0;
+    inside.prepare();
+    MediumDesc dense;
+    dense.sigmaA = glm::dvec3(4.0);
+    EXPECT_NEAR(depthOf({SceneVolume{&front, dense}}, inside), std::log(2.0) / 4.0, 1e-6);
 }
 
 // --- Presets between their rows, colormaps at known fractions ---
