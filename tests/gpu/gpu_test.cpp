@@ -175,27 +175,34 @@ TEST_F(Samples, ExactAndMarchedFramesAgreeWithTheCpu)
     }
 }
 
-TEST_F(Samples, LitMarchThroughTheLightLatticeAgreesWithTheCpuCache)
+// The lit march through the light lattices, GPU against the CPU's cache at the same stride built the same
+// way (an exact walk from every lattice point): a scattering medium of albedo sigma_s / (sigma_a + sigma_s),
+// lit by one directional light of `intensity`, whose radiance is at most that (scaled so in the tolerance).
+void expectLitMarchAgrees(const Volume& vol, double sigmaA, double sigmaS, double g, const glm::dvec3& toward, double intensity,
+                          int stride, int w, int h)
 {
-    const Volume vol = loadVolume((dir / "cloud.vdb").string(), "");
     MediumDesc m;
-    m.sigmaA = glm::dvec3(0.5);
-    m.sigmaS = glm::dvec3(9.0);
-    m.g = 0.6;
+    m.sigmaA = glm::dvec3(sigmaA);
+    m.sigmaS = glm::dvec3(sigmaS);
+    m.g = g;
     m.coefficientsGiven = true;
     LightDesc light;
-    light.direction = glm::normalize(glm::dvec3(-0.75, -0.35, -0.56));
-    light.intensity = 25.0;
+    light.direction = glm::normalize(toward);
+    light.intensity = intensity;
     IntegratorDesc integ;
     integ.type = IntegratorType::March;
     integ.shadowCache = true;
-    integ.shadowCacheStride = 4;  // the CPU cache's lattice, which the GPU builds the same
-    integ.shadowCacheBuild = CacheBuild::Rays;  // as the GPU builds it: an exact walk from every point
-    const Camera cam = viewOf(vol, 32, 18);
+    integ.shadowCacheStride = stride;
+    integ.shadowCacheBuild = CacheBuild::Rays;
+    const Camera cam = viewOf(vol, w, h);
     BOTH_OR_SKIP(p, LoadedScene::single(&vol, m, {light}, integ), cam);
     EXPECT_FALSE(blank(p.cpu));
-    // Radiance is at most the light's 25 times the albedo's 0.95 over the phase's peak: scaled so.
-    EXPECT_LE(maxDifference(p.cpu, p.gpu), floatTolerance(cellsAcross(vol), 25.0));
+    EXPECT_LE(maxDifference(p.cpu, p.gpu), floatTolerance(cellsAcross(vol), intensity));
+}
+
+TEST_F(Samples, LitMarchThroughTheLightLatticeAgreesWithTheCpuCache)
+{
+    expectLitMarchAgrees(loadVolume((dir / "cloud.vdb").string(), ""), 0.5, 9.0, 0.6, {-0.75, -0.35, -0.56}, 25.0, 4, 32, 18);
 }
 
 // The same through a volume placed off the origin, rotated and scaled: the light lattice's points go from
@@ -213,24 +220,7 @@ TEST(Gpu, LitMarchOfAPlacedVolumeAgreesWithTheCpuCache)
                 const double r = std::sqrt(double(x * x + y * y + z * z));
                 if (r < 12.0) b.setVoxel({x, y, z}, float((1.0 - r / 12.0) * (0.6 + 0.4 * std::sin(0.7 * x + 0.3 * y))));
             }
-    const Volume vol = b.build();
-    MediumDesc m;
-    m.sigmaA = glm::dvec3(0.2);
-    m.sigmaS = glm::dvec3(3.0);
-    m.g = 0.4;
-    m.coefficientsGiven = true;
-    LightDesc light;
-    light.direction = glm::normalize(glm::dvec3(-0.5, -0.7, -0.3));
-    light.intensity = 10.0;
-    IntegratorDesc integ;
-    integ.type = IntegratorType::March;
-    integ.shadowCache = true;
-    integ.shadowCacheStride = 2;
-    integ.shadowCacheBuild = CacheBuild::Rays;
-    const Camera cam = viewOf(vol, 32, 24);
-    BOTH_OR_SKIP(p, LoadedScene::single(&vol, m, {light}, integ), cam);
-    EXPECT_FALSE(blank(p.cpu));
-    EXPECT_LE(maxDifference(p.cpu, p.gpu), floatTolerance(cellsAcross(vol), 10.0));  // radiance at most the light's 10
+    expectLitMarchAgrees(b.build(), 0.2, 3.0, 0.4, {-0.5, -0.7, -0.3}, 10.0, 2, 32, 24);
 }
 
 TEST(Gpu, ConstantBoxHasTheClosedFormAlpha)

@@ -13,27 +13,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 using namespace brume;
 using namespace brume::test;
 
-namespace {
-
-
-
-Volume randomGrid(int n, uint64_t seed)
-{
-    GridBuilder b(1.0);
-    Random rnd(seed);
-    for (int x = 0; x < n; ++x)
-        for (int y = 0; y < n; ++y)
-            for (int z = 0; z < n; ++z) b.setVoxel({x, y, z}, float(rnd()));
-    return b.build();
-}
-
-const char* kTf = "0:0,0,0,0;0.3:0.2,0.4,1,0.2;0.55:1,0.3,0.1,1.5;0.7:1,0.6,0.2,0.1;1:1,1,1,0.6";
-
-} // namespace
 
 // One segment whose value runs linearly from sf to sb through a linear piece of the TF: the optical depth
 // is h times the mean extinction, and with a constant colour C the light is C (1 - exp(-tau)), closed forms.
@@ -129,47 +113,64 @@ TEST(PreIntegration, ApproachesTheExactIntegralAsTheStepShrinks)
     EXPECT_GT(exact.pixel(12, 12)[3], 0.3f);  // something to compare
 }
 
-// Object order: with an orthographic camera (along an oblique axis, so that slices cut cells obliquely) and
-// the march's spacing, the slices' samples are the march's samples (jitter 0 in both), so the frames agree
-// to rounding: the values come from the same eight voxels through two evaluations of the same trilinear
-// form (1e-12 apart), composited in the other order. Float pixels: 1e-6.
-TEST(ObjectOrder, EqualsTheMarchWithAnOrthographicCamera)
+// Object order against the march, ray by ray. A ray at angle theta to the view direction meets slice k
+// (depth (k + j) s along the view: from the eye for a perspective camera, from the film for an orthographic
+// one) at t = (k + j) s / cos theta, and each slice stands for a step s / cos theta of it: exactly the
+// march of that ray at step s / cos theta (jitter 0 in both; cos theta = 1 everywhere for the orthographic
+// camera). So every pixel equals its own ray's march to rounding: the same trilinear form at the same
+// points, 1e-12 apart, composited in the other order; float pixels: 1e-6. Both cameras look along an
+// oblique axis, so that slices cut cells obliquely. A 60 degree field of view makes 1 / cos theta reach
+// 1.2 at the corners, so a slice that ignored the ray's angle would be off by a fifth of a step's depth.
+TEST(ObjectOrder, EqualsThePerRayMarchWithEitherCamera)
 {
-    Volume vol = randomGrid(10, 11);
-    MediumDesc m = withTf(kTf);
-    Camera cam;
-    cam.type = CameraType::Orthographic;
-    cam.eye = {-12, 20, 26};
-    cam.lookAt = {5, 5, 5};
-    cam.orthoWidth = 22;
-    cam.width = 20;
-    cam.height = 16;
-    cam.prepare();
-    for (Filter f : {Filter::Trilinear, Filter::Nearest}) {
-        IntegratorDesc integ;
-        integ.filter = f;
-        integ.threshold = 0.0;
-        integ.type = IntegratorType::Slices;
-        integ.step = 0.7;
-        RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, integ));
-        ASSERT_EQ(plan.kernel, RayKernel::Slices);
-        RenderStats s;
-        const Image slices = renderFrame(cam, plan, FilmDesc{}, {2, false}, s);
-        EXPECT_GT(s.samples, 0u);
-        const LayeredContext lc = frameContext(plan);
-        double most = 0;
-        for (int y = 0; y < cam.height; ++y)
-            for (int x = 0; x < cam.width; ++x) {
-                glm::dvec3 o, d;
-                cam.ray(x + 0.5, y + 0.5, o, d);
-                WalkCounters counters;
-                const RayResult r = marchLayers(lc, o, d, integ.step, 0.0, false, counters);
-                const float* p = slices.pixel(x, y);
-                for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], r.L[c], 1e-6) << x << " " << y;
-                EXPECT_NEAR(p[3], 1.0 - (r.T.x + r.T.y + r.T.z) / 3.0, 1e-6) << x << " " << y;
-                most = std::max(most, double(p[3]));
+    const Volume vol = randomGrid(10, 11);
+    const MediumDesc m = withTf(kTf);
+    for (CameraType type : {CameraType::Orthographic, CameraType::Perspective}) {
+        Camera cam;
+        cam.type = type;
+        cam.eye = type == CameraType::Perspective ? glm::dvec3(-6, 14, 18) : glm::dvec3(-12, 20, 26);
+        cam.lookAt = {5, 5, 5};
+        cam.fovDeg = 60;
+        cam.orthoWidth = 22;
+        cam.width = 20;
+        cam.height = 16;
+        cam.prepare();
+        for (Filter f : {Filter::Trilinear, Filter::Nearest}) {
+            SCOPED_TRACE(std::string(type == CameraType::Perspective ? "perspective" : "orthographic") +
+                         (f == Filter::Nearest ? ", nearest" : ", trilinear"));
+            IntegratorDesc integ;
+            integ.filter = f;
+            integ.threshold = 0.0;
+            integ.type = IntegratorType::Slices;
+            integ.step = 0.7;
+            const RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, integ));
+            ASSERT_EQ(plan.kernel, RayKernel::Slices);
+            RenderStats s;
+            const Image slices = renderFrame(cam, plan, FilmDesc{}, {2, false}, s);
+            EXPECT_GT(s.samples, 0u);
+            const LayeredContext lc = frameContext(plan);
+            double most = 0.0, steepest = 1.0, apart = 0.0;
+            for (int y = 0; y < cam.height; ++y)
+                for (int x = 0; x < cam.width; ++x) {
+                    glm::dvec3 o, d;
+                    cam.ray(x + 0.5, y + 0.5, o, d);
+                    const double perDepth = 1.0 / glm::dot(d, cam.forward());
+                    steepest = std::max(steepest, perDepth);
+                    WalkCounters counters;
+                    const RayResult r = marchLayers(lc, o, d, integ.step * perDepth, 0.0, false, counters);
+                    const RayResult flat = marchLayers(lc, o, d, integ.step, 0.0, false, counters);
+                    const float* p = slices.pixel(x, y);
+                    for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], r.L[c], 1e-6) << x << " " << y;
+                    EXPECT_NEAR(p[3], 1.0 - (r.T.x + r.T.y + r.T.z) / 3.0, 1e-6) << x << " " << y;
+                    most = std::max(most, double(p[3]));
+                    apart = std::max(apart, std::abs((r.T.x + r.T.y + r.T.z) - (flat.T.x + flat.T.y + flat.T.z)) / 3.0);
+                }
+            EXPECT_GT(most, 0.5) << "a frame with something in it";
+            if (type == CameraType::Perspective) {
+                EXPECT_GT(steepest, 1.2) << "oblique rays";
+                EXPECT_GT(apart, 1e-3) << "the per-ray step must matter for the test to see it";
             }
-        EXPECT_GT(most, 0.5) << "a frame with something in it";
+        }
     }
 }
 
@@ -254,18 +255,9 @@ TEST(PreClassification, MappedTreesHoldTheMappedValues)
 // pixels; the opaque band leaves e^-50 of anything behind).
 TEST(Shading, BlinnPhongOfALinearFieldMatchesItsClosedForm)
 {
-    GridBuilder b(1.0);
-    for (int x = 0; x < 40; ++x)
-        for (int y = 0; y < 40; ++y)
-            for (int z = 0; z < 20; ++z) b.setVoxel({x, y, z}, float(1.0 + 0.02 * z));
-    Volume vol = b.build();
+    const Volume vol = shadingRamp(1.0);
     const glm::dvec3 C(0.9, 0.5, 0.2);
-    MediumDesc m = withTf("0:0.9,0.5,0.2,0;1.1:0.9,0.5,0.2,0;1.1001:0.9,0.5,0.2,5;1.3:0.9,0.5,0.2,5;1.31:0.9,0.5,0.2,0");
-    m.shading.on = true;
-    m.shading.ambient = 0.15;
-    m.shading.diffuse = 0.6;
-    m.shading.specular = 0.4;
-    m.shading.shininess = 8;
+    MediumDesc m = shadedBand();
     const glm::dvec3 d = glm::normalize(glm::dvec3(0.3, 0.2, 1.0));
     Camera cam;
     cam.type = CameraType::Orthographic;

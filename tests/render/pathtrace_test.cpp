@@ -3,27 +3,18 @@
 #include "brume/render/pathtrace.h"
 #include "brume/render/renderer.h"
 #include "brume/volume/builder.h"
+#include "scenes.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 using namespace brume;
+using namespace brume::test;
 
 namespace {
 
 const double kInf = std::numeric_limits<double>::infinity();
-
-Volume heterogeneous()
-{
-    GridBuilder b(0.5);
-    for (int x = -12; x < 12; ++x)
-        for (int y = -12; y < 12; ++y)
-            for (int z = -12; z < 12; ++z)
-                b.setVoxel({x, y, z}, float(0.5 + 0.45 * std::sin(0.7 * x) * std::cos(0.4 * y + 0.3 * z)));
-    b.setTile(1, {16, 0, 0}, 0.8f);  // a constant region too
-    return b.build();
-}
 
 RayContext contextFor(const Volume& vol, glm::dvec3 sigmaT, glm::dvec3 sigmaS, double g, Filter f)
 {

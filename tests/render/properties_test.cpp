@@ -50,19 +50,6 @@ TransferFunction randomTransfer(Random& rnd, bool perDistance)
     return tf;
 }
 
-// The pathtrace test's grid: a smooth field 0.5 + 0.45 sin cos over 24^3 voxels of 0.5 (values 0.05 to
-// 0.95), and a constant tile of 0.8 beside it.
-Volume heterogeneous()
-{
-    GridBuilder b(0.5);
-    for (int x = -12; x < 12; ++x)
-        for (int y = -12; y < 12; ++y)
-            for (int z = -12; z < 12; ++z)
-                b.setVoxel({x, y, z}, float(0.5 + 0.45 * std::sin(0.7 * x) * std::cos(0.4 * y + 0.3 * z)));
-    b.setTile(1, {16, 0, 0}, 0.8f);
-    return b.build();
-}
-
 // Brute force: the midpoint rule with n steps of kappa(value) along o + t d over [0, tmax].
 double bruteDepth(const Volume& vol, const TransferFunction& tf, Filter f, const glm::dvec3& o, const glm::dvec3& d, double tmax, int n)
 {
@@ -72,18 +59,6 @@ double bruteDepth(const Volume& vol, const TransferFunction& tf, Filter f, const
     for (int i = 0; i < n; ++i) sum += tf.extinction(densityAtCell(vol.tree, f, r.o + ((i + 0.5) * h) * r.d)) * h;
     return sum;
 }
-
-Volume randomGrid(int n, uint64_t seed)
-{
-    GridBuilder b(1.0);
-    Random rnd(seed);
-    for (int x = 0; x < n; ++x)
-        for (int y = 0; y < n; ++y)
-            for (int z = 0; z < n; ++z) b.setVoxel({x, y, z}, float(rnd()));
-    return b.build();
-}
-
-const char* kTf = "0:0,0,0,0;0.3:0.2,0.4,1,0.2;0.55:1,0.3,0.1,1.5;0.7:1,0.6,0.2,0.1;1:1,1,1,0.6";
 
 // The same function with every control value moved by `by`.
 TransferFunction shifted(TransferFunction tf, double by)
@@ -379,59 +354,7 @@ TEST(Properties, IsoCrossingsFindAllThreeRootsOfACellsCubic)
     EXPECT_EQ(rays, 32);
 }
 
-// --- 5. Object order with a perspective camera ---
-
-// A perspective camera's ray at angle theta to the view direction meets slice k (depth (k + j) s along the
-// view, from the eye) at t = (k + j) s / cos theta, and each slice stands for a step s / cos theta of it:
-// exactly the march of that ray at step s / cos theta (jitter 0 in both). So every pixel equals the march
-// of its own ray at its own step, to rounding as with the orthographic camera (the same trilinear form
-// at the same points, 1e-12 apart; float pixels: 1e-6). A 60 degree field of view makes 1 / cos theta
-// reach 1.2 at the corners, so a slice that ignored the ray's angle would be off by a fifth of a step's
-// depth there.
-TEST(Properties, SlicesEqualThePerRayMarchWithAPerspectiveCamera)
-{
-    const Volume vol = randomGrid(10, 11);
-    const MediumDesc m = withTf(kTf);
-    Camera cam;
-    cam.type = CameraType::Perspective;
-    cam.eye = {-6, 14, 18};
-    cam.lookAt = {5, 5, 5};
-    cam.fovDeg = 60;
-    cam.width = 20;
-    cam.height = 16;
-    cam.prepare();
-    for (Filter f : {Filter::Trilinear, Filter::Nearest}) {
-        IntegratorDesc integ;
-        integ.filter = f;
-        integ.threshold = 0.0;
-        integ.type = IntegratorType::Slices;
-        integ.step = 0.7;
-        const RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, integ));
-        ASSERT_EQ(plan.kernel, RayKernel::Slices);
-        RenderStats s;
-        const Image slices = renderFrame(cam, plan, FilmDesc{}, {2, false}, s);
-        const LayeredContext lc = frameContext(plan);
-        double most = 0.0, steepest = 1.0, apart = 0.0;
-        for (int y = 0; y < cam.height; ++y)
-            for (int x = 0; x < cam.width; ++x) {
-                glm::dvec3 o, d;
-                cam.ray(x + 0.5, y + 0.5, o, d);
-                const double perDepth = 1.0 / glm::dot(d, cam.forward());
-                steepest = std::max(steepest, perDepth);
-                WalkCounters counters;
-                const RayResult r = marchLayers(lc, o, d, integ.step * perDepth, 0.0, false, counters);
-                const RayResult flat = marchLayers(lc, o, d, integ.step, 0.0, false, counters);
-                const float* p = slices.pixel(x, y);
-                for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], r.L[c], 1e-6) << x << " " << y << " " << int(f);
-                EXPECT_NEAR(p[3], 1.0 - (r.T.x + r.T.y + r.T.z) / 3.0, 1e-6) << x << " " << y << " " << int(f);
-                most = std::max(most, double(p[3]));
-                apart = std::max(apart, std::abs((r.T.x + r.T.y + r.T.z) - (flat.T.x + flat.T.y + flat.T.z)) / 3.0);
-            }
-        EXPECT_GT(most, 0.5) << "a frame with something in it";
-        EXPECT_GT(steepest, 1.2) << "oblique rays";
-        EXPECT_GT(apart, 1e-3) << "the per-ray step must matter for the test to see it";
-    }
-}
+// --- 5. Object order with a perspective camera: ObjectOrder.EqualsThePerRayMarchWithEitherCamera ---
 
 // --- 6. Pre-integration's front and back ---
 
@@ -579,18 +502,9 @@ TEST(Properties, GradientsOfALinearFieldAreItsSlopeForEveryFilter)
 // march and the slices: 1e-6 (float pixels; e^-25 of the band's far side shows).
 TEST(Properties, ShadingWeightBelowOneMatchesItsClosedFormForEveryFilter)
 {
-    GridBuilder gb(0.5);
-    for (int x = 0; x < 40; ++x)
-        for (int y = 0; y < 40; ++y)
-            for (int z = 0; z < 20; ++z) gb.setVoxel({x, y, z}, float(1.0 + 0.02 * z));
-    const Volume vol = gb.build();
+    const Volume vol = shadingRamp(0.5);
     const glm::dvec3 C(0.9, 0.5, 0.2);
-    MediumDesc m = withTf("0:0.9,0.5,0.2,0;1.1:0.9,0.5,0.2,0;1.1001:0.9,0.5,0.2,5;1.3:0.9,0.5,0.2,5;1.31:0.9,0.5,0.2,0");
-    m.shading.on = true;
-    m.shading.ambient = 0.15;
-    m.shading.diffuse = 0.6;
-    m.shading.specular = 0.4;
-    m.shading.shininess = 8;
+    MediumDesc m = shadedBand();
     m.shading.gradientScale = 0.1;
     const glm::dvec3 d = glm::normalize(glm::dvec3(0.3, 0.2, 1.0));
     Camera cam;
@@ -623,82 +537,7 @@ TEST(Properties, ShadingWeightBelowOneMatchesItsClosedFormForEveryFilter)
         }
 }
 
-// --- 8. Motion blur with velocities below 0 ---
-
-// A box of extinction 0.1 (voxels 0 .. 19 along one axis, 0 .. 9 along the others: world [-0.5, 19.5) and
-// [-0.5, 9.5) with the nearest filter) moving at 4 world units a second towards -x, then -y, then -z
-// (each from the velocity grid's negative part), over a one-second shutter at 1 fps. At time dt the
-// volume's value at x is its stored value at x - v dt, so the box lies over [-0.5 - 4 dt, 19.5 - 4 dt):
-// a pixel at c along that axis sees it for the share f(c) of the shutter where c is inside, and its
-// transmittance averages to 1 - f + f T_in, T_in = exp(-0.1 * 10) across the 10 voxels the ray crosses (the
-// march's 40 samples of 0.25 cover them exactly). 32 strata with one shift per pixel count a share within
-// 1/32 of f: within (1 - T_in) / 32 (plus float rounding). Moved the wrong way, the box would cover
-// [-0.5 + 4 dt, ...): pixels left of it would be clear and those right of 19.5 blurred.
-TEST(Properties, MotionBlurMovesTheBoxAgainstNegativeVelocities)
-{
-    auto boxOf = [](const Coord& lo, const Coord& hi, float v) {
-        GridBuilder b(1.0);
-        if (v != 0.f) b.fillBox(lo, hi, v);
-        return b.build();
-    };
-    const Volume speed = boxOf({-40, -40, -40}, {70, 70, 70}, 4.0f), zero = boxOf({0, 0, 0}, {0, 0, 0}, 0.f);
-    MotionBlurDesc mb;
-    mb.open = 0.0;
-    mb.close = 1.0;
-    mb.fps = 1.0;
-    mb.samples = 32;
-    const double Tin = std::exp(-1.0);
-    for (int axis = 0; axis < 3; ++axis) {
-        Coord hi{9, 9, 9};
-        hi[axis] = 19;
-        const Volume box = boxOf({0, 0, 0}, hi, 1.0f);
-        VelocityGrid vel;
-        for (int k = 0; k < 6; ++k) vel.part[k] = &zero;
-        vel.part[3 + axis] = &speed;  // v = -4 along the axis
-        EXPECT_NEAR(vel.at(glm::dvec3(5.0))[axis], -4.0, 1e-6);  // v = part[k] - part[k + 3]
-        MediumDesc m;
-        m.sigmaA = glm::dvec3(0.1);
-        m.velocityGrid = "vel";
-        IntegratorDesc integ;
-        integ.type = IntegratorType::March;
-        integ.filter = Filter::Nearest;
-        integ.step = 0.25;
-        integ.threshold = 0.0;
-        LoadedScene scene = LoadedScene::single(&box, m, {}, integ);
-        scene.volumes[0].velocity = &vel;
-        scene.motionBlur = mb;
-        const RenderPlan plan = makePlan(scene);
-        ASSERT_EQ(plan.kernel, RayKernel::MotionMarch);
-        // A row of 28 pixels along the axis, centred at 8.25 (no pixel centre on a face), looking across the
-        // box through its middle: along +z for x and y, along +x for z.
-        Camera cam;
-        cam.type = CameraType::Orthographic;
-        glm::dvec3 centre(4.6, 4.6, 4.6);
-        centre[axis] = 8.25;
-        const glm::dvec3 view = axis == 2 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 0, 1);
-        cam.eye = centre - 30.0 * view;
-        cam.lookAt = centre;
-        cam.up = axis == 1 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-        cam.orthoWidth = 28;
-        cam.width = 28;
-        cam.height = 1;
-        cam.prepare();
-        RenderStats stats;
-        const Image img = renderFrame(cam, plan, FilmDesc{}, {1, false}, stats);
-        int blurred = 0;
-        for (int x = 0; x < cam.width; ++x) {
-            glm::dvec3 o, d;
-            cam.ray(x + 0.5, 0.5, o, d);
-            ASSERT_NEAR(std::abs(cam.right()[axis]), 1.0, 1e-12);
-            const double c = o[axis];
-            const double f = std::max(0.0, std::min(1.0, (19.5 - c) / 4.0) - std::max(0.0, (-0.5 - c) / 4.0));
-            const double T = 1.0 - img.pixel(x, 0)[3];
-            EXPECT_NEAR(T, 1.0 - f + f * Tin, (1.0 - Tin) / mb.samples + 1e-6) << "axis " << axis << " at " << c;
-            blurred += f > 0.0 && f < 1.0;
-        }
-        EXPECT_GE(blurred, 8) << "pixels on both moving faces (four each)";
-    }
-}
+// --- 8. Motion blur with velocities below 0: MotionBlur.MovesTheBoxAgainstNegativeVelocitiesPerAxis ---
 
 // --- 9. The depth layer of several volumes ---
 
