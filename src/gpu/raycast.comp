@@ -92,30 +92,21 @@ float kInf = uintBitsToFloat(0x7f800000u);  // (not const: GLSL 4.3 folds no bit
 
 // ---------------------------------------------------------------------------------------------------------
 // The tree's fields.
-const uint kUnitWords = BRUME_SECTION_BYTES / 4u;
 uint rootCount() { return tw[BRUME_HEADER_ROOT_COUNT]; }
-uint rootWord(uint e) { return tw[BRUME_HEADER_ROOT_OFFSET] * kUnitWords + e * BRUME_ROOT_WORDS; }
+uint rootWord(uint e) { return rootEntryWord(sectionWord(tw[BRUME_HEADER_ROOT_OFFSET]), e); }
 ivec3 wordsCoord(uint w) { return ivec3(int(tw[w]), int(tw[w + 1u]), int(tw[w + 2u])); }
 Range wordsRange(uint w) { return Range(uintBitsToFloat(tw[w]), uintBitsToFloat(tw[w + 1u])); }
-ivec3 rootOrigin(uint e) { return wordsCoord(rootWord(e)); }
-uint rootChild(uint e) { return tw[rootWord(e) + 3u]; }
-float rootTile(uint e) { return uintBitsToFloat(tw[rootWord(e) + 4u]); }
-Range rootRange(uint e, bool halo) { return wordsRange(rootWord(e) + (halo ? 7u : 5u)); }
-// Node n of the upper (slots 32768) or lower (4096) section: its first word.
-uint upperWord(uint n)
-{
-    return tw[BRUME_HEADER_UPPER_OFFSET] * kUnitWords + n * (BRUME_NODE_HEAD_WORDS + 6u * uint(BRUME_UPPER_SLOTS));
-}
-uint lowerWord(uint n)
-{
-    return tw[BRUME_HEADER_LOWER_OFFSET] * kUnitWords + n * (BRUME_NODE_HEAD_WORDS + 6u * uint(BRUME_LOWER_SLOTS));
-}
-uint nodeChild(uint w, uint slots, int s) { return tw[w + BRUME_NODE_HEAD_WORDS + uint(s)]; }
-float nodeTile(uint w, uint slots, int s) { return uintBitsToFloat(tw[w + BRUME_NODE_HEAD_WORDS + slots + uint(s)]); }
-Range nodeRange(uint w, uint slots, int s, bool halo)
-{
-    return wordsRange(w + BRUME_NODE_HEAD_WORDS + (halo ? 4u : 2u) * slots + 2u * uint(s));
-}
+ivec3 rootOrigin(uint e) { return wordsCoord(rootOriginWord(rootWord(e))); }
+uint rootChild(uint e) { return tw[rootChildWord(rootWord(e))]; }
+float rootTile(uint e) { return uintBitsToFloat(tw[rootTileWord(rootWord(e))]); }
+Range rootRange(uint e, bool halo) { return wordsRange(rootRangeWord(rootWord(e), halo)); }
+// Node n of the upper or lower section: its first word.
+uint upperWord(uint n) { return nodeWord(sectionWord(tw[BRUME_HEADER_UPPER_OFFSET]), uint(BRUME_UPPER_SLOTS), n); }
+uint lowerWord(uint n) { return nodeWord(sectionWord(tw[BRUME_HEADER_LOWER_OFFSET]), uint(BRUME_LOWER_SLOTS), n); }
+uint nodeChild(uint w, uint slots, int s) { return tw[nodeChildWord(w, slots, uint(s))]; }
+float nodeTile(uint w, uint slots, int s) { return uintBitsToFloat(tw[nodeTileWord(w, slots, uint(s))]); }
+Range nodeRange(uint w, uint slots, int s, bool halo) { return wordsRange(nodeRangeWord(w, slots, uint(s), halo)); }
+ivec3 nodeContent(uint w, bool hi, bool halo) { return wordsCoord(nodeContentWord(w, hi, halo)); }
 
 // ---------------------------------------------------------------------------------------------------------
 // The jitter: splitmix64 of (seed, x, y) as src/render/renderer.cpp's pixelJitter, in 32-bit halves.
@@ -533,7 +524,7 @@ bool slot(int level, uint child, float tile, Range range, vec3 so, float t0, flo
     if (level == 1) return segLeaf(t0, t1, child, ivec3(so));
     float ta = t0, tb = t1;
     uint w = level == 3 ? upperWord(child) : lowerWord(child);
-    vec3 lo = vec3(wordsCoord(w + 3u + 3u * uint(kHalo))), hi = vec3(wordsCoord(w + 9u + 3u * uint(kHalo)));
+    vec3 lo = vec3(nodeContent(w, false, kHalo == 1)), hi = vec3(nodeContent(w, true, kHalo == 1));
     if (clipBox(lo, hi, ta, tb)) {
         if (level == 3) push(kUpper, so, 128.0, 32, w, 0.0, vec3(0.0), ta, tb);
         else push(kLower, so, 8.0, 16, w, 0.0, vec3(0.0), ta, tb);

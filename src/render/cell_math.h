@@ -10,6 +10,25 @@
 
 namespace brume {
 
+// The fixed-step march's sample points in [t0, t1): t = origin + (k + jitter) h for whole k, the first at
+// or after t0 (the rounding of the first guess corrected), each handed to f; f returns false to stop, and
+// then so does this. Every stepped kernel (march, march shadows, motion, layers, the stepped isosurface
+// search) takes its steps here, so that each samples the points the others would.
+template <class F>
+inline bool forEachStep(double t0, double t1, double origin, double h, double jitter, F&& f)
+{
+    // From origin 0 without adding it: the compiler may not fold 0 + x (-0 + 0 is +0), and t's values are
+    // the same either way.
+    const bool zero = origin == 0.0;
+    auto at = [&](double k) { return zero ? (k + jitter) * h : origin + (k + jitter) * h; };
+    double k = std::ceil((t0 - origin) / h - jitter);
+    double t = at(k);
+    if (t < t0) t = at(++k);
+    for (; t < t1; t = at(++k))
+        if (!f(t)) return false;
+    return true;
+}
+
 // Trilinear interpolation of corners c (index dx*4 + dy*2 + dz) at local position u in [0, 1]^3.
 inline double lerp3(const float* c, const glm::dvec3& u)
 {

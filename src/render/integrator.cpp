@@ -299,10 +299,11 @@ RayResult exactKernel(const RayContext& ctx, const glm::dvec3& o, const glm::dve
     return vis.res;
 }
 
-// Density integral along a shadow ray, stopping once the least-absorbed channel is below the threshold.
-struct ShadowVisitor {
+// The density integral along a ray, exact, stopping once it passes stopAt (a shadow ray: every channel's
+// transmittance below the threshold; infinity for the whole integral).
+struct IntegralVisitor {
     const CellRay& r;
-    double stopAt;  // density integral past which every channel is below the threshold
+    double stopAt = std::numeric_limits<double>::infinity();
     double sum = 0.0;
     bool constant(double t0, double t1, float v)
     {
@@ -356,30 +357,11 @@ struct MarchShadowVisitor {
     template <class Density>
     bool run(double t0, double t1, Density&& rho)
     {
-        double k = std::ceil(t0 / h - jitter);
-        double t = (k + jitter) * h;
-        if (t < t0) t = (++k + jitter) * h;
-        for (; t < t1; t = (++k + jitter) * h) {
+        return forEachStep(t0, t1, 0.0, h, jitter, [&](double t) {
             ++counters.samples;
             sum += rho(t) * h;
-            if (sum >= stopAt) return false;
-        }
-        return true;
-    }
-};
-
-struct IntegralVisitor {
-    const CellRay& r;
-    double sum = 0.0;
-    bool constant(double t0, double t1, float v)
-    {
-        sum += double(v) * (t1 - t0);
-        return true;
-    }
-    bool cell(double t0, double t1, const Coord& ijk, const float* c)
-    {
-        sum += cellIntegral(r, t0, t1, ijk, c);
-        return true;
+            return !(sum >= stopAt);
+        });
     }
 };
 
@@ -398,15 +380,11 @@ struct MarchVisitor {
     template <class Density>
     bool run(double t0, double t1, Density&& rho)
     {
-        double k = std::ceil((t0 - tOrigin) / h - jitter);
-        double t = tOrigin + (k + jitter) * h;
-        if (t < t0) t = tOrigin + (++k + jitter) * h;
-        for (; t < t1; t = tOrigin + (++k + jitter) * h) {
+        return forEachStep(t0, t1, tOrigin, h, jitter, [&](double t) {
             ++counters.samples;
             composite<true>(res, m, rho(t) * h);
-            if (maxOf(res.T) < threshold) return false;
-        }
-        return true;
+            return !(maxOf(res.T) < threshold);
+        });
     }
     bool constant(double t0, double t1, float v)
     {
@@ -525,8 +503,8 @@ double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const g
         walker.walk(r, 0.0, tmax);
         return std::min(vis.sum, stopAt);
     }
-    ShadowVisitor vis{r, stopAt};
-    TreeWalker<ShadowVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
+    IntegralVisitor vis{r, stopAt};
+    TreeWalker<IntegralVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
     walker.walk(r, 0.0, tmax);
     return std::min(vis.sum, stopAt);
 }

@@ -190,11 +190,7 @@ struct SteppedVisitor {
     {
         if (t0 > lastEnd + 1e-9 * (1.0 + t0) && !sample(t0, f(t0))) return false;
         lastEnd = t1;
-        for (double j = std::ceil(t0 / h - jitter); (j + jitter) * h < t1; ++j) {
-            const double t = (j + jitter) * h;
-            if (t > t0 && !sample(t, f(t))) return false;
-        }
-        return true;
+        return forEachStep(t0, t1, 0.0, h, jitter, [&](double t) { return t == t0 || sample(t, f(t)); });
     }
     bool constant(double t0, double t1, float v) { return samples(t0, t1, [&](double) { return double(v); }); }
     bool cell(double t0, double t1, const Coord& ijk, const float* c)

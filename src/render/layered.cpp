@@ -1,5 +1,6 @@
 #include "brume/render/layered.h"
 #include "brume/render/iso.h"
+#include "cell_math.h"
 #include "describe.h"
 #include "brume/render/phase.h"
 #include "brume/render/preintegrate.h"
@@ -563,10 +564,7 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
             bool any = false;  // the intervals between every layer's segments hold nothing
             for (size_t v = 0; v < n && !any; ++v) any = w.rays[v].profile.covers(mid, w.rays[v].cursor);
             if (!any) continue;
-            double j = std::ceil(a / h - jitter);
-            double t = (j + jitter) * h;
-            if (t < a) t = (++j + jitter) * h;
-            for (; t < b; t = (++j + jitter) * h) {
+            const bool goesOn = forEachStep(a, b, 0.0, h, jitter, [&](double t) {
                 ++counters.samples;
                 for (size_t v = 0; v < n; ++v) values[v] = w.rays[v].value(t);
                 SampleOptics s = sampleOptics(lc, values.data(), o + t * d, d, counters);
@@ -577,8 +575,9 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 if (lc.backToFront) kept.push_back({own, Tp});
                 else res.L += res.T * own;
                 res.T *= Tp;
-                if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
-            }
+                return lc.backToFront || !(std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold);
+            });
+            if (!goesOn) return res;
         }
         if (!win.on || to >= win.end) break;
     }

@@ -1,5 +1,6 @@
 #include "brume/render/motion.h"
 #include "brume/render/phase.h"
+#include "cell_math.h"
 
 #include <algorithm>
 #include <cmath>
@@ -58,9 +59,7 @@ RayResult marchMoving(const LayeredContext& lc, const std::vector<const Velocity
     thread_local std::vector<glm::dvec3> moved;
     values.assign(n, 0.0);
     moved.assign(n, glm::dvec3(0.0));
-    double j = std::ceil(ta / h - jitter);
-    for (double t = (j + jitter) * h; t < tb; t = (++j + jitter) * h) {
-        if (t < ta) continue;
+    forEachStep(ta, tb, 0.0, h, jitter, [&](double t) {
         const glm::dvec3 x = o + t * d;
         bool any = false;
         for (size_t v = 0; v < n; ++v) {
@@ -71,7 +70,7 @@ RayResult marchMoving(const LayeredContext& lc, const std::vector<const Velocity
             values[v] = densityAtCell(c.vol->tree, c.filter, q);
             any = any || values[v] > 0.0;
         }
-        if (!any) continue;
+        if (!any) return true;
         ++counters.samples;
         SampleOptics s = sampleOptics(lc, values.data(), x, d, counters);
         if (scatter)
@@ -93,8 +92,8 @@ RayResult marchMoving(const LayeredContext& lc, const std::vector<const Velocity
         closeStep(s, h, own, Tp);
         res.L += res.T * own;
         res.T *= Tp;
-        if (std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) break;
-    }
+        return !(std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold);
+    });
     return res;
 }
 

@@ -13,26 +13,31 @@
 
 namespace brume {
 
-// The word offsets the GPU raycaster reads the layout by (flat_layout.h) are the structs' own.
+// The words the GPU raycaster reads the layout by (flat_layout.h's accessors) are the structs' own fields.
 static_assert(offsetof(FlatHeader, rootCount) == 4 * BRUME_HEADER_ROOT_COUNT && offsetof(FlatHeader, rootOffset) == 4 * BRUME_HEADER_ROOT_OFFSET &&
                   offsetof(FlatHeader, upperOffset) == 4 * BRUME_HEADER_UPPER_OFFSET &&
                   offsetof(FlatHeader, lowerOffset) == 4 * BRUME_HEADER_LOWER_OFFSET &&
-                  offsetof(FlatHeader, hasDensity) == 4 * BRUME_HEADER_HAS_DENSITY,
+                  offsetof(FlatHeader, hasDensity) == 4 * BRUME_HEADER_HAS_DENSITY && sectionWord(1) * 4 == BRUME_SECTION_BYTES,
               "header words");
-static_assert(sizeof(RootEntry) == 4 * BRUME_ROOT_WORDS && offsetof(RootEntry, child) == 12 && offsetof(RootEntry, tile) == 16 &&
-                  offsetof(RootEntry, plain) == 20 && offsetof(RootEntry, halo) == 28,
+static_assert(sizeof(RootEntry) == 4 * rootEntryWord(0, 1) && offsetof(RootEntry, origin) == 4 * rootOriginWord(0) &&
+                  offsetof(RootEntry, child) == 4 * rootChildWord(0) && offsetof(RootEntry, tile) == 4 * rootTileWord(0) &&
+                  offsetof(RootEntry, plain) == 4 * rootRangeWord(0, false) && offsetof(RootEntry, halo) == 4 * rootRangeWord(0, true),
               "root entry words");
-static_assert(offsetof(FlatUpper, child) == 4 * BRUME_NODE_HEAD_WORDS && offsetof(FlatUpper, tile) == 4 * (BRUME_NODE_HEAD_WORDS + BRUME_UPPER_SLOTS) &&
-                  offsetof(FlatUpper, plain) == 4 * (BRUME_NODE_HEAD_WORDS + 2 * BRUME_UPPER_SLOTS) &&
-                  offsetof(FlatUpper, halo) == 4 * (BRUME_NODE_HEAD_WORDS + 4 * BRUME_UPPER_SLOTS) &&
-                  sizeof(FlatUpper) == 4 * (BRUME_NODE_HEAD_WORDS + 6 * BRUME_UPPER_SLOTS) && offsetof(FlatUpper, contentLo) == 12 &&
-                  offsetof(FlatUpper, contentHi) == 36,
-              "upper node words");
-static_assert(offsetof(FlatLower, child) == 4 * BRUME_NODE_HEAD_WORDS && offsetof(FlatLower, tile) == 4 * (BRUME_NODE_HEAD_WORDS + BRUME_LOWER_SLOTS) &&
-                  offsetof(FlatLower, plain) == 4 * (BRUME_NODE_HEAD_WORDS + 2 * BRUME_LOWER_SLOTS) &&
-                  offsetof(FlatLower, halo) == 4 * (BRUME_NODE_HEAD_WORDS + 4 * BRUME_LOWER_SLOTS) &&
-                  sizeof(FlatLower) == 4 * (BRUME_NODE_HEAD_WORDS + 6 * BRUME_LOWER_SLOTS),
-              "lower node words");
+template <typename Node, uint S>
+constexpr bool nodeWordsAreTheFields()
+{
+    return sizeof(Node) == 4 * nodeWord(0, S, 1) && offsetof(Node, contentLo[0]) == 4 * nodeContentWord(0, false, false) &&
+           offsetof(Node, contentLo[1]) == 4 * nodeContentWord(0, false, true) &&
+           offsetof(Node, contentHi[0]) == 4 * nodeContentWord(0, true, false) &&
+           offsetof(Node, contentHi[1]) == 4 * nodeContentWord(0, true, true) && offsetof(Node, child[0]) == 4 * nodeChildWord(0, S, 0) &&
+           offsetof(Node, child[7]) == 4 * nodeChildWord(0, S, 7) && offsetof(Node, tile[0]) == 4 * nodeTileWord(0, S, 0) &&
+           offsetof(Node, tile[7]) == 4 * nodeTileWord(0, S, 7) && offsetof(Node, plain[0]) == 4 * nodeRangeWord(0, S, 0, false) &&
+           offsetof(Node, plain[7]) == 4 * nodeRangeWord(0, S, 7, false) && offsetof(Node, halo[0]) == 4 * nodeRangeWord(0, S, 0, true) &&
+           offsetof(Node, halo[7]) == 4 * nodeRangeWord(0, S, 7, true);
+}
+static_assert(nodeWordsAreTheFields<FlatUpper, BRUME_UPPER_SLOTS>(), "upper node words");
+static_assert(nodeWordsAreTheFields<FlatLower, BRUME_LOWER_SLOTS>(), "lower node words");
+
 namespace {
 
 uint64_t rootKey(const Coord& ijk)

@@ -15,17 +15,14 @@
 #define BRUME_LOWER_SLOTS 4096    // 16^3 leaf-sized slots
 #define BRUME_LEAF_VALUES 729     // 9^3: the leaf's 8^3 voxels and one layer of its +x, +y, +z neighbours
 
-// The same layout in 32-bit words, as the GPU raycaster reads the buffer (a GLSL block declared with these
-// structs' big arrays makes Mesa's linker list every element, which takes minutes). tree.cpp checks each
-// against the structs below.
-#define BRUME_HEADER_ROOT_COUNT 2u   // FlatHeader words: rootCount, then the section offsets and hasDensity
+// The header's fields as 32-bit words from the buffer's start (the word accessors below give the rest).
+#define BRUME_HEADER_ROOT_COUNT 2u
 #define BRUME_HEADER_ROOT_OFFSET 6u
 #define BRUME_HEADER_UPPER_OFFSET 7u
 #define BRUME_HEADER_LOWER_OFFSET 8u
 #define BRUME_HEADER_HAS_DENSITY 11u
-#define BRUME_ROOT_WORDS 9u          // RootEntry: origin 0-2, child 3, tile 4, plain 5-6, halo 7-8
-#define BRUME_NODE_HEAD_WORDS 15u    // FlatUpper, FlatLower: origin 0-2, contentLo 3-8, contentHi 9-14, then
-                                     // child[S], tile[S], plain[S] (2 words each), halo[S] (2 words each)
+#define BRUME_ROOT_WORDS 9u        // a RootEntry's size
+#define BRUME_NODE_HEAD_WORDS 15u  // a FlatUpper's or FlatLower's origin, contentLo and contentHi
 
 #ifdef __cplusplus
 #include "brume/core/types.h"
@@ -99,6 +96,35 @@ struct FlatLeaf {
     Coord origin;
     float v[BRUME_LEAF_VALUES];
 };
+
+// The layout in 32-bit words, as the GPU raycaster reads the buffer (a GLSL block declared with these
+// structs' big arrays makes Mesa's linker list every element, which takes minutes): the word of each field
+// the raycaster reads, given the word where its entry or node starts. Both languages compile these
+// (constexpr in C++); tree.cpp checks each against the structs' offsetof, so a field moved above moves here
+// or the build stops.
+#ifdef __cplusplus
+#define BRUME_LAYOUT_FN constexpr inline
+#else
+#define BRUME_LAYOUT_FN
+#endif
+// The first word of a section whose offset (in BRUME_SECTION_BYTES) the header holds.
+BRUME_LAYOUT_FN uint sectionWord(uint units) { return units * (BRUME_SECTION_BYTES / 4u); }
+BRUME_LAYOUT_FN uint rootEntryWord(uint section, uint e) { return section + e * BRUME_ROOT_WORDS; }
+BRUME_LAYOUT_FN uint rootOriginWord(uint entry) { return entry; }
+BRUME_LAYOUT_FN uint rootChildWord(uint entry) { return entry + 3u; }
+BRUME_LAYOUT_FN uint rootTileWord(uint entry) { return entry + 4u; }
+BRUME_LAYOUT_FN uint rootRangeWord(uint entry, bool halo) { return entry + (halo ? 7u : 5u); }
+// An internal node of `slots` slots (BRUME_UPPER_SLOTS or BRUME_LOWER_SLOTS).
+BRUME_LAYOUT_FN uint nodeWords(uint slots) { return BRUME_NODE_HEAD_WORDS + 6u * slots; }
+BRUME_LAYOUT_FN uint nodeWord(uint section, uint slots, uint n) { return section + n * nodeWords(slots); }
+// contentLo (hi false) or contentHi, without (halo false) or with the halo.
+BRUME_LAYOUT_FN uint nodeContentWord(uint node, bool hi, bool halo) { return node + 3u + (hi ? 6u : 0u) + (halo ? 3u : 0u); }
+BRUME_LAYOUT_FN uint nodeChildWord(uint node, uint slots, uint s) { return node + BRUME_NODE_HEAD_WORDS + s; }
+BRUME_LAYOUT_FN uint nodeTileWord(uint node, uint slots, uint s) { return node + BRUME_NODE_HEAD_WORDS + slots + s; }
+BRUME_LAYOUT_FN uint nodeRangeWord(uint node, uint slots, uint s, bool halo)
+{
+    return node + BRUME_NODE_HEAD_WORDS + (halo ? 4u : 2u) * slots + 2u * s;
+}
 
 #ifdef __cplusplus
 } // namespace brume
