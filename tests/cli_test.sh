@@ -235,6 +235,7 @@ grep -q '^camera: persp eye 2,0,3 look_at 0,1,0 ' "$dir/out" ||
 [ -s "$dir/k.0003.png" ] || { echo "FAIL frames-keys: no frame 3"; fails=$((fails + 1)); }
 check frames-bad 2 "$brume" render "$dir/seq.####.vdb" --frames 3-1 -o "$dir/f.exr"
 check frames-word 2 "$brume" render "$dir/seq.####.vdb" --frames one-three -o "$dir/f.exr"
+grep -q "^brume: --frames: expected A-B (frame numbers, A <= B), got 'one-three'" "$dir/err" || { echo "FAIL frames-word: $(cat "$dir/err")"; fails=$((fails + 1)); }
 check resume-alone 2 "$brume" render "$dir/cloud.vdb" --resume -o "$dir/f.exr"
 check frames-missing 1 "$brume" render "$dir/seq.####.vdb" --frames 1-4 --res 16x16 --sigma-a 1 -o "$dir/g.####.exr"
 # AOV layers of a volume frame, with their names and brume's header attributes in the EXR.

@@ -337,14 +337,9 @@ int submitCommand(const std::vector<std::string>& args)
     app.add_flag("--dry-run", dryRun, "write the scripts and print the sbatch commands, submit nothing");
     if (!parseCommand(app, "farm submit", own)) return 0;
     Job job;
-    const size_t dash = frames.find('-', 1);
-    try {
-        job.first = int(parseInteger(frames.substr(0, dash), "--frames", 0, 1 << 30));
-        job.last = dash == std::string::npos ? job.first : int(parseInteger(frames.substr(dash + 1), "--frames", 0, 1 << 30));
-    } catch (const UsageError&) {
-        throw UsageError("farm submit: --frames: expected A-B, got '" + frames + "'");
-    }
-    if (job.last < job.first) throw UsageError("farm submit: --frames: expected A-B with A <= B, got '" + frames + "'");
+    const FrameRange range = parseFrames(frames, "farm submit: --frames");
+    job.first = range.first;
+    job.last = range.last;
     if (output.size() < 4 || output.compare(output.size() - 4, 4, ".exr") != 0) throw UsageError("farm submit: the output must be .exr");
     if (!hasFramePattern(output)) throw UsageError("farm submit: the output needs # or $F for the frame number");
     for (const std::string& a : renderArgs)

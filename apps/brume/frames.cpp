@@ -1,6 +1,7 @@
 #include "frames.h"
 
 #include "brume/core/error.h"
+#include "brume/core/parse.h"
 
 #include <algorithm>
 #include <map>
@@ -9,6 +10,20 @@
 #include <cstdlib>
 
 namespace brume {
+
+FrameRange parseFrames(const std::string& text, const std::string& option)
+{
+    FrameRange r;
+    const size_t dash = text.find('-', 1);
+    try {
+        r.first = int(parseInteger(text.substr(0, dash), option, 0, 1 << 30));
+        r.last = dash == std::string::npos ? r.first : int(parseInteger(text.substr(dash + 1), option, 0, 1 << 30));
+    } catch (const UsageError&) {
+        throw UsageError(option + ": expected A-B (frame numbers, A <= B), got '" + text + "'");
+    }
+    if (r.last < r.first) throw UsageError(option + ": expected A-B with A <= B, got '" + text + "'");
+    return r;
+}
 
 bool hasFramePattern(const std::string& path)
 {

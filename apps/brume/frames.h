@@ -8,6 +8,12 @@
 
 namespace brume {
 
+// The frames A-B (or one frame A) of --frames, A <= B; a UsageError naming `option` and the text otherwise.
+struct FrameRange {
+    int first = 0, last = 0;
+};
+FrameRange parseFrames(const std::string& text, const std::string& option);
+
 // Whether `path` has a run of '#' or a $F / $Fn (Houdini's spelling) to put a frame number in.
 bool hasFramePattern(const std::string& path);
 // `path` with frame f in place of its last run of '#' (zero-padded to the run's length) or its last $F / $Fn

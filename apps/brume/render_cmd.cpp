@@ -938,17 +938,7 @@ void readSequenceFile(const std::string& path, int a, int b, std::optional<std::
 
 int renderSequence(const RenderArgs& ra)
 {
-    int a = 0, b = 0;
-    {
-        const size_t dash = ra.frames.find('-', 1);
-        try {
-            a = int(parseInteger(ra.frames.substr(0, dash), "--frames", 0, 1 << 30));
-            b = dash == std::string::npos ? a : int(parseInteger(ra.frames.substr(dash + 1), "--frames", 0, 1 << 30));
-        } catch (const UsageError&) {
-            throw UsageError("--frames: expected A-B (frame numbers, A <= B), got '" + ra.frames + "'");
-        }
-        if (b < a) throw UsageError("--frames: expected A-B with A <= B, got '" + ra.frames + "'");
-    }
+    const auto [a, b] = parseFrames(ra.frames, "--frames");
     if (ra.turntable > 0) throw UsageError("--frames and --turntable both make a sequence of frames; give one");
     if (!ra.error.empty()) throw UsageError("--error chooses for one frame: it does not go with --frames");
     if (ra.onlyFrame && (*ra.onlyFrame < a || *ra.onlyFrame > b))

@@ -59,6 +59,8 @@ grep -q '^#SBATCH --array=0-2$' "$dir/farm/merge.sbatch" || fail "farm-dry-run: 
 [ -e "$dir/farm/farm.json" ] && fail "farm-dry-run wrote farm.json"
 check farm-no-pattern 2 "$brume" farm submit "$scene" --frames 1-3 -o "$dir/f.exr" --dir "$dir/farm2" --dry-run
 check farm-own-option 2 "$brume" farm submit "$scene" --frames 1-3 -o "$dir/f.#.exr" --dir "$dir/farm2" --dry-run -- --tile 0/2
+check farm-frames-backwards 2 "$brume" farm submit "$scene" --frames 3-1 -o "$dir/f.#.exr" --dir "$dir/farm2" --dry-run
+grep -q "^brume: farm submit: --frames: expected A-B with A <= B, got '3-1'" "$dir/err" || fail "farm-frames-backwards: $(cat "$dir/err")"
 check farm-no-job 1 "$brume" farm status --dir "$dir/nowhere"
 echo "merge test: $fails failed"
 [ "$fails" = 0 ]
