@@ -1,6 +1,7 @@
 #include "brume/render/slices.h"
 #include "brume/core/progress.h"
 #include "brume/render/renderer.h"
+#include "brume/traverse/hdda.h"
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -20,22 +21,12 @@ struct PixelRay {
     RayResult acc;  // back to front: L over what lies behind, T the product of the slices so far
 };
 
-// The ray's parameter range inside the box [lo, hi] (t1 < t0: it misses).
-void clipToBox(PixelRay& p, const glm::dvec3& lo, const glm::dvec3& hi)
+// The ray's parameter range inside the box [lo, hi) (t1 < t0: it misses), by the walker's own clip.
+void clipPixelRay(PixelRay& p, const glm::dvec3& lo, const glm::dvec3& hi)
 {
-    double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < 3; ++k) {
-        if (p.d[k] == 0.0) {
-            if (p.o[k] < lo[k] || p.o[k] > hi[k]) t1 = -1.0;
-            continue;
-        }
-        double a = (lo[k] - p.o[k]) / p.d[k], b = (hi[k] - p.o[k]) / p.d[k];
-        if (a > b) std::swap(a, b);
-        t0 = std::max(t0, a);
-        t1 = std::min(t1, b);
-    }
-    p.t0 = t0;
-    p.t1 = t1;
+    p.t0 = 0.0;
+    p.t1 = std::numeric_limits<double>::infinity();
+    if (!clipToBox(p.o, p.d, lo, hi, p.t0, p.t1)) p.t1 = -1.0;
 }
 
 } // namespace
@@ -83,7 +74,7 @@ Image renderSlices(const Camera& camera, const RenderPlan& plan, const FilmDesc&
                     PixelRay& p = px[size_t(y - y0) * size_t(W) + size_t(x)];
                     camera.ray(x + 0.5, y + 0.5, p.o, p.d);
                     p.perDepth = 1.0 / glm::dot(p.d, f);
-                    clipToBox(p, lo, hi);
+                    clipPixelRay(p, lo, hi);
                 }
             std::vector<double> values(plan.layers.size());
             // Object order: each slice, far to near, adds its contribution to every pixel of the band.
