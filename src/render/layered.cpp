@@ -1,6 +1,7 @@
 #include "brume/render/layered.h"
 #include "brume/render/iso.h"
 #include "cell_math.h"
+#include "composite.h"
 #include "describe.h"
 #include "brume/render/phase.h"
 #include "brume/render/preintegrate.h"
@@ -323,23 +324,6 @@ glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const glm::dv
     return L;
 }
 
-// Back to front: the pieces' own radiance and transmittance in ray order, composited from the far end,
-// C = L_i + T_i C, the lecture's back-to-front operator on associated colours (no early termination: the
-// far end is not known to be hidden until the front is composited).
-struct Piece {
-    glm::dvec3 L, T;
-};
-thread_local std::vector<Piece> kept;
-
-RayResult compositeBackToFront(const glm::dvec3& T)
-{
-    RayResult res;
-    glm::dvec3 C(0.0);
-    for (auto it = kept.rbegin(); it != kept.rend(); ++it) C = it->L + it->T * C;
-    res.L = C;
-    res.T = T;
-    return res;
-}
 
 } // namespace
 
@@ -380,11 +364,10 @@ Windows windowsFor(const LayeredContext& lc, const glm::dvec3& o, const glm::dve
 RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, bool scatter, WalkCounters& counters,
                       double tmax)
 {
-    kept.clear();
     Walk& w = scratch();
     const Windows win = windowsFor(lc, o, d);
     const size_t n = lc.layers.size();
-    RayResult res;
+    Compositor out(lc.backToFront, lc.threshold);
     auto depth = [&](double a, double b) { return w.depth(lc, a, b); };
     thread_local std::vector<SourceSample> last;
     thread_local std::vector<double> start, end;  // each proportional layer's integral up to the piece's ends
@@ -428,9 +411,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
             own = iso.opacity * shadeSurface(lit, iso.color, nrm, x, d);
             Tp = glm::dvec3(1.0 - iso.opacity);
         }
-        if (lc.backToFront) kept.push_back({own, Tp});
-        else res.L += res.T * own;
-        res.T *= Tp;
+        out.add(own, Tp);
     };
     bool opaque = false;
     for (double from = 0.0; !opaque && from < tmax; from += win.length) {
@@ -491,13 +472,11 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                 if (positive(E))
                     for (int c = 0; c < 3; ++c) own[c] += E[c] * (tau[c] > 0.0 ? -std::expm1(-tau[c]) / tau[c] : 1.0);
                 const glm::dvec3 Tp = expNeg(tau);
-                if (lc.backToFront) kept.push_back({own, Tp});
-                else res.L += res.T * own;
-                res.T *= Tp;
+                out.add(own, Tp);
             }
             // Surfaces up to where this interval ends, in front of what lies behind it.
             while (nextSurface < w.surfaces.size() && w.surfaces[nextSurface].t <= b) compositeSurface(w.surfaces[nextSurface++]);
-            if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) {
+            if (out.opaque()) {
                 opaque = true;
                 break;
             }
@@ -506,7 +485,7 @@ RayResult traceLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
         while (!opaque && nextSurface < w.surfaces.size()) compositeSurface(w.surfaces[nextSurface++]);
         if (!win.on || to >= win.end) break;
     }
-    return lc.backToFront ? compositeBackToFront(res.T) : res;
+    return out.result();
 }
 
 SampleOptics sampleOptics(const LayeredContext& lc, const double* values, const glm::dvec3& x, const glm::dvec3& d,
@@ -548,9 +527,8 @@ void closeStep(const SampleOptics& s, double h, glm::dvec3& own, glm::dvec3& Tp)
 RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::dvec3& d, double stepVoxels, double jitter,
                       bool scatter, WalkCounters& counters, double tmax)
 {
-    kept.clear();
     Walk& w = scratch();
-    RayResult res;
+    Compositor out(lc.backToFront, lc.threshold);
     const Windows win = windowsFor(lc, o, d);
     const size_t n = lc.layers.size();
     thread_local std::vector<double> values;
@@ -572,24 +550,21 @@ RayResult marchLayers(const LayeredContext& lc, const glm::dvec3& o, const glm::
                     for (size_t l = 0; l < lc.lights.size(); ++l) s.source += s.sigmaT * sourceAt(lc, w, l, o, d, t, t, 0.0, nullptr, counters);
                 glm::dvec3 own, Tp;
                 closeStep(s, h, own, Tp);
-                if (lc.backToFront) kept.push_back({own, Tp});
-                else res.L += res.T * own;
-                res.T *= Tp;
-                return lc.backToFront || !(std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold);
+                out.add(own, Tp);
+                return !out.opaque();
             });
-            if (!goesOn) return res;
+            if (!goesOn) return out.result();
         }
         if (!win.on || to >= win.end) break;
     }
-    return lc.backToFront ? compositeBackToFront(res.T) : res;
+    return out.result();
 }
 
 RayResult preintegratedMarch(const LayeredContext& lc, const PreIntegrationTable& table, const glm::dvec3& o, const glm::dvec3& d,
                              double jitter, WalkCounters& counters)
 {
-    kept.clear();
     Walk& w = scratch();
-    RayResult res;
+    Compositor out(lc.backToFront, lc.threshold);
     const Windows win = windowsFor(lc, o, d);
     const double h = table.segment();
     // Segments [t_j, t_j + h], t_j = (j + jitter) h, each read once: those overlapping an interval the
@@ -611,15 +586,13 @@ RayResult preintegratedMarch(const LayeredContext& lc, const PreIntegrationTable
                 glm::dvec3 tau, own;
                 table.lookup(std::max(0.0, lr.value(tf)), std::max(0.0, lr.value(tf + h)), tau, own);
                 const glm::dvec3 Tp = expNeg(tau);
-                if (lc.backToFront) kept.push_back({own, Tp});
-                else res.L += res.T * own;
-                res.T *= Tp;
-                if (!lc.backToFront && std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold) return res;
+                out.add(own, Tp);
+                if (out.opaque()) return out.result();
             }
         }
         if (!win.on || to >= win.end) break;
     }
-    return lc.backToFront ? compositeBackToFront(res.T) : res;
+    return out.result();
 }
 
 } // namespace brume

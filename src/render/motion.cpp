@@ -1,6 +1,7 @@
 #include "brume/render/motion.h"
 #include "brume/render/phase.h"
 #include "cell_math.h"
+#include "composite.h"
 
 #include <algorithm>
 #include <cmath>
@@ -52,8 +53,8 @@ RayResult marchMoving(const LayeredContext& lc, const std::vector<const Velocity
         }
         voxel = std::min({voxel, c.vol->voxelSize.x, c.vol->voxelSize.y, c.vol->voxelSize.z});
     }
-    RayResult res;
-    if (!(tb > ta)) return res;
+    Compositor out(false, lc.threshold);  // front to back: motion blur takes no back-to-front order
+    if (!(tb > ta)) return out.result();
     const double h = stepVoxels * voxel;
     thread_local std::vector<double> values;
     thread_local std::vector<glm::dvec3> moved;
@@ -90,11 +91,10 @@ RayResult marchMoving(const LayeredContext& lc, const std::vector<const Velocity
             }
         glm::dvec3 own, Tp;
         closeStep(s, h, own, Tp);
-        res.L += res.T * own;
-        res.T *= Tp;
-        return !(std::max(res.T.x, std::max(res.T.y, res.T.z)) < lc.threshold);
+        out.add(own, Tp);
+        return !out.opaque();
     });
-    return res;
+    return out.result();
 }
 
 } // namespace brume
