@@ -55,5 +55,20 @@ convert map "$map" map.vdb && check_box map "$work/map.stats" "-12.7 -2.3 57 28.
 convert bunny "$bunny" bunny.vdb && check_box bunny "$work/bunny.stats" "-0.9 -0.9 -0.7 0.9 0.9 0.7" "-1.2 -1.2 -1 1.2 1.2 1"
 # The Stanford dragon (vrip), in metres: about 0.21 x 0.15 x 0.09.
 convert dragon "$dragon" dragon.vdb --fog && check_box dragon "$work/dragon.stats" "-0.1 0.06 -0.04 0.09 0.19 0.03" "-0.12 0.04 -0.06 0.11 0.21 0.05"
+# Gzipped NIfTI as FSL writes it, from the same package: inia19-t1-brain is float32 (the case that was
+# refused as truncated), HarvardOxford an atlas with a header extension (vox_offset 1952) and a mirrored x.
+# Their voxel-centre boxes from their sforms, by hand: [-42, -57.5, -30] .. [41.5, 45, 33.5] (0.5 mm) and
+# [-91, -126, -72] .. [90, 91, 109] (1 mm, x = 90 - i).
+templates=$(dirname "$brain")
+nifti_box() {  # nifti_box FILE "SPAN"
+    "$brume" info "$1" >"$work/info" 2>&1 || { fail "$(basename "$1"): $(cat "$work/info")"; return; }
+    grep -qF "voxel centres span $2" "$work/info" || fail "$(basename "$1"): not placed by its sform: $(cat "$work/info")"
+}
+nifti_box "$templates/inia19-t1-brain.nii.gz" "[-42, -57.5, -30] .. [41.5, 45, 33.5]"
+nifti_box "$templates/HarvardOxford-cort-maxprob-thr0-1mm.nii.gz" "[-91, -126, -72] .. [90, 91, 109]"
+grep -q "world x = -1 i" "$work/info" || fail "HarvardOxford: x is not mirrored: $(cat "$work/info")"
+"$brume" render "$templates/inia19-t1-brain.nii.gz" -o "$work/inia.exr" --res 64x48 --quiet --tf MR-Default || fail "inia19: render"
+a=$("$exrdiff" --alpha-max "$work/inia.exr")
+awk -v a="$a" 'BEGIN { exit !(a > 0.05) }' || fail "inia19: the image is blank (max alpha $a)"
 [ "$fails" = 0 ] && echo "real files converted"
 [ "$fails" = 0 ]

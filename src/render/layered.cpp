@@ -324,7 +324,6 @@ glm::dvec3 shapedEmission(const LayeredContext& lc, const Walk& w, const glm::dv
     return L;
 }
 
-
 } // namespace
 
 namespace {
