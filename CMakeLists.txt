@@ -98,6 +98,7 @@ add_library(brume_render STATIC
   src/scene/scene.cpp
   src/scene/transfer.cpp
   src/scene/transfer_presets.cpp
+  src/scene/quality.cpp
   src/render/integrator.cpp
   src/render/renderer.cpp
   src/render/shadow_cache.cpp
@@ -148,9 +149,18 @@ else()
   target_link_libraries(brume_gpu PUBLIC brume_render)
 endif()
 
-add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/scene_meshes.cpp apps/brume/frames.cpp apps/brume/merge_cmd.cpp apps/brume/farm_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
+# The library's front door (include/brume/brume.h): a scene loaded (grids, camera, defaults, plan) and its
+# frames rendered, for the command line, the viewer and the Python module alike.
+add_library(brume_scene STATIC
+  src/scene/load_scene.cpp
+  src/scene/frame.cpp
+  src/scene/meshes.cpp
+  src/scene/frames.cpp)
+target_link_libraries(brume_scene PUBLIC brume_render brume_convert)
+
+add_executable(brume apps/brume/main.cpp apps/brume/input_options.cpp apps/brume/render_cmd.cpp apps/brume/render_options.cpp apps/brume/sequence_file.cpp apps/brume/merge_cmd.cpp apps/brume/farm_cmd.cpp apps/brume/info_cmd.cpp apps/brume/bench_cmd.cpp
   apps/brume/frontier.cpp apps/brume/svg_plot.cpp apps/brume/convert_cmd.cpp apps/brume/slice_cmd.cpp apps/brume/render_json.cpp apps/brume/cli.cpp)
-target_link_libraries(brume PRIVATE brume_render brume_gpu brume_convert nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(brume PRIVATE brume_scene brume_gpu nlohmann_json::nlohmann_json CLI11::CLI11)
 
 add_executable(brume_samples samples/make_samples.cpp)
 target_link_libraries(brume_samples PRIVATE brume_volume TBB::tbb)

@@ -216,14 +216,14 @@ int frontier(const BenchArgs& b)
     SceneProbe p = probeScene(b.input, b.pass, b.res, b.out);
     progress(b, "reference...");
     Reference ref = renderReference(b.input, b.pass, p, b.maxSpp, b.res, b.out);
-    std::vector<Setting> settings = frontierSettings(p, b.maxSpp);
+    std::vector<Setting> settings = frontierSettings(p.scattering, p.multiple, p.layers, b.maxSpp);
     std::vector<Measured> rows;
     for (size_t i = 0; i < settings.size(); ++i) {
         const Setting& s = settings[i];
         std::string path = b.out + "/" + std::to_string(i) + ".exr";
         Measured m;
         m.setting = s;
-        m.seconds = renderTimed(b.input, b.pass, s.args, b.res, path);
+        m.seconds = renderTimed(b.input, b.pass, s.change.args(), b.res, path);
         m.error = compareImages(ref.image, readExr(path));
         std::remove(path.c_str());
         rows.push_back(m);

@@ -9,7 +9,7 @@
 #include "brume/core/parse.h"
 #include "cli.h"
 #include "commands.h"
-#include "frames.h"
+#include "brume/scene/frames.h"
 
 #include <nlohmann/json.hpp>
 

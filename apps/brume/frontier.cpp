@@ -18,14 +18,6 @@ namespace {
 using json = nlohmann::json;
 
 
-// "step 0.5" labels without trailing zeros.
-std::string num(double v)
-{
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", v);
-    return b;
-}
-
 } // namespace
 
 std::string selfExe()
@@ -130,39 +122,6 @@ SceneProbe probeScene(const std::string& input, const std::vector<std::string>& 
         p.g = m.value("g", 0.0);
     }
     return p;
-}
-
-std::vector<Setting> frontierSettings(const SceneProbe& p, int maxSpp)
-{
-    std::vector<Setting> out;
-    const double steps[] = {4, 2, 1, 0.5, 0.25, 0.125};
-    if (p.multiple) {
-        for (int spp = 1; spp <= maxSpp; spp *= 4)
-            out.push_back({"random walk", std::to_string(spp) + " spp", double(spp), {"--spp", std::to_string(spp)}});
-        return out;
-    }
-    if (p.scattering) {
-        // Every knob explicit: a scene file may ask for the cache or marched shadows itself.
-        for (double s : steps)
-            out.push_back({"marched shadows", "shadow step " + num(s), 1 / s, {"--no-shadow-cache", "--shadow-step", num(s)}});
-        for (int stride : {8, 4, 2})
-            out.push_back({"transmittance cache", "cache stride " + std::to_string(stride), 1.0 / (stride * stride * stride),
-                           {"--shadow-cache-stride", std::to_string(stride), "--shadow-step", "0"}, true});
-        out.push_back({"transmittance cache", "cache", 1, {"--shadow-cache", "--shadow-cache-stride", "1", "--shadow-step", "0"}, true});
-        out.push_back({"exact shadows", "exact", 1, {"--no-shadow-cache", "--shadow-step", "0"}});
-        return out;
-    }
-    out.push_back({"exact nearest", "nearest", 1, {"--integrator", "exact", "--filter", "nearest"}});
-    out.push_back({"exact trilinear", "trilinear", 1, {"--integrator", "exact", "--filter", "trilinear"}});
-    for (double s : steps)
-        out.push_back({"march trilinear", "step " + num(s), 1 / s, {"--integrator", "march", "--filter", "trilinear", "--step", num(s)}});
-    if (p.layers == 1)
-        for (double s : steps)
-            out.push_back({"pre-integrated", "step " + num(s), 1 / s, {"--integrator", "preintegrated", "--filter", "trilinear", "--step", num(s)}});
-    for (double s : steps)
-        if (s <= 2)
-            out.push_back({"slices (object order)", "spacing " + num(s), 1 / s, {"--integrator", "slices", "--filter", "trilinear", "--step", num(s)}});
-    return out;
 }
 
 Reference renderReference(const std::string& input, const std::vector<std::string>& passThrough, const SceneProbe& p,

@@ -3,6 +3,7 @@
 // reference. Shared by `brume bench` and `brume render --error`.
 #pragma once
 #include "brume/io/image.h"
+#include "brume/scene/quality.h"
 
 #include <string>
 #include <vector>
@@ -21,13 +22,6 @@ struct SceneProbe {
     double eye[3] = {}, lookAt[3] = {}, up[3] = {}, fov = 40;
 };
 
-struct Setting {
-    std::string method;  // one curve of the plot: "exact", "march", "shadow cache", "spp", ...
-    std::string label;   // this point: "trilinear", "step 0.5", ...
-    double effort = 1;   // larger is more work, for ordering along the curve
-    std::vector<std::string> args;  // render options that make it
-    bool effortInBuild = false;     // the effort is in a build before the frame (a cache), not per pixel
-};
 
 struct Measured {
     Setting setting;
@@ -42,9 +36,6 @@ int runProgram(const std::vector<std::string>& argv, std::string& log);
 
 SceneProbe probeScene(const std::string& input, const std::vector<std::string>& passThrough, const std::string& res,
                       const std::string& dir);
-// The settings of the frontier for what the scene calls for, cheapest method first; maxSpp caps the
-// random-walk curve.
-std::vector<Setting> frontierSettings(const SceneProbe& p, int maxSpp);
 // The reference: exact integration without early termination (single scattering: exact shadows); for
 // random walks, 4 x maxSpp samples as two independent halves of 2 x maxSpp (seeds 101 and 202), averaged.
 // selfError estimates the reference's own RMSE: 0 for the closed form (only float rounding), half the

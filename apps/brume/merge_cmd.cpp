@@ -3,7 +3,7 @@
 #include "brume/io/image.h"
 #include "cli.h"
 #include "commands.h"
-#include "frames.h"
+#include "brume/scene/frames.h"
 
 #include <cstdio>
 

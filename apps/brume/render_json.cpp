@@ -96,4 +96,34 @@ void writeStatsJson(const std::string& path, const FrameFacts& f, const RenderSt
     }
 }
 
+FrameFacts frameFacts(const Scene& scene)
+{
+    static const MediumDesc none;
+    const bool any = !scene.desc.volumes.empty();
+    return {&scene.camera, scene.volume(), scene.desc.volumes.size(), any ? &scene.desc.volumes[0].medium : &none, &scene.plan,
+            scene.chosen};
+}
+
+void printExplain(const FrameFacts& f)
+{
+    for (const std::string& line : f.chosen) std::printf("plan: %s\n", line.c_str());
+    for (const std::string& line : f.plan->explain) std::printf("plan: %s\n", line.c_str());
+    const Camera& cam = *f.camera;
+    std::printf("camera: %s eye %.17g,%.17g,%.17g look_at %.17g,%.17g,%.17g up %.17g,%.17g,%.17g fov %.17g ortho_width %.17g\n",
+                cam.type == CameraType::Perspective ? "persp" : "ortho", cam.eye.x, cam.eye.y, cam.eye.z, cam.lookAt.x, cam.lookAt.y,
+                cam.lookAt.z, cam.up.x, cam.up.y, cam.up.z, cam.fovDeg, cam.orthoWidth);
+    if (!f.volume) return;
+    const Volume& vol = *f.volume;
+    std::printf("volume: %s grid '%s' voxel size %.17g,%.17g,%.17g volumes %zu\n", vol.file.c_str(), vol.gridName.c_str(),
+                vol.voxelSize.x, vol.voxelSize.y, vol.voxelSize.z, f.volumes);
+    const Volume::LoadTimes& lt = vol.loadTimes;
+    std::printf("load: read %.3f s, tree built %.3f s (%zu leaves, %.1f MB)%s\n", lt.read, lt.build, vol.tree.leaves.size(),
+                double(vol.tree.memoryBytes()) / 1e6,
+                lt.isolated ? ", both in a child process that handed the tree over in shared memory" : "");
+    const MediumDesc& m = *f.medium;
+    const glm::dvec3 &a = m.sigmaA, &e = m.emission;
+    std::printf("medium: sigma_a %.17g,%.17g,%.17g density_scale %.17g emission %.17g,%.17g,%.17g g %.17g\n", a.x, a.y, a.z,
+                m.densityScale, e.x, e.y, e.z, m.g);
+}
+
 } // namespace brume

@@ -567,9 +567,10 @@ CameraKey CameraDesc::poseAt(double frame) const
     const CameraKey& k1 = b;
     c.eye = k0.eye + (k1.eye - k0.eye) * w;
     c.lookAt = k0.lookAt + (k1.lookAt - k0.lookAt) * w;
-    const glm::dvec3 u0 = k0.up.value_or(up), u1 = k1.up.value_or(up);
+    const glm::dvec3 given = up.value_or(glm::dvec3(0, 1, 0));
+    const glm::dvec3 u0 = k0.up.value_or(given), u1 = k1.up.value_or(given);
     const glm::dvec3 u = u0 + (u1 - u0) * w;
-    c.up = glm::length(u) > 0.0 ? glm::normalize(u) : up;
+    c.up = glm::length(u) > 0.0 ? glm::normalize(u) : given;
     const double f0 = k0.fovDeg.value_or(fovDeg), f1 = k1.fovDeg.value_or(fovDeg);
     c.fovDeg = f0 + (f1 - f0) * w;
     return c;

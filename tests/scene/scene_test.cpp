@@ -28,7 +28,7 @@ TEST(Scene, ReadsEveryKey)
     })", "dir/s.json");
     EXPECT_EQ(s.camera.type, CameraType::Orthographic);
     EXPECT_EQ(*s.camera.eye, glm::dvec3(1, 2, 3));
-    EXPECT_EQ(s.camera.up, glm::dvec3(0, 0, 1));
+    EXPECT_EQ(s.camera.up.value_or(glm::dvec3(0.0)), glm::dvec3(0, 0, 1));
     EXPECT_EQ(s.camera.fovDeg, 30);
     EXPECT_EQ(*s.camera.orthoWidth, 4);
     EXPECT_EQ(s.camera.width, 64);
@@ -84,8 +84,8 @@ TEST(Scene, KeyframedCameraInterpolatesBetweenItsKeys)
     EXPECT_NEAR(mid.lookAt->y, 1.0, 1e-12);
     EXPECT_NEAR(mid.fovDeg, 35.0, 1e-12);
     const glm::dvec3 u = glm::normalize(glm::dvec3(0.25, 0.75, 0.0));
-    EXPECT_NEAR(mid.up.x, u.x, 1e-12);
-    EXPECT_NEAR(mid.up.y, u.y, 1e-12);
+    EXPECT_NEAR(mid.up->x, u.x, 1e-12);
+    EXPECT_NEAR(mid.up->y, u.y, 1e-12);
     const CameraDesc before = s.camera.atFrame(-3.0), after = s.camera.atFrame(99.0);
     EXPECT_EQ(*before.eye, glm::dvec3(0, 0, 10));
     EXPECT_EQ(before.fovDeg, 30.0);

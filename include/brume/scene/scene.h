@@ -118,7 +118,8 @@ struct CameraKey {
 struct CameraDesc {
     CameraType type = CameraType::Perspective;
     std::optional<glm::dvec3> eye, lookAt;
-    glm::dvec3 up{0, 1, 0};
+    // Given: the view's up. None: +y, or +z where the framed view sees a thin volume face on (frameBox).
+    std::optional<glm::dvec3> up;
     double fovDeg = 40.0;
     std::optional<double> orthoWidth;
     int width = 1280, height = 720;  // the image, in pixels (the scene file's film.width and film.height)

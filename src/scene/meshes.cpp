@@ -1,4 +1,4 @@
-#include "scene_meshes.h"
+#include "brume/scene/meshes.h"
 #include "brume/convert/convert.h"
 #include "brume/core/error.h"
 

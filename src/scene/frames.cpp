@@ -1,4 +1,4 @@
-#include "frames.h"
+#include "brume/scene/frames.h"
 
 #include "brume/core/error.h"
 #include "brume/core/parse.h"

@@ -1,0 +1,65 @@
+// `brume render`'s options: one table of the options that set part of the scene (name, value, help,
+// default, what it sets), the rest of the command line, and how they apply over a scene file's values.
+#pragma once
+#include "brume/brume.h"
+#include "brume/gpu/gpu.h"
+#include "brume/volume/input.h"
+
+#include <CLI/CLI.hpp>
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace brume {
+
+// One option that sets part of the scene: declared once, with its name, value, help, default and what it
+// sets (applied over the scene file's values, after a --quality preset).
+struct SceneOption {
+    const char* names;  // CLI11 names: "-o,--output"
+    const char* value;  // shown in --help
+    const char* group;
+    const char* help;
+    const char* def;    // shown in --help; empty: none
+    bool repeatable;    // every value is applied; otherwise the last
+    void (*apply)(const std::vector<std::string>& values, SceneDesc& s);
+};
+
+const SceneOption* findSceneOption(const std::string& name);
+
+// What the command line asked for.
+struct RenderArgs {
+    std::string input;
+    InputOptions read;  // how FILE (or every volume of a scene, when given) is read
+    bool readGiven = false;
+    std::vector<std::pair<const SceneOption*, std::vector<std::string>>> values;  // as given, in declaration order
+    std::string quality, error, statsJson;
+    std::string device = "cpu", gpuFormat = "r32f", gpuFilter = "exact";
+    int turntable = 0;
+    std::string frames;  // --frames A-B
+    bool resume = false;
+    std::string commandLine;  // as given, for the EXR header
+    std::string tile;         // --tile I/N
+    std::optional<int> onlyFrame;  // --frame F: one frame of the --frames sequence
+    std::string sequenceFile;      // --sequence-file: the sequence's first pass, stored
+    int tileIndex = 0, tileCount = 0;  // tileCount 0: the whole frame
+    int threads = 0;
+    bool quiet = false, explain = false, shadowCache = false, noShadowCache = false, strict = false, dryRun = false, json = false;
+
+    bool given(const char* name) const;
+    bool fromScene() const;  // FILE is a scene file
+};
+
+// Declares every render option on `app`, reading into `ra`.
+void declareRenderOptions(CLI::App& app, RenderArgs& ra);
+// The GPU options from --device and --gpu-*; nullopt for the CPU.
+std::optional<GpuOptions> gpuOptions(const RenderArgs& ra);
+
+// The scene to load: the scene file (or FILE on its own) with a --quality preset and the options given
+// applied over it, checked; `frame`: the frame a keyframed camera is placed at by --eye, --look-at or --fov.
+SceneDesc sceneFromArgs(const RenderArgs& ra, std::optional<int> frame);
+// How loadScene reads it, for `frame` of a sequence (or none).
+LoadOptions loadOptions(const RenderArgs& ra, std::optional<int> frame);
+
+} // namespace brume
