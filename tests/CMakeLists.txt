@@ -134,9 +134,9 @@ endif()
 # The converter: placement against each format's specification, round trips, meshes (convert_tests), and
 # one ctest entry per bad input (convert_bad.sh on the files make_convert_files writes).
 find_package(ZLIB REQUIRED)
-add_executable(convert_tests convert/convert_test.cpp convert/readers_test.cpp volume/grid_types_test.cpp)
+add_executable(convert_tests convert/convert_test.cpp convert/readers_test.cpp convert/library_test.cpp volume/grid_types_test.cpp)
 target_include_directories(convert_tests PRIVATE ${NIFTI_INCLUDE_DIR})
-target_link_libraries(convert_tests PRIVATE brume_convert brume_render brume_volume OpenVDB::openvdb TBB::tbb ZLIB::ZLIB GTest::gtest_main)
+target_link_libraries(convert_tests PRIVATE brume_scene brume_convert brume_render brume_volume OpenVDB::openvdb TBB::tbb ZLIB::ZLIB GTest::gtest_main)
 # Files written by VTK and pydicom for the scientific-format tests (skipped where the packages are
 # missing, except under CI=true).
 set(VTK_FILES_DIR ${CMAKE_CURRENT_BINARY_DIR}/vtk_files)

@@ -233,6 +233,11 @@ check frames-keys 0 "$brume" render "$dir/keys.json" --frames 1-3 --explain --qu
 grep -q '^camera: persp eye 2,0,3 look_at 0,1,0 ' "$dir/out" ||
     { echo "FAIL frames-keys: frame 2's camera is not halfway:"; grep '^camera:' "$dir/out"; fails=$((fails + 1)); }
 [ -s "$dir/k.0003.png" ] || { echo "FAIL frames-keys: no frame 3"; fails=$((fails + 1)); }
+# An --up over a keyframed camera holds for the whole path: under motion blur too (it once did nothing there).
+sed 's/"film"/"motion_blur": {"samples": 4}, "film"/' "$dir/keys.json" >"$dir/keys_mb.json"
+check keys-motion 0 "$brume" render "$dir/keys_mb.json" --frames 2-2 --quiet -o "$dir/km.png"
+check keys-motion-up 0 "$brume" render "$dir/keys_mb.json" --frames 2-2 --quiet -o "$dir/kmu.png" --up 1,1,0
+cmp -s "$dir/km.0002.png" "$dir/kmu.0002.png" && { echo "FAIL keys-motion-up: --up changed nothing"; fails=$((fails + 1)); }
 check frames-bad 2 "$brume" render "$dir/seq.####.vdb" --frames 3-1 -o "$dir/f.exr"
 check frames-word 2 "$brume" render "$dir/seq.####.vdb" --frames one-three -o "$dir/f.exr"
 grep -q "^brume: --frames: expected A-B (frame numbers, A <= B), got 'one-three'" "$dir/err" || { echo "FAIL frames-word: $(cat "$dir/err")"; fails=$((fails + 1)); }
