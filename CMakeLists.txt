@@ -100,6 +100,8 @@ add_library(brume_render STATIC
   src/scene/transfer_presets.cpp
   src/scene/quality.cpp
   src/render/integrator.cpp
+  src/render/plan.cpp
+  src/render/explain.cpp
   src/render/renderer.cpp
   src/render/shadow_cache.cpp
   src/render/blackbody.cpp

@@ -195,6 +195,14 @@ check aov-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth 
 check aov-gpu 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth --device gpu
 check aov-unknown 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.exr" --aov depth,glow
 check iso-with-slices 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --integrator slices
+# What a projection or a lone isosurface cannot show is refused, not dropped (each once rendered without it).
+check blend-tf-iso 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --blend max --tf viridis --iso 0.3
+grep -q "^brume: --iso takes no --blend" "$dir/err" || { echo "FAIL blend-tf-iso: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check blend-pre 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --blend max --tf viridis --classify pre
+grep -q "^brume: --classify pre does not apply to --blend" "$dir/err" || { echo "FAIL blend-pre: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check iso-slice-plane 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --iso 0.3 --slice-plane 0,0,0,0,0,1
+grep -q "^brume: --slice-plane is drawn inside a volume's composite" "$dir/err" || { echo "FAIL iso-slice-plane: $(cat "$dir/err")"; fails=$((fails + 1)); }
+check tf-iso-slice-plane 0 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --res 32x18 --iso 0.3 --tf viridis --slice-plane 0,0,0,0,0,1 --quiet
 # The GPU path's flags, and what it refuses (the refusal is found before any context is made).
 check device-bad 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --device gpx
 check device-index-bad 2 "$brume" render "$dir/cloud.vdb" -o "$dir/b.png" --device gpu:x
