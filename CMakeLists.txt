@@ -103,6 +103,7 @@ add_library(brume_render STATIC
   src/render/plan.cpp
   src/render/explain.cpp
   src/render/renderer.cpp
+  src/render/frame_resources.cpp
   src/render/shadow_cache.cpp
   src/render/blackbody.cpp
   src/render/pathtrace.cpp

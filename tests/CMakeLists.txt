@@ -27,6 +27,7 @@ set(BRUME_TEST_SOURCES
   render/slice_window_test.cpp
   render/properties_test.cpp
   scene/scene_test.cpp
+  scene/quality_test.cpp
   io/image_test.cpp)
 add_executable(brume_tests ${BRUME_TEST_SOURCES})
 # OpenEXR and libpng: io/image_test.cpp writes and reads files with the libraries themselves.

@@ -3,6 +3,7 @@
 // plan keeps for its frames (frame_resources.cpp).
 #pragma once
 #include "brume/render/renderer.h"
+#include "brume/render/preintegrate.h"
 #include "brume/render/shadow_cache.h"
 
 #include <memory>
@@ -53,6 +54,16 @@ struct ShadowCacheStore {
     };
     std::mutex mutex;
     std::vector<Entry> entries;
+};
+
+// What a frame builds before its pixels (frame_resources.cpp): the layers' contexts with their lights'
+// transmittance caches and the pre-integration table; their time is part of the frame's.
+struct FrameResources {
+    LayeredContext lc;
+    ShadowCacheStore ownCaches;  // the caches of a plan made without a store (kept for this frame)
+    std::unique_ptr<PreIntegrationTable> table;
+    double tableSeconds = 0.0;
+    FrameResources(const RenderPlan& plan, RenderStats& stats);
 };
 
 } // namespace brume

@@ -37,64 +37,12 @@ Image renderFrame(const Camera& camera, const LoadedScene& scene, const FilmDesc
     return renderFrame(camera, makePlan(scene), film, opts, stats);
 }
 
-LayeredContext frameContext(const RenderPlan& plan)
-{
-    const IntegratorDesc& integ = plan.integrator;
-    LayeredContext lc;
-    lc.lights = plan.lights;
-    lc.filter = integ.filter;
-    lc.threshold = integ.threshold;
-    lc.backToFront = integ.backToFront;
-    lc.shading = plan.shading;
-    lc.slice = plan.slice ? &*plan.slice : nullptr;
-    for (const Layer& layer : plan.layers) {
-        RayContext c = layerContext(layer, integ.filter, integ.threshold);
-        c.shadowStep = integ.shadowStep;
-        c.globalMajorant = integ.globalMajorant;
-        c.lights = plan.lights;
-        c.occluders = plan.surfaces.get();
-        lc.layers.push_back(c);
-    }
-    return lc;
-}
-
 Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& film, const RenderOptions& opts,
                   RenderStats& stats)
 {
     const IntegratorDesc& integ = plan.integrator;
-    LayeredContext lc = frameContext(plan);
-    // One transmittance cache per light and absorbing layer, kept in the plan's store for its later frames
-    // (a plan made by hand, without one, keeps them for this frame).
-    ShadowCacheStore frameStore;
-    if (plan.shadowCache) {
-        auto cacheStart = std::chrono::steady_clock::now();
-        WalkCounters built;
-        ShadowCacheStore& store = plan.shadowCaches ? *plan.shadowCaches : frameStore;
-        bool builtAny = false;
-        std::lock_guard<std::mutex> lock(store.mutex);
-        for (RayContext& c : lc.layers) {
-            if (!c.medium->absorbs() || !c.proportional) continue;  // the cache stores density integrals
-            for (Light& l : c.lights) {
-                const bool directional = l.type == Light::Type::Directional;
-                const glm::dvec3 where = directional ? l.direction : l.position;
-                const ShadowCache* found = nullptr;
-                for (const ShadowCacheStore::Entry& e : store.entries)
-                    if (e.vol == c.vol && e.occluders == c.occluders && e.filter == c.filter && e.directional == directional && e.where == where &&
-                        e.stride == integ.shadowCacheStride && e.build == integ.shadowCacheBuild)
-                        found = e.cache.get();
-                if (!found) {
-                    builtAny = true;
-                    auto made = std::make_unique<ShadowCache>(c, l, integ.shadowCacheStride, integ.shadowCacheBuild, built);
-                    found = made.get();
-                    store.entries.push_back({c.vol, c.occluders, c.filter, directional, where, integ.shadowCacheStride, integ.shadowCacheBuild,
-                                             std::move(made)});
-                }
-                l.cache = found;
-            }
-        }
-        stats.cacheRays += built.shadowRays;
-        if (builtAny) stats.cacheSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - cacheStart).count();
-    }
+    FrameResources resources(plan, stats);
+    const LayeredContext& lc = resources.lc;
     const auto [y0, y1] = opts.rows(camera.height);
     if (plan.kernel == RayKernel::Slices && !film.aovs.empty())
         throw UsageError("--aov: the layers come from camera rays; --integrator slices composites in object order (use exact or march)");
@@ -105,16 +53,6 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
     const size_t nPixels = size_t(camera.width) * size_t(std::max(0, y1 - y0));
     AovFrame aov(film.aovs, nPixels);
     const RayContext* one = lc.layers.size() == 1 ? &lc.layers[0] : nullptr;
-    // Pre-integration: segments of a fixed world length, `step` of the layer's smallest voxel side.
-    std::unique_ptr<PreIntegrationTable> table;
-    double tableSeconds = 0.0;  // part of the frame's time, like the caches'
-    if (plan.kernel == RayKernel::PreIntegrated) {
-        const auto tableStart = std::chrono::steady_clock::now();
-        const Volume& v = *one->vol;
-        const double voxel = std::min(v.voxelSize.x, std::min(v.voxelSize.y, v.voxelSize.z));
-        table = std::make_unique<PreIntegrationTable>(*one->medium, v.tree.valueRange().hi, integ.step * voxel, integ.tableSize);
-        tableSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tableStart).count();
-    }
     const bool singleScatter = plan.scattering && !plan.multipleScattering;
     const ExactKernel kernel = plan.kernel == RayKernel::ClosedForm
                                    ? chooseExactKernel(plan.emission, singleScatter, plan.colored)
@@ -133,7 +71,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
             return integrateMarch(*one->vol, integ.filter, one->m, o, d, 0.0, tmax, integ.threshold, integ.step, jitter, counters);
         case RayKernel::LayeredMarch: return marchLayers(lc, o, d, integ.step, jitter, scatter, counters, tmax);
         case RayKernel::Projection: return projectRay(*one->vol, integ.filter, plan.projection, o, d, counters);
-        case RayKernel::PreIntegrated: return preintegratedMarch(lc, *table, o, d, jitter, counters);
+        case RayKernel::PreIntegrated: return preintegratedMarch(lc, *resources.table, o, d, jitter, counters);
         case RayKernel::MotionMarch:
             return marchMoving(lc, plan.velocities, o, d, integ.step, jitter, dt, scatter, counters, tmax);
         case RayKernel::Slices: break;  // object order: renderSlices
@@ -277,7 +215,7 @@ Image renderFrame(const Camera& camera, const RenderPlan& plan, const FilmDesc& 
         }
         return res;
     });
-    stats.seconds += stats.cacheSeconds + tableSeconds;
+    stats.seconds += stats.cacheSeconds + resources.tableSeconds;
     img.channels = aov.take();
     return img;
 }
