@@ -20,6 +20,9 @@ const char kRaycastSource[] =
 const char kFlatLayoutSource[] =
 #include "flat_layout_h.inc"
     ;
+const char kWalkSource[] =
+#include "raycast_walk_glsl.inc"
+    ;
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -196,6 +199,7 @@ std::string shaderSource(const Kernel& k, const GpuOptions& opts, bool shadowBui
     };
     replaceLine("#extension GL_GOOGLE_include_directive : require\n", "");
     replaceLine("#include \"brume/volume/flat_layout.h\"\n", kFlatLayoutSource);
+    replaceLine("#include \"raycast_walk.glsl\"\n", kWalkSource);
     replaceLine("#version 430\n", "#version 430\n" + defines);
     return s;
 }
