@@ -60,30 +60,14 @@ Kernel kernelFor(const RenderPlan& plan, std::vector<std::string>* explain, cons
         if (explain) explain->push_back("gpu: nothing absorbs or emits: every pixel is the background (no upload)");
         return k;
     }
-    switch (plan.kernel) {
-    case RayKernel::Isosurface: refuse("isosurfaces (--iso)");
-    case RayKernel::PreIntegrated: refuse("pre-integration (--integrator preintegrated)");
-    case RayKernel::Slices: refuse("object order (--integrator slices)");
-    case RayKernel::MotionMarch: refuse("motion blur from velocity grids");
-    default: break;
-    }
-    if (plan.motionBlur) refuse("motion blur");
-    if (plan.surfaces) refuse("meshes");
-    if (plan.multipleScattering) refuse("multiple scattering (--bounces)");
-    if (plan.scattering) {
-        for (const Light& l : plan.lights)
-            if (l.type != Light::Type::Directional) refuse("point lights");
-        if (plan.lights.size() > size_t(kMaxLights)) refuse("more than " + std::to_string(kMaxLights) + " directional lights");
-        k.lights = true;
-        k.march = true;
-    }
-    if (plan.slice) refuse("a slice plane (--slice-plane)");
-    if (plan.layers.size() != 1) refuse("several grids in one frame (emission or temperature grids, several volumes)");
-    const Layer& layer = plan.layers[0];
-    if (layer.shaded) refuse("DVR shading (--shade)");
-    if (layer.gradientOpacity) refuse("gradient opacity (--tf-gradient)");
-    if (layer.isosurfaces && !layer.isosurfaces->empty()) refuse("isosurfaces (--iso)");
-    if (plan.colored) refuse("a colour grid");
+    // The further parts of a plan the GPU computes (none yet: each it gains is added here).
+    const std::vector<PlanPart> gpuHas;
+    for (const PlanPartUse& u : planParts(plan))
+        if (std::find(gpuHas.begin(), gpuHas.end(), u.part) == gpuHas.end()) refuse(u.name);
+    if (plan.lights.size() > size_t(kMaxLights) && plan.scattering)
+        refuse("more than " + std::to_string(kMaxLights) + " directional lights");
+    k.lights = k.march = plan.scattering;
+    const Layer& layer = plan.layers.at(0);
     MediumCoeffs m;
     const TransferFunction* tf = layer.medium->transfer();
     if (plan.kernel == RayKernel::Projection) {

@@ -421,6 +421,35 @@ LoadedScene LoadedScene::single(const Volume* vol, const MediumDesc& medium, con
     return s;
 }
 
+std::vector<PlanPartUse> planParts(const RenderPlan& plan)
+{
+    std::vector<PlanPartUse> out;
+    auto use = [&](bool used, PlanPart part, const char* name) {
+        if (used) out.push_back({part, name});
+    };
+    bool pointLights = false, shaded = false, gradient = false, surfacesInTransfer = false;
+    for (const Light& l : plan.lights) pointLights = pointLights || l.type != Light::Type::Directional;
+    for (const Layer& l : plan.layers) {
+        shaded = shaded || l.shaded;
+        gradient = gradient || l.gradientOpacity;
+        surfacesInTransfer = surfacesInTransfer || (l.isosurfaces && !l.isosurfaces->empty());
+    }
+    use(plan.kernel == RayKernel::Isosurface || surfacesInTransfer, PlanPart::Isosurfaces, "isosurfaces (--iso)");
+    use(plan.kernel == RayKernel::PreIntegrated, PlanPart::PreIntegration, "pre-integration (--integrator preintegrated)");
+    use(plan.kernel == RayKernel::Slices, PlanPart::ObjectOrder, "object order (--integrator slices)");
+    use(plan.kernel == RayKernel::MotionMarch, PlanPart::VelocityMotion, "motion blur from velocity grids");
+    use(bool(plan.motionBlur), PlanPart::MotionBlur, "motion blur");
+    use(bool(plan.surfaces), PlanPart::Meshes, "meshes");
+    use(plan.multipleScattering, PlanPart::MultipleScattering, "multiple scattering (--bounces)");
+    use(plan.scattering && pointLights, PlanPart::PointLights, "point lights");
+    use(bool(plan.slice), PlanPart::SlicePlane, "a slice plane (--slice-plane)");
+    use(plan.layers.size() > 1, PlanPart::SeveralGrids, "several grids in one frame (emission or temperature grids, several volumes)");
+    use(shaded, PlanPart::Shading, "DVR shading (--shade)");
+    use(gradient, PlanPart::GradientOpacity, "gradient opacity (--tf-gradient)");
+    use(plan.colored, PlanPart::ColourGrid, "a colour grid");
+    return out;
+}
+
 RenderPlan makePlan(const LoadedScene& scene)
 {
     RenderPlan plan;

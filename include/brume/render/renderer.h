@@ -122,6 +122,20 @@ struct RenderPlan {
     std::vector<const VelocityGrid*> velocities;  // per layer (RayKernel::MotionMarch; null: static)
 };
 
+// The parts of a frame's computation beyond one grid's emission and absorption (and directional lights'
+// single scattering) that a device may lack: the GPU path refuses the first it does not have, by the name
+// a user asks for it with.
+enum class PlanPart {
+    Isosurfaces, PreIntegration, ObjectOrder, VelocityMotion, MotionBlur, Meshes, MultipleScattering, PointLights,
+    SlicePlane, SeveralGrids, Shading, GradientOpacity, ColourGrid
+};
+struct PlanPartUse {
+    PlanPart part;
+    const char* name;  // "isosurfaces (--iso)"
+};
+// What `plan` uses, in the order above.
+std::vector<PlanPartUse> planParts(const RenderPlan& plan);
+
 // Throws UsageError for what brume does not compute (a medium's grid that was not loaded, a march with
 // multiple scattering).
 RenderPlan makePlan(const LoadedScene& scene);
