@@ -330,51 +330,18 @@ inline double leafDensity(const LeafNode& leaf, bool trilinear, const glm::dvec3
     return lerp3(c, local - glm::dvec3(x, y, z));
 }
 
-// A shadow ray's density integral by a fixed-step march: samples at tOrigin + (k + jitter) h inside leaves,
-// sampled from the leaf's values without a cell walk; constant ranges (tiles, constant nodes) are taken
-// whole, exactly, as the exact walk takes them, and empty ones are skipped by the walk.
-struct MarchShadowVisitor {
-    const CellRay& r;
-    double h, jitter, stopAt;
-    bool trilinear;
-    double sum = 0.0;
-    WalkCounters& counters;
-    bool constant(double t0, double t1, float v)
-    {
-        sum += double(v) * (t1 - t0);
-        return sum < stopAt;
-    }
-    // Dual cells of a tile's faces, which reach into the neighbours (leaves come whole, to leafSlot).
-    bool cell(double t0, double t1, const Coord& ijk, const float* c)
-    {
-        const glm::dvec3 base = r.o - glm::dvec3(ijk.x, ijk.y, ijk.z);
-        return run(t0, t1, [&](double t) { return lerp3(c, base + t * r.d); });
-    }
-    bool leafSlot(double t0, double t1, const LeafNode& leaf)
-    {
-        return run(t0, t1, [&](double t) { return leafDensity(leaf, trilinear, r.o + t * r.d); });
-    }
-    template <class Density>
-    bool run(double t0, double t1, Density&& rho)
-    {
-        return forEachStep(t0, t1, 0.0, h, jitter, [&](double t) {
-            ++counters.samples;
-            sum += rho(t) * h;
-            return !(sum >= stopAt);
-        });
-    }
-};
-
-// The classic fixed-step march: samples at t = tOrigin + (k + jitter) h, each standing for a step of length h.
-// It takes its samples inside the segments the traversal hands out, which is the same as marching the whole
-// ray (a sample anywhere else has density 0) without paying for empty space.
+// The fixed-step march: samples at t = tOrigin + (k + jitter) h, each standing for a step of length h, taken
+// inside the segments the traversal hands out, which is the same as marching the whole ray (a sample
+// anywhere else has density 0) without paying for empty space. Leaves are sampled from their own values
+// without a cell walk. What the samples make is the accumulator's: a camera ray's composite, or a shadow
+// ray's density integral (which takes constant ranges, tiles and constant nodes, whole and exactly, as the
+// exact walk takes them).
+template <class Acc>
 struct MarchVisitor {
     const CellRay& r;
-    const MediumCoeffs& m;
-    double threshold;
     double h, jitter, tOrigin;
     bool trilinear;
-    RayResult res;
+    Acc acc;
     WalkCounters& counters;
 
     template <class Density>
@@ -382,13 +349,13 @@ struct MarchVisitor {
     {
         return forEachStep(t0, t1, tOrigin, h, jitter, [&](double t) {
             ++counters.samples;
-            composite<true>(res, m, rho(t) * h);
-            return !(maxOf(res.T) < threshold);
+            return acc.step(rho(t) * h);
         });
     }
     bool constant(double t0, double t1, float v)
     {
-        return run(t0, t1, [&](double) { return double(v); });
+        if constexpr (Acc::kWholeRuns) return acc.run(double(v) * (t1 - t0));
+        else return run(t0, t1, [&](double) { return double(v); });
     }
     // Dual cells of a tile's faces, which reach into the neighbours (leaves come whole, to leafSlot).
     bool cell(double t0, double t1, const Coord& ijk, const float* c)
@@ -399,6 +366,36 @@ struct MarchVisitor {
     bool leafSlot(double t0, double t1, const LeafNode& leaf)
     {
         return run(t0, t1, [&](double t) { return leafDensity(leaf, trilinear, r.o + t * r.d); });
+    }
+};
+
+// A camera ray's emission-absorption composite, front to back, until the threshold.
+struct MarchComposite {
+    static constexpr bool kWholeRuns = false;
+    const MediumCoeffs& m;
+    double threshold;
+    RayResult res;
+    bool step(double rhoH)
+    {
+        composite<true>(res, m, rhoH);
+        return !(maxOf(res.T) < threshold);
+    }
+};
+
+// A shadow ray's density integral, until it passes stopAt.
+struct MarchIntegral {
+    static constexpr bool kWholeRuns = true;
+    double stopAt;
+    double sum = 0.0;
+    bool step(double rhoH)
+    {
+        sum += rhoH;
+        return !(sum >= stopAt);
+    }
+    bool run(double integral)
+    {
+        sum += integral;
+        return sum < stopAt;
     }
 };
 
@@ -498,10 +495,11 @@ double shadowDensityIntegral(const RayContext& ctx, const glm::dvec3& o, const g
     double stopAt = ctx.threshold > 0.0 && sigmaMin > 0.0 ? -std::log(ctx.threshold) / sigmaMin
                                                             : std::numeric_limits<double>::infinity();
     if (ctx.shadowStep > 0.0) {
-        MarchShadowVisitor vis{r, ctx.shadowStep / glm::length(r.d), shadowJitter(o), stopAt, ctx.filter == Filter::Trilinear, 0.0, counters};
-        TreeWalker<MarchShadowVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
+        MarchVisitor<MarchIntegral> vis{r, ctx.shadowStep / glm::length(r.d), shadowJitter(o), 0.0, ctx.filter == Filter::Trilinear,
+                                        {stopAt}, counters};
+        TreeWalker<MarchVisitor<MarchIntegral>> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
         walker.walk(r, 0.0, tmax);
-        return std::min(vis.sum, stopAt);
+        return std::min(vis.acc.sum, stopAt);
     }
     IntegralVisitor vis{r, stopAt};
     TreeWalker<IntegralVisitor> walker(ctx.vol->tree, ctx.filter == Filter::Trilinear, vis, counters);
@@ -552,10 +550,10 @@ RayResult integrateMarch(const Volume& vol, Filter filter, const MediumCoeffs& m
 {
     CellRay r = toCellRay(vol, filter, o, d);
     bool tri = filter == Filter::Trilinear;
-    MarchVisitor vis{r, m, threshold, stepVoxels / glm::length(r.d), jitter, tmin, tri, {}, counters};
-    TreeWalker<MarchVisitor> walker(vol.tree, tri, vis, counters);
+    MarchVisitor<MarchComposite> vis{r, stepVoxels / glm::length(r.d), jitter, tmin, tri, {m, threshold, {}}, counters};
+    TreeWalker<MarchVisitor<MarchComposite>> walker(vol.tree, tri, vis, counters);
     walker.walk(r, tmin, tmax);
-    return vis.res;
+    return vis.acc.res;
 }
 
 } // namespace brume
