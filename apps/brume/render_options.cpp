@@ -533,7 +533,7 @@ std::optional<GpuOptions> gpuOptions(const RenderArgs& ra)
 // Applies command-line values over the scene's: a --quality preset first, so that explicit options
 // override it. Each preset sets every knob; a scene only pays for the knobs its effects use (see
 // docs/accuracy.md for the measured frontier behind them).
-void applyOverrides(const RenderArgs& ra, SceneDesc& s, std::optional<int> frame)
+static void applyOverrides(const RenderArgs& ra, SceneDesc& s, std::optional<int> frame)
 {
     if (!ra.quality.empty()) applyQualityPreset(ra.quality, s);
     // A keyframed camera placed by an option stands still at this frame's pose; an --up holds for every key.
