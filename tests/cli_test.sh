@@ -243,8 +243,8 @@ grep -q '^camera: persp eye 2,0,3 look_at 0,1,0 ' "$dir/out" ||
 [ -s "$dir/k.0003.png" ] || { echo "FAIL frames-keys: no frame 3"; fails=$((fails + 1)); }
 # An --up over a keyframed camera replaces every key's up and holds for the whole path, under motion blur
 # too (it once did nothing there).
-sed 's/"film"/"motion_blur": {"samples": 4}, "film"/; s/"look_at": \[0, 0, 0\]}/"look_at": [0, 0, 0], "up": [0, 1, 0]}/' "$dir/keys.json" >"$dir/keys_mb.json"
-grep -q '"up"' "$dir/keys_mb.json" || { echo "FAIL keys-motion: the keys have no up of their own"; fails=$((fails + 1)); }
+sed 's/"film"/"motion_blur": {"samples": 4}, "film"/; s/\("look_at": \[[^]]*\]\)}/\1, "up": [0, 1, 0]}/g' "$dir/keys.json" >"$dir/keys_mb.json"
+[ "$(grep -o '"up"' "$dir/keys_mb.json" | wc -l)" = 2 ] || { echo "FAIL keys-motion: the keys have no up of their own"; fails=$((fails + 1)); }
 check keys-motion 0 "$brume" render "$dir/keys_mb.json" --frames 2-2 --quiet -o "$dir/km.png"
 check keys-motion-up 0 "$brume" render "$dir/keys_mb.json" --frames 2-2 --quiet -o "$dir/kmu.png" --up 1,1,0
 cmp -s "$dir/km.0002.png" "$dir/kmu.0002.png" && { echo "FAIL keys-motion-up: --up changed nothing"; fails=$((fails + 1)); }

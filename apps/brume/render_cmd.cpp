@@ -87,12 +87,12 @@ int renderWith(const RenderArgs& ra, const FramePass& pass)
         for (const std::string& w : scene.warnings) std::fprintf(stderr, "brume: warning: %s\n", w.c_str());
     }
     FrameRequest request;
-    request.threads = ra.threads;
-    request.progress = !ra.quiet;
+    request.options.threads = ra.threads;
+    request.options.progress = !ra.quiet;
     if (ra.tileCount > 0) {
         if (ra.tileCount > cam.height)
             throw UsageError("--tile: " + std::to_string(ra.tileCount) + " parts of a frame " + std::to_string(cam.height) + " rows high");
-        std::tie(request.rowBegin, request.rowEnd) = tileRows(ra.tileIndex, ra.tileCount, cam.height);
+        std::tie(request.options.rowBegin, request.options.rowEnd) = tileRows(ra.tileIndex, ra.tileCount, cam.height);
     }
     if (!ra.error.empty() && !ra.dryRun) {
         const std::string line = chooseSetting(scene, parseNumber(ra.error, "--error"), request);

@@ -68,11 +68,8 @@ struct Scene {
 Scene loadScene(const SceneDesc& desc, const LoadOptions& options);
 
 struct FrameRequest {
-    std::optional<Camera> camera;  // default: the scene's (and its keyed motion)
-    int threads = 0;               // 0: every core
-    bool progress = false;         // a progress bar on a terminal
-    int rowBegin = 0, rowEnd = -1; // a tile of the frame (RenderOptions)
-    int pixelStep = 1;             // a sparse sample of the pixels (RenderOptions)
+    std::optional<Camera> camera;  // default: the scene's, and its keyed motion (options.cameraAt)
+    RenderOptions options;         // threads, progress, a tile of rows, a sparse sample of the pixels
 };
 
 // The frame on the CPU, with the EXR header's record of how it was made (stampFrame).

@@ -14,13 +14,8 @@ namespace {
 
 RenderOptions renderOptions(const Scene& scene, const FrameRequest& r)
 {
-    RenderOptions o;
-    o.threads = r.threads;
-    o.progress = r.progress;
-    o.pixelStep = r.pixelStep;
-    o.rowBegin = r.rowBegin;
-    o.rowEnd = r.rowEnd;
-    if (!r.camera) o.cameraAt = scene.cameraAt;
+    RenderOptions o = r.options;
+    if (!r.camera && !o.cameraAt) o.cameraAt = scene.cameraAt;
     return o;
 }
 
@@ -81,8 +76,8 @@ std::string chooseSetting(Scene& scene, double target, const FrameRequest& reque
     const double pixels = double(cam.width) * double(cam.height);
     const int step = std::max(1, int(std::sqrt(pixels / 1024.0)));
     FrameRequest sample = request;
-    sample.progress = false;
-    sample.pixelStep = step;
+    sample.options.progress = false;
+    sample.options.pixelStep = step;
     const RenderOptions opts = renderOptions(scene, sample);
     auto planFor = [&](const IntegratorChange& change, const char* preset = nullptr) {
         SceneDesc s = scene.desc;
