@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 using namespace brume;
@@ -294,6 +295,23 @@ TEST(Shading, BlinnPhongOfALinearFieldMatchesItsClosedForm)
                 EXPECT_NEAR(img.pixel(0, 0)[3], 1.0, 1e-6);
             }
         }
+}
+
+// Without a given gradient scale, shading is full at a tenth of the grid's largest value per voxel (per
+// world unit: the voxel's smallest side), and says so.
+TEST(Shading, DefaultFullGradientIsATenthOfTheLargestValuePerVoxel)
+{
+    const Volume vol = shadingRamp(0.5);  // values up to 1.38
+    MediumDesc m = shadedBand();
+    m.shading.gradientScale = 0.0;
+    const RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, IntegratorDesc{}));
+    const double want = 0.1 * double(vol.tree.valueRange().hi) / 0.5;
+    EXPECT_NEAR(plan.shading.gradientScale, want, 1e-12 * want);
+    bool said = false;
+    char b[64];
+    std::snprintf(b, sizeof b, "full at |grad| >= %g per world unit", want);
+    for (const std::string& line : plan.explain) said = said || line.find(b) != std::string::npos;
+    EXPECT_TRUE(said) << b;
 }
 
 // The trilinear gradient is the interpolant's exact derivative: against central differences of
