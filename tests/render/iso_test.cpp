@@ -528,3 +528,30 @@ TEST(SlicePlane, DrawnInsideARenderComposites)
         EXPECT_NEAR(img.pixel(0, 0)[3], 1.0 - T1 * (1.0 - opacity) * T2, 1e-6) << opacity;
     }
 }
+
+// Without a transfer function the plane's grey is the value over the grid's largest: the box of 0.5 with one
+// voxel of 1 in a corner far from the ray (its cells do not reach it) is drawn at grey 0.5, behind the
+// same T1 as above (closed form, float pixels 1e-6).
+TEST(SlicePlane, GreyIsTheValueOverTheGridsLargest)
+{
+    GridBuilder b(1.0);
+    b.fillBox({0, 0, 0}, {9, 9, 19}, 0.5f);
+    b.setVoxel({0, 0, 15}, 1.0f);
+    Volume box = b.build();
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.1);
+    m.coefficientsGiven = true;
+    IntegratorDesc integ;
+    integ.threshold = 0.0;
+    LoadedScene scene = LoadedScene::single(&box, m, {}, integ);
+    SlicePlaneDesc p;
+    p.point = {0, 0, 10};
+    p.normal = {0, 0, 1};
+    scene.slicePlane = p;
+    RenderStats st;
+    const Image img = renderFrame(orthoAlongZ(), makePlan(scene), FilmDesc{}, {1, false}, st);
+    const double T1 = std::exp(-0.1 * (0.25 + 5.0));
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.pixel(0, 0)[c], 0.5 * T1, 1e-6) << c;
+    EXPECT_NEAR(img.pixel(0, 0)[3], 1.0, 1e-6);
+}
+
