@@ -103,6 +103,37 @@ TEST(SingleScattering, ConstantSlabLitHeadOnMatchesClosedForm)
     EXPECT_GT(stats.shadowRays, 0u);
 }
 
+// The plan says of each effect whether it is on and why, for each integrator: the lines a user reads in
+// --explain and the EXR's brume/plan.
+TEST(Plan, ExplainsEachEffectOnOrOffAndWhy)
+{
+    Volume vol = slab(0.5f, 10);
+    MediumDesc m;
+    m.sigmaA = glm::dvec3(0.1);
+    LightDesc sun;
+    auto line = [&](const MediumDesc& med, const std::vector<LightDesc>& lights, IntegratorType type, const std::string& head) {
+        IntegratorDesc integ;
+        integ.type = type;
+        for (const std::string& l : makePlan(LoadedScene::single(&vol, med, lights, integ)).explain)
+            if (l.rfind(head, 0) == 0) return l;
+        return std::string("(no line starting '") + head + "')";
+    };
+    for (IntegratorType t : {IntegratorType::Exact, IntegratorType::March}) {
+        EXPECT_EQ(line(m, {sun}, t, "single scattering:"), "single scattering: off (sigma_s is 0 or no density): no shadow rays");
+        MediumDesc ms = m;
+        ms.sigmaS = glm::dvec3(0.3);
+        EXPECT_EQ(line(ms, {}, t, "single scattering:"),
+                  "single scattering: off (no directional or point light delivers light): no shadow rays");
+        EXPECT_EQ(line(ms, {sun}, t, "single scattering:").rfind(t == IntegratorType::March
+                                                                  ? "single scattering: on (1 light): the source at each march sample, exact shadow rays"
+                                                                  : "single scattering: on (1 light): in-scattering per cell exact",
+                                                              0),
+                  0u);
+        EXPECT_EQ(line(m, {}, t, "multiple scattering:"), "multiple scattering: off (--bounces 0): no random walks");
+        EXPECT_EQ(line(m, {}, t, "emission:"), "emission: off (emission is 0): no emission terms");
+    }
+}
+
 TEST(Plan, EffectsNotCalledForCostNothingAndChangeNothing)
 {
     Volume vol = slab(0.5f, 10);
