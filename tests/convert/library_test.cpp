@@ -102,6 +102,15 @@ TEST(Library, ChoosesCoefficientsAndTheDefaultLookOnlyWhereAsked)
     EXPECT_EQ(lit.desc.integrator.shadowCacheStride, 4);
     EXPECT_NEAR(lit.desc.volumes[0].medium.sigmaS.x, kChosenAlbedo * kChosenDepth / 2.1, 1e-9);
     EXPECT_TRUE(lit.plan.scattering);
+    // The sky fill: the sky's light scattered once, as emission sigma_s * sky.
+    EXPECT_EQ(lit.desc.volumes[0].medium.emission, lit.desc.volumes[0].medium.sigmaS * kSkyFill);
+    // A light of the scene's own: coefficients chosen for a lit medium, and no sky fill.
+    SceneDesc withLight = desc;
+    withLight.lights.push_back(LightDesc{});
+    const Scene own = loadScene(withLight, look);
+    EXPECT_EQ(own.desc.lights.size(), 1u);
+    EXPECT_GT(own.desc.volumes[0].medium.sigmaS.x, 0.0);
+    EXPECT_EQ(own.desc.volumes[0].medium.emission, glm::dvec3(0.0));
     // A shadow setting given is kept.
     look.shadowsGiven = true;
     EXPECT_FALSE(loadScene(desc, look).desc.integrator.shadowCache);
