@@ -66,10 +66,22 @@ TEST(Quality, PresetsSetEveryKnob)
     EXPECT_EQ(s.integrator.type, IntegratorType::Exact);
     EXPECT_EQ(s.integrator.filter, Filter::Nearest);  // no lights: nearest is the cheaper filter
     EXPECT_EQ(s.integrator.shadowCacheStride, 4);
+    EXPECT_EQ(s.integrator.threshold, 1e-3);
+    EXPECT_EQ(s.integrator.spp, 4);
     s.lights.push_back({});
     applyQualityPreset("draft", s);
     EXPECT_EQ(s.integrator.filter, Filter::Trilinear);
+    applyQualityPreset("preview", s);
+    EXPECT_EQ(s.integrator.threshold, 1e-4);
+    EXPECT_TRUE(s.integrator.shadowCache);
+    EXPECT_EQ(s.integrator.shadowCacheStride, 2);
+    EXPECT_EQ(s.integrator.spp, 16);
+    applyQualityPreset("final", s);
+    EXPECT_EQ(s.integrator.threshold, 1e-6);
+    EXPECT_FALSE(s.integrator.shadowCache);
+    EXPECT_EQ(s.integrator.spp, 256);
     applyQualityPreset("reference", s);
+    EXPECT_EQ(s.integrator.spp, 1024);
     EXPECT_EQ(s.integrator.threshold, 0.0);
     EXPECT_FALSE(s.integrator.shadowCache);
     EXPECT_EQ(s.integrator.shadowCacheStride, 1);
