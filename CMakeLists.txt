@@ -99,6 +99,7 @@ add_library(brume_render STATIC
   src/scene/transfer.cpp
   src/scene/transfer_presets.cpp
   src/scene/quality.cpp
+  src/scene/options.cpp
   src/render/integrator.cpp
   src/render/plan.cpp
   src/render/explain.cpp

@@ -3,6 +3,7 @@
 #pragma once
 #include "brume/brume.h"
 #include "brume/gpu/gpu.h"
+#include "brume/scene/options.h"
 #include "brume/volume/input.h"
 
 #include <CLI/CLI.hpp>
@@ -14,19 +15,6 @@
 
 namespace brume {
 
-// One option that sets part of the scene: declared once, with its name, value, help, default and what it
-// sets (applied over the scene file's values, after a --quality preset).
-struct SceneOption {
-    const char* names;  // CLI11 names: "-o,--output"
-    const char* value;  // shown in --help
-    const char* group;
-    const char* help;
-    const char* def;    // shown in --help; empty: none
-    bool repeatable;    // every value is applied; otherwise the last
-    void (*apply)(const std::vector<std::string>& values, SceneDesc& s);
-};
-
-const SceneOption* findSceneOption(const std::string& name);
 
 // What the command line asked for.
 struct RenderArgs {
