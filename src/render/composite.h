@@ -1,5 +1,5 @@
 // Private to src/render: one ray's compositing of its pieces, for every kernel that composites pieces in
-// ray order (the layered exact walk, the layered and motion marches, pre-integration).
+// ray order (the layered exact walk, the layered and motion marches, pre-integration, isosurfaces).
 #pragma once
 #include "brume/render/integrator.h"
 
@@ -22,6 +22,13 @@ public:
         if (mBackToFront) kept().push_back({own, Tp});
         else mRes.L += mRes.T * own;
         mRes.T *= Tp;
+    }
+    // A surface of this opacity and colour: L += T a colour, T *= 1 - a.
+    void addSurface(double opacity, const glm::dvec3& colour)
+    {
+        if (mBackToFront) kept().push_back({opacity * colour, glm::dvec3(1.0 - opacity)});
+        else mRes.L += mRes.T * opacity * colour;
+        mRes.T *= 1.0 - opacity;
     }
     bool opaque() const { return !mBackToFront && std::max(mRes.T.x, std::max(mRes.T.y, mRes.T.z)) < mThreshold; }
     // The ray's colour and transmittance so far (front to back, also after an early stop) or from the far end.

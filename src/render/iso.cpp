@@ -2,6 +2,7 @@
 #include "brume/render/integrator.h"
 #include "brume/volume/volume.h"
 #include "cell_math.h"
+#include "composite.h"
 
 #include <algorithm>
 #include <cmath>
@@ -244,7 +245,7 @@ RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<I
     thread_local std::vector<double> values;
     values.clear();
     for (const IsoSurface& s : surfaces) values.push_back(s.value);
-    RayResult res;
+    Compositor out(false, threshold);  // front to back, stopping at the threshold or an opaque surface
     // Exact shadow rays: each scene light's radiance times what the surfaces between x and the light let
     // through (the product of 1 - opacity over their crossings), from a point a thousandth of a voxel off
     // the surface towards the light.
@@ -286,11 +287,10 @@ RayResult traceIsosurfaces(const Volume& vol, Filter filter, const std::vector<I
             *first = h;
             first->normal = n;
         }
-        res.L += res.T * s.opacity * shadeSurface(visible(x, h.normal), s.color, n, x, d);
-        res.T *= 1.0 - s.opacity;
-        return std::max(res.T.x, std::max(res.T.y, res.T.z)) >= threshold && s.opacity < 1.0;
+        out.addSurface(s.opacity, shadeSurface(visible(x, h.normal), s.color, n, x, d));
+        return !out.opaque() && s.opacity < 1.0;
     });
-    return res;
+    return out.result();
 }
 
 } // namespace brume
