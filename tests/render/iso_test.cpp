@@ -265,6 +265,32 @@ TEST(Isosurface, FrameShadesAPlaneFacingTheHeadlight)
     EXPECT_NEAR(img.pixel(0, 0)[3], 1.0, 1e-6);
 }
 
+// Two surfaces facing the headlight, the nearer at opacity 0.4: the pixel is 0.4 of the first's shade plus
+// 0.6 of the second's (front to back), alpha 1 (the second is opaque). The ramp rises along +z and the
+// camera looks along +z, so 0.3 (z = 5) is met before 0.5 (z = 10). Float pixels: 1e-6.
+TEST(Isosurface, SemiOpaqueSurfacesCompositeFrontToBack)
+{
+    Volume vol = rampAlongZ();
+    MediumDesc m;
+    IsoSurface a, b;
+    a.value = 0.3;
+    a.color = {0.6, 0.4, 0.2};
+    a.opacity = 0.4;
+    b.value = 0.5;
+    b.color = {0.1, 0.3, 0.9};
+    m.isosurfaces = {a, b};
+    const RenderPlan plan = makePlan(LoadedScene::single(&vol, m, {}, IntegratorDesc{}));
+    ASSERT_EQ(plan.kernel, RayKernel::Isosurface);
+    RenderStats st;
+    const Image img = renderFrame(orthoAlongZ(), plan, FilmDesc{}, {1, false}, st);
+    const DvrShading& sh = plan.shading;
+    for (int c = 0; c < 3; ++c) {
+        const double first = a.color[c] * (sh.ambient + sh.diffuse) + sh.specular, second = b.color[c] * (sh.ambient + sh.diffuse) + sh.specular;
+        EXPECT_NEAR(img.pixel(0, 0)[c], 0.4 * first + 0.6 * second, 1e-6) << c;
+    }
+    EXPECT_NEAR(img.pixel(0, 0)[3], 1.0, 1e-6);
+}
+
 // A level set renders as its zero surface: OpenVDB's sphere of radius 6 at voxel 0.5, stored as
 // (half-width - distance), hit at the value levelSetZero. Trilinear interpolation of the distance |x| - r
 // is off by at most h^2 / 8 times the sum of its second derivatives' bounds, 2 / r over the cell, and the
