@@ -115,6 +115,7 @@ Scene loadScene(const SceneDesc& desc, const LoadOptions& opt)
         Box b;
         v.densityBoundsWorld(trilinear, b.first, b.second);
         framed = unite(framed, b);
+        if (v.tree.hasDensity()) out.densityBox = unite(out.densityBox, b);  // a sequence's first pass reads it
     }
     if (opt.framing) framed = opt.framing;
     const LoadedSurfaces meshes = loadSurfaces(scene, opt.sceneFile, framed);
@@ -159,12 +160,6 @@ Scene loadScene(const SceneDesc& desc, const LoadOptions& opt)
         m.sigmaS = glm::dvec3(c.sigmaS);
         if (defaultLook) m.emission = m.sigmaS * kSkyFill;
         out.chosen.push_back(chosenLine(c, i, scene.volumes.size()));
-    }
-    for (const Volume& v : store.volumes) {
-        if (!v.tree.hasDensity()) continue;
-        Box b;
-        v.densityBoundsWorld(trilinear, b.first, b.second);
-        out.densityBox = unite(out.densityBox, b);
     }
     if (opt.firstPass) return out;
 

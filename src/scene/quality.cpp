@@ -48,11 +48,11 @@ std::vector<std::string> IntegratorChange::args() const
     };
     if (type) add("--integrator", kTypes[int(*type)]);
     if (filter) add("--filter", *filter == Filter::Nearest ? "nearest" : "trilinear");
-    if (step) add("--step", num(*step) == exact(*step) ? num(*step) : exact(*step));
+    if (step) add("--step", exact(*step));
     if (threshold) add("--threshold", exact(*threshold));
     if (shadowCache) a.push_back(*shadowCache ? "--shadow-cache" : "--no-shadow-cache");
     if (shadowCacheStride) add("--shadow-cache-stride", std::to_string(*shadowCacheStride));
-    if (shadowStep) add("--shadow-step", num(*shadowStep) == exact(*shadowStep) ? num(*shadowStep) : exact(*shadowStep));
+    if (shadowStep) add("--shadow-step", exact(*shadowStep));
     if (spp) add("--spp", std::to_string(*spp));
     if (seed) add("--seed", std::to_string(*seed));
     return a;
