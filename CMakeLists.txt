@@ -99,7 +99,8 @@ add_library(brume_render STATIC
   src/scene/transfer.cpp
   src/scene/transfer_presets.cpp
   src/scene/quality.cpp
-  src/scene/options.cpp
+  src/scene/knobs.cpp
+  src/scene/knob_table.cpp
   src/render/integrator.cpp
   src/render/plan.cpp
   src/render/explain.cpp
@@ -110,6 +111,7 @@ add_library(brume_render STATIC
   src/render/pathtrace.cpp
   src/render/profile.cpp
   src/render/medium.cpp
+  src/render/grid_media.cpp
   src/render/layered.cpp
   src/render/mip.cpp
   src/render/preintegrate.cpp

@@ -35,6 +35,7 @@ target_link_libraries(brume_tests PRIVATE brume_render GTest::gtest_main ${LOG4C
 target_include_directories(brume_tests PRIVATE ${CMAKE_SOURCE_DIR}/src/volume ${CMAKE_SOURCE_DIR}/src/render)
 target_compile_definitions(brume_tests PRIVATE
   BRUME_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  BRUME_DOCS_DIR="${CMAKE_SOURCE_DIR}/docs"
   BRUME_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data/vdb"
   BRUME_SAMPLES_EXE="$<TARGET_FILE:brume_samples>"
   BRUME_EXE="$<TARGET_FILE:brume>"

@@ -61,4 +61,14 @@ bool parseCommand(CLI::App& app, const std::string& cmd, const std::vector<std::
     return true;
 }
 
+CLI::Option* addKnobOption(CLI::App& app, const Knob& k, std::function<void(const std::vector<std::string>&)> given)
+{
+    CLI::Option* o = k.type == KnobType::Flag
+                         ? app.add_flag_function(k.option, [given](int64_t) { given({}); }, k.help)
+                         : app.add_option_function<std::vector<std::string>>(k.option, given, k.help)->type_name(k.value)->allow_extra_args(false);
+    o->group(k.group);
+    if (*k.def) o->default_str(k.def);
+    return o;
+}
+
 } // namespace brume

@@ -1,4 +1,5 @@
-// The options that say how an input file is read, shared by render, info and convert.
+// The options that say how an input file is read, shared by info, convert and slice (render declares
+// them with the rest of the scene's knobs).
 #pragma once
 #include "brume/volume/input.h"
 
@@ -6,7 +7,7 @@
 
 namespace brume {
 
-// Declares them on `app`, reading into `in`; *given (when not null) becomes true once any is given.
-void addInputOptions(CLI::App& app, InputOptions& in, bool* given = nullptr);
+// Declares them on `app` (the knobs of a volume's "read", scene/knobs.h), setting `in` as they are parsed.
+void addInputOptions(CLI::App& app, InputOptions& in);
 
 } // namespace brume

@@ -233,7 +233,7 @@ int renderSequence(const RenderArgs& ra)
             // The output this frame writes, found the way renderWith finds it.
             std::string out;
             for (const auto& [o, v] : ra.values)
-                if (o == findSceneOption("-o")) out = v.back();
+                if (o == findKnob("-o")) out = v.back();
             if (out.empty() && ra.fromScene()) out = parseSceneFile(ra.input).film.output;
             const std::string file = frameFile(out, f);
             if (!out.empty() && std::filesystem::exists(file)) {

@@ -1,7 +1,6 @@
 #include "render_options.h"
 #include "brume/core/error.h"
 #include "brume/core/parse.h"
-#include "input_options.h"
 #include "cli.h"
 
 #include <sstream>
@@ -12,21 +11,9 @@ namespace brume {
 void declareRenderOptions(CLI::App& app, RenderArgs& ra)
 {
     app.add_option("FILE", ra.input, "a volume file or SCENE.json")->required()->type_name("");
-    for (const SceneOption& o : sceneOptions()) {
-        const SceneOption* opt = &o;
-        CLI::Option* added = app.add_option_function<std::vector<std::string>>(
-                                   o.names, [&ra, opt](const std::vector<std::string>& v) {
-                                       ra.values.push_back({opt, opt->repeatable ? v : std::vector<std::string>{v.back()}});
-                                   },
-                                   o.help)
-                                 ->type_name(o.value)
-                                 ->group(o.group)
-                                 ->allow_extra_args(false);
-        if (*o.def) added->default_str(o.def);
-    }
+    for (const Knob* k : optionKnobs())
+        addKnobOption(app, *k, [&ra, k](const std::vector<std::string>& v) { ra.values.push_back({k, v}); });
     const char* integration = kIntegrationGroup;
-    app.add_flag("--shadow-cache", ra.shadowCache, "lights (directional and point) read a per-voxel transmittance cache built once, kept across a turntable's frames")->group(integration);
-    app.add_flag("--no-shadow-cache", ra.noShadowCache, "exact shadow rays even where the scene asks for the cache")->group(integration);
     app.add_option("--quality", ra.quality,
                    "draft | preview | final | reference: presets from the measured frontier (docs/accuracy.md); options given "
                    "explicitly override them")
@@ -37,7 +24,6 @@ void declareRenderOptions(CLI::App& app, RenderArgs& ra)
                    "the exact reference, is at most E; prints what it chose (docs/cli.md)")
         ->type_name("E")
         ->group(integration);
-    addInputOptions(app, ra.read, &ra.readGiven);
     const char* running = "Running";
     app.add_option("--threads", ra.threads, "worker threads (default: all cores); the image is the same for any N")
         ->type_name("N")
@@ -132,34 +118,30 @@ static void applyOverrides(const RenderArgs& ra, SceneDesc& s, std::optional<int
     }
     if (ra.given("--up"))
         for (CameraKey& k : cam.keys) k.up.reset();
-    if (ra.readGiven)
-        for (VolumeDesc& v : s.volumes) v.read = ra.read;
-    if (ra.shadowCache && ra.noShadowCache) throw UsageError("--shadow-cache and --no-shadow-cache contradict each other");
-    if (ra.noShadowCache && ra.given("--shadow-cache-stride"))
+    const bool noCache = ra.given("--no-shadow-cache");
+    if (ra.given("--shadow-cache") && noCache) throw UsageError("--shadow-cache and --no-shadow-cache contradict each other");
+    if (noCache && ra.given("--shadow-cache-stride"))
         throw UsageError("--shadow-cache-stride and --no-shadow-cache contradict each other");
-    if (ra.noShadowCache && ra.given("--shadow-cache-build"))
+    if (noCache && ra.given("--shadow-cache-build"))
         throw UsageError("--shadow-cache-build and --no-shadow-cache contradict each other");
     const SceneDesc before = s;
-    for (const auto& [o, v] : ra.values) o->apply(v, s);
-    if (ra.shadowCache) s.integrator.shadowCache = true;
-    if (ra.noShadowCache) s.integrator.shadowCache = false;
+    for (const auto& [k, v] : ra.values) applyOption(*k, v, s);
     try {
         validateScene(s);
     } catch (const ValueError& e) {
         // The scene file was valid (its reader checks it): an option made it wrong. The message names the
         // option as typed, not the scene key it sets: the first option after which the scene fails.
         SceneDesc t = before;
-        for (const auto& [o, v] : ra.values) {
-            o->apply(v, t);
+        for (const auto& [k, v] : ra.values) {
+            applyOption(*k, v, t);
             try {
                 validateScene(t);
             } catch (const ValueError& f) {
-                std::string name = o->names, why = f.what();
-                name = name.substr(name.rfind(',') + 1);
+                std::string name = k->longName(), why = f.what();
                 // The scene's messages start with the key: "volumes[0].medium.sigma_a must ...", "camera: ...".
                 const size_t key = why.find_first_of(" :");
                 if (key != std::string::npos) why = why.substr(why[key] == ':' ? key + 2 : key + 1);
-                throw UsageError(name + " " + v.back() + ": " + why);
+                throw UsageError(name + (v.empty() ? "" : " " + v.back()) + ": " + why);
             }
         }
         throw UsageError(e.what());
@@ -173,9 +155,9 @@ static void applyOverrides(const RenderArgs& ra, SceneDesc& s, std::optional<int
 
 bool RenderArgs::given(const char* name) const
 {
-    const SceneOption* o = findSceneOption(name);
-    for (const auto& [opt, v] : values)
-        if (opt == o) return true;
+    const Knob* k = findKnob(name);
+    for (const auto& [given, v] : values)
+        if (given == k) return true;
     return false;
 }
 
@@ -206,7 +188,7 @@ LoadOptions loadOptions(const RenderArgs& ra, std::optional<int> frame)
     o.frame = frame;
     // --g is a medium option too, though it gives no coefficient.
     o.defaultLook = !ra.fromScene() && !ra.given("--g");
-    o.shadowsGiven = ra.shadowCache || ra.noShadowCache || ra.given("--shadow-cache-stride") || ra.given("--shadow-cache-build") ||
+    o.shadowsGiven = ra.given("--shadow-cache") || ra.given("--no-shadow-cache") || ra.given("--shadow-cache-stride") || ra.given("--shadow-cache-build") ||
                      ra.given("--shadow-step") || !ra.quality.empty();
     return o;
 }

@@ -1,9 +1,9 @@
-// `brume render`'s options: one table of the options that set part of the scene (name, value, help,
-// default, what it sets), the rest of the command line, and how they apply over a scene file's values.
+// `brume render`'s options: the scene's knobs (scene/knobs.h, one table with the scene file's keys), the
+// rest of the command line, and how they apply over a scene file's values.
 #pragma once
 #include "brume/brume.h"
 #include "brume/gpu/gpu.h"
-#include "brume/scene/options.h"
+#include "brume/scene/knobs.h"
 #include "brume/volume/input.h"
 
 #include <CLI/CLI.hpp>
@@ -19,9 +19,7 @@ namespace brume {
 // What the command line asked for.
 struct RenderArgs {
     std::string input;
-    InputOptions read;  // how FILE (or every volume of a scene, when given) is read
-    bool readGiven = false;
-    std::vector<std::pair<const SceneOption*, std::vector<std::string>>> values;  // as given, in declaration order
+    std::vector<std::pair<const Knob*, std::vector<std::string>>> values;  // the scene's knobs given, in declaration order
     std::string quality, error, statsJson;
     std::string device = "cpu", gpuFormat = "r32f", gpuFilter = "exact";
     int turntable = 0;
@@ -33,7 +31,7 @@ struct RenderArgs {
     std::string sequenceFile;      // --sequence-file: the sequence's first pass, stored
     int tileIndex = 0, tileCount = 0;  // tileCount 0: the whole frame
     int threads = 0;
-    bool quiet = false, explain = false, shadowCache = false, noShadowCache = false, strict = false, dryRun = false, json = false;
+    bool quiet = false, explain = false, strict = false, dryRun = false, json = false;
 
     bool given(const char* name) const;
     bool fromScene() const;  // FILE is a scene file

@@ -1,6 +1,5 @@
 #include "brume/render/medium.h"
 #include "describe.h"
-#include "brume/render/blackbody.h"
 #include "brume/render/integrator.h"
 
 #include <cmath>
@@ -46,46 +45,6 @@ public:
 private:
     MediumCoeffs mM;
     const ColorGrid* mColor;
-};
-
-// The emitting grids: light without extinction, so their values never bound a free path.
-class EmitterMedium : public Medium {
-public:
-    glm::dvec3 extinction(double) const override { return glm::dvec3(0.0); }
-    glm::dvec3 scattering(double, const glm::dvec3&, Filter, WalkCounters&) const override { return glm::dvec3(0.0); }
-    glm::dvec3 maxExtinction(double, double) const override { return glm::dvec3(0.0); }
-    glm::dvec3 depth(const std::function<double(double)>&, double, double) const override { return glm::dvec3(0.0); }
-    bool proportional(MediumCoeffs&) const override { return false; }
-    bool absorbs() const override { return false; }
-    bool emits() const override { return true; }
-    bool scatters() const override { return false; }
-};
-
-class EmissionGridMedium final : public EmitterMedium {
-public:
-    EmissionGridMedium(double scale, const glm::dvec3& colour) : mE(colour * scale) {}
-    glm::dvec3 emission(double v) const override { return mE * v; }
-    std::string describe() const override { return "emission " + rgb(mE) + " per unit value"; }
-
-private:
-    glm::dvec3 mE;
-};
-
-class BlackbodyMedium final : public EmitterMedium {
-public:
-    BlackbodyMedium(double scale, double offset, const glm::dvec3& colour) : mScale(scale), mOffset(offset), mColour(colour) {}
-    // A temperature of 0 or less is no fire, whatever the offset (the value of empty space).
-    glm::dvec3 emission(double v) const override { return v > 0.0 ? mColour * blackbodyRgbFast(v * mScale + mOffset) : glm::dvec3(0.0); }
-    std::string describe() const override
-    {
-        char buf[160];
-        std::snprintf(buf, sizeof buf, "blackbody at value * %g + %g kelvin, times %s", mScale, mOffset, rgb(mColour).c_str());
-        return buf;
-    }
-
-private:
-    double mScale, mOffset;
-    glm::dvec3 mColour;
 };
 
 class TransferMedium final : public Medium {
@@ -161,16 +120,6 @@ glm::dvec3 ColorGrid::at(const glm::dvec3& world, Filter filter) const
 std::shared_ptr<const Medium> densityMedium(const MediumCoeffs& m, const ColorGrid* color)
 {
     return std::make_shared<DensityMedium>(m, color);
-}
-
-std::shared_ptr<const Medium> emissionGridMedium(double scale, const glm::dvec3& colour)
-{
-    return std::make_shared<EmissionGridMedium>(scale, colour);
-}
-
-std::shared_ptr<const Medium> blackbodyMedium(double scale, double offset, const glm::dvec3& colour)
-{
-    return std::make_shared<BlackbodyMedium>(scale, offset, colour);
 }
 
 } // namespace brume

@@ -279,7 +279,7 @@ void addVolume(const LoadedScene& scene, size_t i, RenderPlan& plan, PlanFacts& 
     const std::string& tag = f.tag;
     const size_t firstLayer = plan.layers.size();
     f.density = hasDensity(sv);
-    f.fromGrids = !md.emissionGrid.empty() || !md.temperatureGrid.empty();
+    for (const GridMediumKind& k : gridMediumKinds()) f.fromGrids = f.fromGrids || !(md.*k.grid).empty();
     const bool layerScatters = f.density && positive(md.sigmaS);
     MediumCoeffs c;
     c.sigmaS = md.sigmaS * md.densityScale;
@@ -334,17 +334,12 @@ void addVolume(const LoadedScene& scene, size_t i, RenderPlan& plan, PlanFacts& 
     } else if (f.density) {
         plan.layers.push_back({sv.density, densityMedium(c, color), tag + "density '" + sv.density->gridName + "'"});
     }
-    if (f.fromGrids) {
-        const glm::dvec3 colour = positive(md.emission) ? md.emission : glm::dvec3(1.0);
-        auto add = [&](const std::string& name, const Volume* grid, bool temperature) {
-            if (name.empty()) return;
-            if (!grid) throw UsageError(tag + (temperature ? "temperature" : "emission") + " grid '" + name + "' was not loaded");
-            plan.layers.push_back({grid, temperature ? blackbodyMedium(md.temperatureScale, md.temperatureOffset, colour * md.emissionScale)
-                                                     : emissionGridMedium(md.emissionScale, colour),
-                                   tag + (temperature ? "temperature" : "emission") + " grid '" + name + "'"});
-        };
-        add(md.emissionGrid, sv.emission, false);
-        add(md.temperatureGrid, sv.temperature, true);
+    for (const GridMediumKind& k : gridMediumKinds()) {
+        const std::string& name = md.*k.grid;
+        if (name.empty()) continue;
+        const auto grid = sv.grids.find(k.name);
+        if (grid == sv.grids.end() || !grid->second) throw UsageError(tag + k.name + " grid '" + name + "' was not loaded");
+        plan.layers.push_back({grid->second, k.make(md), tag + k.name + " grid '" + name + "'"});
     }
     plan.colored = plan.colored || color;
     if (!md.velocityGrid.empty() && scene.motionBlur) {

@@ -186,11 +186,12 @@ Scene loadScene(const SceneDesc& desc, const LoadOptions& opt)
         const VolumeDesc& vd = scene.volumes[i];
         const MediumDesc& md = vd.medium;
         SceneVolume sv{&store.volumes[i], md};
-        const bool named = !md.emissionGrid.empty() || !md.temperatureGrid.empty() || !md.colorGrid.empty() || !md.velocityGrid.empty();
+        bool named = !md.colorGrid.empty() || !md.velocityGrid.empty();
+        for (const GridMediumKind& k : gridMediumKinds()) named = named || !(md.*k.grid).empty();
         if (named && inputFormat(vd.file, vd.read.from) != "vdb")
             throw UsageError("emission, temperature and colour grids are further grids of a .vdb file; " + vd.file + " is not one");
-        if (!md.emissionGrid.empty()) sv.emission = &store.grids.emplace_back(load(i, md.emissionGrid));
-        if (!md.temperatureGrid.empty()) sv.temperature = &store.grids.emplace_back(load(i, md.temperatureGrid));
+        for (const GridMediumKind& k : gridMediumKinds())
+            if (!(md.*k.grid).empty()) sv.grids[k.name] = &store.grids.emplace_back(load(i, md.*k.grid));
         const bool lit = !scene.lights.empty() && glm::any(glm::greaterThan(md.sigmaS, glm::dvec3(0.0)));
         if (!md.colorGrid.empty() && lit) {
             ColorGrid& cg = store.colors.emplace_back();

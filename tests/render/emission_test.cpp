@@ -28,7 +28,7 @@ TEST(GridEmission, EmissionBeyondTheDensityIsAttenuatedExactly)
     integ.threshold = 0.0;
     m.emission = {1.0, 2.0, 3.0};  // the emission grid's colour
     LoadedScene scene = LoadedScene::single(&density, m, {}, integ);
-    scene.volumes[0].emission = &emitter;
+    scene.volumes[0].grids["emission"] = &emitter;
     RenderPlan plan = makePlan(scene);
     ASSERT_EQ(plan.layers.size(), 2u);
     EXPECT_EQ(plan.kernel, RayKernel::Layered);
@@ -59,7 +59,7 @@ TEST(GridEmission, TemperatureGridGlowsWithBlackbodyColour)
     integ.filter = Filter::Nearest;
     integ.threshold = 0.0;
     LoadedScene scene = LoadedScene::single(&density, m, {}, integ);
-    scene.volumes[0].temperature = &temperature;
+    scene.volumes[0].grids["temperature"] = &temperature;
     RenderStats stats;
     Image img = renderFrame(orthoAlongZ(), scene, FilmDesc{}, {1, false}, stats);
     // Published values, not the code under test: the pixel's chromaticity is the CIE 1931 Planckian

@@ -244,7 +244,7 @@ TEST(SeveralVolumes, EmissionGridOfOneOfThemIsAttenuatedByBoth)
     integ.filter = Filter::Nearest;
     integ.threshold = 0.0;
     LoadedScene s = scene({{&front, plain}, {&back, glowing}}, {}, integ);
-    s.volumes[1].emission = &emitter;
+    s.volumes[1].grids["emission"] = &emitter;
     RenderPlan plan = makePlan(s);
     ASSERT_EQ(plan.layers.size(), 3u);
     RenderStats stats;
@@ -276,7 +276,7 @@ TEST(SeveralVolumes, MarchComputesGridEmission)
     integ.threshold = 0.0;
     integ.step = 0.02;
     LoadedScene s = LoadedScene::single(&density, m, {}, integ);
-    s.volumes[0].emission = &emitter;
+    s.volumes[0].grids["emission"] = &emitter;
     RenderPlan plan = makePlan(s);
     EXPECT_EQ(plan.kernel, RayKernel::LayeredMarch);
     RenderStats stats;
@@ -416,7 +416,7 @@ TEST(GridEmission, ThroughAVaryingDensityMatchesBruteForce)
     IntegratorDesc integ;
     integ.threshold = 0.0;
     LoadedScene s = LoadedScene::single(&density, m, {}, integ);
-    s.volumes[0].emission = &emitter;
+    s.volumes[0].grids["emission"] = &emitter;
     RenderStats stats;
     Camera cam = orthoAlongZ();
     Image img = renderFrame(cam, s, FilmDesc{}, {1, false}, stats);

@@ -1,6 +1,12 @@
 // Scene files: every key read, and unknown keys, wrong types and bad values rejected naming the key.
 #include "brume/core/error.h"
+#include "brume/scene/knobs.h"
 #include "brume/scene/scene.h"
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -98,4 +104,160 @@ TEST(Scene, KeyframedCameraInterpolatesBetweenItsKeys)
               std::string::npos);
     EXPECT_NE(errorOf(R"({"camera": {"keys": [{"frame": 2, "eye": [0,0,1]}]}})").find("camera.keys[0]"), std::string::npos);
     EXPECT_NE(errorOf(R"({"camera": {"keys": []}})").find("camera.keys"), std::string::npos);
+}
+
+namespace {
+
+// Every key path of the scene file the knob table reads ("volumes.medium.sigma_a"), objects included.
+void keyPaths(const Knob& k, const std::string& path, std::vector<std::pair<std::string, const Knob*>>& out)
+{
+    for (const Knob& c : k.knobs) {
+        if (!c.key) continue;
+        const std::string p = path.empty() ? c.key : path + "." + c.key;
+        out.push_back({p, &c});
+        keyPaths(c, p, out);
+    }
+}
+
+std::vector<std::string> backticked(const std::string& text)
+{
+    std::vector<std::string> out;
+    for (size_t a = text.find('`'); a != std::string::npos; a = text.find('`', a + 1)) {
+        const size_t b = text.find('`', a + 1);
+        if (b == std::string::npos) break;
+        out.push_back(text.substr(a + 1, b - a - 1));
+        a = b;
+    }
+    return out;
+}
+
+} // namespace
+
+// docs/scene-format.md against the knob table: each section's table rows name keys (first column, several
+// separated by commas); a key is documented by its own row or, in an object's row (`read`, `shading`), by
+// its name in backticks. Every key the reader takes is documented and every row names a key it takes.
+TEST(SceneFormat, DocsListEveryKey)
+{
+    std::ifstream in(BRUME_DOCS_DIR "/scene-format.md");
+    ASSERT_TRUE(in) << BRUME_DOCS_DIR "/scene-format.md";
+    std::vector<std::pair<std::string, const Knob*>> paths;
+    keyPaths(sceneKnobs(), "", paths);
+    std::map<std::string, std::string> rows;  // a documented key path -> its row
+    std::string section;
+    for (std::string line; std::getline(in, line);) {
+        if (line.rfind("## ", 0) == 0) {
+            const auto names = backticked(line);
+            section = names.size() == 1 && line == "## `" + names[0] + "`" ? names[0] : "";
+            if (!section.empty()) rows[section] = line;
+            continue;
+        }
+        if (section.empty() || line.rfind("| `", 0) != 0) continue;
+        const std::string first = line.substr(1, line.find('|', 1) - 1);
+        for (const std::string& name : backticked(first)) rows[section + "." + name] = line;
+    }
+    ASSERT_GT(rows.size(), 40u) << "the tables of docs/scene-format.md were not found";
+    std::set<std::string> known;
+    for (const auto& [p, k] : paths) known.insert(p);
+    for (const auto& [p, row] : rows) EXPECT_TRUE(known.count(p)) << p << ": documented, but the scene file has no such key";
+    for (const auto& [p, k] : paths) {
+        if (k->type == KnobType::Object && !rows.count(p)) continue;  // its keys are documented one by one
+        bool documented = rows.count(p) > 0;
+        for (std::string up = p; !documented && up.find('.') != std::string::npos;) {
+            up = up.substr(0, up.rfind('.'));
+            auto row = rows.find(up);
+            const std::string leaf = p.substr(p.rfind('.') + 1);
+            if (row != rows.end()) {
+                const auto names = backticked(row->second);
+                documented = std::find(names.begin(), names.end(), leaf) != names.end();
+            }
+        }
+        EXPECT_TRUE(documented) << p << ": a key of the scene file that docs/scene-format.md does not list";
+    }
+}
+
+namespace {
+
+SceneDesc withOption(const std::string& scene, const char* option, const std::vector<std::string>& texts)
+{
+    SceneDesc s = parseSceneText(scene, "dir/s.json");
+    const Knob* k = findKnob(option);
+    if (!k) throw std::runtime_error(std::string("no option ") + option);
+    applyOption(*k, texts, s);
+    return s;
+}
+
+const char* kOneVolume = R"({"volumes": [{"file": "a.vdb"}]})";
+
+} // namespace
+
+// A knob with a key and an option is one definition: the scene file's value and the option's set the same
+// field the same way (each compared on the field itself).
+TEST(Knobs, SceneFileAndOptionSetTheSameField)
+{
+    auto json = [](const std::string& integrator, const std::string& medium, const std::string& rest = "") {
+        return parseSceneText(R"({"volumes": [{"file": "a.vdb", "medium": {)" + medium + R"(}}], "integrator": {)" + integrator + "}" + rest + "}",
+                              "dir/s.json");
+    };
+    EXPECT_TRUE(json(R"("majorant": "global")", "").integrator.globalMajorant);
+    EXPECT_TRUE(withOption(kOneVolume, "--majorant", {"global"}).integrator.globalMajorant);
+    EXPECT_EQ(json("", R"("shading": {"gradient_scale": 2.5})").volumes[0].medium.shading.gradientScale, 2.5);
+    EXPECT_EQ(withOption(kOneVolume, "--shade-gradient", {"2.5"}).volumes[0].medium.shading.gradientScale, 2.5);
+    EXPECT_TRUE(withOption(kOneVolume, "--shade-gradient", {"2.5"}).volumes[0].medium.shading.on) << "a shading option turns shading on";
+    EXPECT_TRUE(json("", R"("shading": {})").volumes[0].medium.shading.on) << "as the shading object does";
+    const SceneDesc a = json("", "", R"(, "motion_blur": {"shutter": [-0.5, 0.125]})");
+    const SceneDesc b = withOption(kOneVolume, "--motion-blur", {"-0.5,0.125"});
+    ASSERT_TRUE(a.motionBlur && b.motionBlur);
+    EXPECT_EQ(a.motionBlur->open, b.motionBlur->open);
+    EXPECT_EQ(a.motionBlur->close, b.motionBlur->close);
+    EXPECT_EQ(b.motionBlur->close, 0.125);
+    EXPECT_EQ(json(R"("shadow_cache_stride": 4)", "").integrator.shadowCache, true) << "a stride asks for the cache in a file too";
+    EXPECT_EQ(json(R"("shadow_cache_stride": 4, "shadow_cache": false)", "").integrator.shadowCache, false) << "unless it says no";
+    EXPECT_EQ(withOption(kOneVolume, "--aov", {"depth,normal"}).film.aovs, (std::vector<std::string>{"depth", "normal"}));
+    EXPECT_EQ(json("", "", R"(, "film": {"aovs": ["depth", "normal"]})").film.aovs, (std::vector<std::string>{"depth", "normal"}));
+    // A volume's option sets every volume of the scene.
+    const SceneDesc two = withOption(R"({"volumes": [{"file": "a.vdb"}, {"file": "b.vdb", "medium": {"sigma_a": 3}}]})", "--sigma-a", {"0.5"});
+    EXPECT_EQ(two.volumes[0].medium.sigmaA, glm::dvec3(0.5));
+    EXPECT_EQ(two.volumes[1].medium.sigmaA, glm::dvec3(0.5));
+    // How a file is read: the scene's "read" and the input options.
+    const SceneDesc r = parseSceneText(R"({"volumes": [{"file": "a.raw", "read": {"dims": [4, 5, 6], "volume_check": false, "from": "raw"}}]})", "s.json");
+    EXPECT_EQ(r.volumes[0].read.dims[2], 6);
+    EXPECT_FALSE(r.volumes[0].read.checkVolume);
+    EXPECT_EQ(r.volumes[0].read.from, "raw");
+    InputOptions o;
+    applyOption(*findKnob("--dims"), {"4,5,6"}, o);
+    applyOption(*findKnob("--no-volume-check"), {}, o);
+    EXPECT_EQ(o.dims[2], 6);
+    EXPECT_FALSE(o.checkVolume);
+    // The command line's input options apply over the scene's own, option by option.
+    const SceneDesc over = withOption(R"({"volumes": [{"file": "a.raw", "read": {"dims": [4, 5, 6], "type": "u8"}}]})", "--type", {"f32"});
+    EXPECT_EQ(over.volumes[0].read.type, "f32");
+    EXPECT_EQ(over.volumes[0].read.dims[0], 4);
+}
+
+TEST(Knobs, BadValuesNameTheKeyOrTheOption)
+{
+    EXPECT_NE(errorOf(R"({"volumes": [{"file": "a", "medium": {"shading": {"gradient_scale": 0}}}]})").find("gradient_scale: must be positive"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"lights": [{"type": "point", "position": [0, 0, 1], "direction": [0, 0, 1]}]})").find("lights[0].direction: unknown key"),
+              std::string::npos) << "a point light has no direction";
+    EXPECT_NE(errorOf(R"({"lights": [{"type": "point"}]})").find("lights[0].position: missing"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"lights": [{"direction": [0, 0, 1]}]})").find("lights[0].type: missing"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"volumes": [{"file": "a", "read": {"from": "xyz"}}]})").find(R"(read.from: expected "vdb", "nvdb")"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"integrator": {"majorant": "local"}})").find(R"(integrator.majorant: expected "tree" or "global", got "local")"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"volumes": [{"file": "a", "medium": {"isosurfaces": [{"color": 1}]}}]})").find("isosurfaces[0].value: missing"), std::string::npos);
+    EXPECT_NE(errorOf(R"({"volumes": [{"file": "a", "medium": {"shading": {"ambient": -1}}}]})").find("shading: factors"), std::string::npos);
+    auto optionError = [](const char* option, const std::string& text) -> std::string {
+        try {
+            withOption(kOneVolume, option, {text});
+        } catch (const UsageError& e) {
+            return e.what();
+        }
+        return "";
+    };
+    EXPECT_EQ(optionError("--majorant", "local"), "--majorant: expected tree or global, got 'local'");
+    EXPECT_EQ(optionError("--from", "xyz").rfind("--from: expected vdb, nvdb, ", 0), 0u) << optionError("--from", "xyz");
+    EXPECT_EQ(optionError("--dims", "4,5"), "--dims: expected X,Y,Z, got '4,5'");
+    EXPECT_EQ(optionError("--voxel-size", "0"), "--voxel-size: expected a positive number, got '0'");
+    EXPECT_EQ(optionError("--shadow-cache-stride", "3"), "--shadow-cache-stride: expected 1, 2, 4 or 8, got 3");
+    EXPECT_EQ(optionError("--slice-opacity", "0.5"), "--slice-opacity: give --slice-plane first");
+    EXPECT_THROW(withOption(R"({"volumes": []})", "--g", {"0.5"}), UsageError) << "a volume's option with no volume";
 }

@@ -74,6 +74,16 @@ std::shared_ptr<const Medium> emissionGridMedium(double scale, const glm::dvec3&
 // Emission blackbody(value * scale + offset) * colour (linear sRGB, brightness 1 at 6500 K); no extinction.
 std::shared_ptr<const Medium> blackbodyMedium(double scale, double offset, const glm::dvec3& colour);
 
+// A medium read from a further grid of a volume's .vdb file, named in its MediumDesc (an emission grid, a
+// temperature grid). Each kind is a provider in src/render/grid_media.cpp and one line of gridMediumKinds();
+// loadScene loads the grid of every kind a medium names and addVolume makes its layer.
+struct GridMediumKind {
+    const char* name;               // "emission", "temperature": the grid's role in messages and --explain
+    std::string MediumDesc::*grid;  // the grid's name in the medium ("": none)
+    std::shared_ptr<const Medium> (*make)(const MediumDesc& md);  // the provider for the medium's values
+};
+const std::vector<GridMediumKind>& gridMediumKinds();
+
 // Extinction kappa(v) and associated colour C(v) kappa(v) from a transfer function (scene/transfer.h); no
 // scattering. Optical depth is exact (Simpson on each cubic piece) when opacity is extinction, and to
 // 1e-10 relative (adaptive Simpson) with a unit distance.

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -53,8 +54,7 @@ Image cropRows(const Image& frame, int y0, int y1);
 struct SceneVolume {
     const Volume* density = nullptr;
     MediumDesc medium;
-    const Volume* emission = nullptr;     // medium.emissionGrid
-    const Volume* temperature = nullptr;  // medium.temperatureGrid
+    std::map<std::string, const Volume*> grids;  // the grid of each kind of gridMediumKinds() the medium names, by kind
     const ColorGrid* color = nullptr;     // medium.colorGrid
     const VelocityGrid* velocity = nullptr;  // medium.velocityGrid (used with LoadedScene::motionBlur)
 };
