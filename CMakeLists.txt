@@ -99,8 +99,6 @@ add_library(brume_render STATIC
   src/scene/transfer.cpp
   src/scene/transfer_presets.cpp
   src/scene/quality.cpp
-  src/scene/knobs.cpp
-  src/scene/knob_table.cpp
   src/render/integrator.cpp
   src/render/plan.cpp
   src/render/explain.cpp
@@ -122,7 +120,12 @@ add_library(brume_render STATIC
   src/render/aov.cpp
   src/render/surfaces.cpp
   src/render/mesh_shading.cpp
-  src/render/motion.cpp)
+  src/render/motion.cpp
+  # Last (and grid_media.cpp where the grid media were, beside medium.cpp), so that the kernels keep their
+  # place in the link: moving them cost the lit default look 12% with identical object code
+  # (docs/performance.md, "Code layout").
+  src/scene/knobs.cpp
+  src/scene/knob_table.cpp)
 # Meshes in a scene are traced with Embree 3 (libembree-dev); only src/render/surfaces.cpp sees it.
 find_package(embree 3 REQUIRED)
 target_link_libraries(brume_render PUBLIC brume_volume brume_io TBB::tbb PRIVATE nlohmann_json::nlohmann_json embree)
