@@ -4,8 +4,6 @@
 #include "brume/core/error.h"
 #include "brume/core/parse.h"
 
-#include <algorithm>
-#include <cmath>
 #include <stdexcept>
 #include <sstream>
 
